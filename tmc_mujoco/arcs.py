@@ -1,0 +1,94 @@
+"""Constant-input arcs of ``x1' = x2, x2' = a*x2 + A`` and the special functions they need.
+
+Every arc is written with the entire functions
+
+    phi1(z) = (e^z - 1)/z,    phi2(z) = (e^z - 1 - z)/z^2,
+    psi(w)  = (w - log1p(w))/w^2,
+
+which are smooth through 0 (phi1(0) = 1, phi2(0) = psi(0) = 1/2). With them a = 0 (the double integrator) is the
+same code path as a != 0 and nothing cancels catastrophically as a -> 0. Near 0 the direct formulas lose relative
+precision (phi2, psi: error ~ eps/|z|), so short Taylor series are used there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Below this |z| the series are used; the truncation error of 12 terms at 0.05 is 0.05**12/14! << eps and the
+# direct formula's error above it is ~ 2 eps/0.05 = 1e-14 relative.
+_SERIES_CUTOFF = 0.05
+_N_TERMS = 12
+_PHI2_COEF = np.array([1.0 / np.prod(np.arange(1, k + 3, dtype=float)) for k in range(_N_TERMS)])  # 1/(k+2)!
+_PSI_COEF = np.array([(-1.0) ** k / (k + 2) for k in range(_N_TERMS)])  # (-1)^k/(k+2)
+
+
+def _horner(coef: np.ndarray, z: np.ndarray) -> np.ndarray:
+    out = np.full_like(z, coef[-1])
+    for c in coef[-2::-1]:
+        out = out * z + c
+    return out
+
+
+def phi1(z):
+    """(e^z - 1)/z, with phi1(0) = 1."""
+    z = np.asarray(z, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        out = np.expm1(z) / z
+    return np.where(z == 0.0, 1.0, out)
+
+
+def phi2(z):
+    """(e^z - 1 - z)/z^2, with phi2(0) = 1/2."""
+    z = np.asarray(z, dtype=float)
+    small = np.abs(z) < _SERIES_CUTOFF
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        direct = (np.expm1(z) - z) / (z * z)
+    return np.where(small, _horner(_PHI2_COEF, np.where(small, z, 0.0)), direct)
+
+
+def psi(w):
+    """(w - log1p(w))/w^2 for w > -1, with psi(0) = 1/2; +inf at w = -1, nan below."""
+    w = np.asarray(w, dtype=float)
+    small = np.abs(w) < _SERIES_CUTOFF
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direct = (w - np.log1p(w)) / (w * w)
+    return np.where(small, _horner(_PSI_COEF, np.where(small, w, 0.0)), direct)
+
+
+def log1p_ratio(w):
+    """log1p(w)/w, with value 1 at w = 0."""
+    w = np.asarray(w, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.log1p(w) / w
+    return np.where(w == 0.0, 1.0, out)
+
+
+def arc(a: float, acc, x1, x2, t):
+    """State after time ``t`` under constant acceleration input ``acc`` from ``(x1, x2)``.
+
+    Args:
+        a: drift coefficient [1/s].
+        acc: input acceleration b*u [m/s^2], broadcastable.
+        x1, x2: initial position [m] and velocity [m/s], broadcastable.
+        t: elapsed time [s], broadcastable; negative values run the arc backwards.
+
+    Returns:
+        ``(x1(t), x2(t))`` as arrays of the broadcast shape.
+    """
+    t = np.asarray(t, dtype=float)
+    z = a * t
+    p1 = phi1(z)
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = x2 * np.exp(z) + acc * t * p1
+        x = x1 + x2 * t * p1 + acc * t * t * phi2(z)
+    return x, v
+
+
+def arc_to_origin(a: float, acc, tau):
+    """State from which constant acceleration ``acc`` reaches the origin after ``tau`` [s] (the curve's branch).
+
+    Returns ``(x1, x2) = (acc*tau^2*phi2(-a*tau), -acc*tau*phi1(-a*tau))``.
+    """
+    tau = np.asarray(tau, dtype=float)
+    z = -a * tau
+    return acc * tau * tau * phi2(z), -acc * tau * phi1(z)

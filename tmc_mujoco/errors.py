@@ -1,0 +1,21 @@
+"""Error hierarchy: every user-facing failure is a ``TmcError`` with a one-line message."""
+
+
+class TmcError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+
+class InvalidParameter(TmcError, ValueError):
+    """A parameter or input value is outside what is allowed."""
+
+
+class InfeasibleStateError(TmcError, ValueError):
+    """The target cannot be reached from the given state (a > 0, velocity outside the band)."""
+
+
+class ModelError(TmcError, ValueError):
+    """An MJCF model does not have the structure the decoupled controller needs."""
+
+
+class ScenarioError(TmcError, ValueError):
+    """A scenario file is malformed or names something that does not exist."""

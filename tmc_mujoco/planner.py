@@ -1,0 +1,240 @@
+"""Exact minimum-time solution for one axis ``x1' = x2, x2' = a*x2 + b*u, u in [u_min, u_max]``.
+
+Notation. ``A_pos > 0 > A_neg`` are the two extreme accelerations ``b*u`` (which bound gives which depends on the
+sign of b). Coordinates are relative to the target: ``xi = x1 - target``, ``v = x2``. The optimal control is
+bang-bang with at most one switch: a first arc with acceleration ``A1`` for ``t1`` seconds, then a final arc with
+``A2 = -r*A1`` (r > 0) for ``t2`` seconds along the switching curve into the target.
+
+The two conditions that fix ``(t1, t2)``:
+
+* ``a*x1 - x2`` changes at the constant rate ``-A`` under input ``A``, so ``A1*t1 + A2*t2 = a*xi - v``: linear, it
+  gives t1 once t2 is known;
+* ``a*x2 + A`` changes by the factor ``e^(a*t)``. Eliminating t1 with the first condition and dividing by ``a^2``
+  (the O(a) terms cancel identically, which is where naive closed forms lose all precision) leaves one scalar
+  equation in the final-arc duration,
+
+      K(t2) = r*t2^2*phi2(-a*t2) + r^2*t2^2*phi1(-a*t2)^2*psi(r*a*t2*phi1(-a*t2)) = -G,
+      G = xi/A1 - (v/A1)^2 * psi(a*v/A1),
+
+  with K increasing from K(0) = 0 and K(t2) = r(1+r)t2^2/2 exactly at a = 0 (the double integrator, same code).
+
+Solving for a *duration* keeps the problem well conditioned where solving for the switch velocity is not: when the
+first arc cruises at a terminal velocity (a < 0, far target) t2 is moderate and t1 comes from the linear relation;
+when the final arc hovers near ``-A2/a`` (a > 0 close to the feasibility boundary) K is nearly linear in t2.
+
+For a < 0 a state can also move faster than the first input's terminal velocity ``-A1/a`` (``1 + a*v/A1 <= 0``);
+the same elimination, without the division by a^2 (|a| is then bounded away from 0), gives a second monotone
+equation in ``x = -a*t2``. For symmetric bounds (r = 1) K is a quadratic in ``e^(-a*t2)`` and has a closed form;
+for asymmetric bounds it is transcendental in general. Both are solved by one safeguarded Newton iteration
+(bisection fallback inside a bracket), vectorized over states, to machine precision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import arcs
+from .arcs import phi1, phi2, psi
+
+_EPS = np.finfo(float).eps
+# A state whose switching function is within this many ulps of its scale is treated as lying on the curve.
+_ON_CURVE_ULPS = 32.0
+_MAX_NEWTON = 100
+
+
+def curve_position(a: float, a_pos: float, a_neg: float, v):
+    """Position (relative to the target) of the switching curve at velocity ``v``.
+
+    The branch for ``v < 0`` ends at the target under ``A_pos``, the one for ``v > 0`` under ``A_neg``:
+    ``Gamma(v) = v^2/A * psi(a*v/A)``. Outside the feasible velocity band (a > 0) the curve runs off to
+    ``+inf`` (v below the band) and ``-inf`` (v above it).
+    """
+    v = np.asarray(v, dtype=float)
+    acc = np.where(v < 0.0, a_pos, a_neg)
+    w = a * v / acc
+    with np.errstate(invalid="ignore"):
+        gamma = v * v / acc * psi(w)
+    out_of_band = w <= -1.0
+    return np.where(out_of_band, np.where(v < 0.0, np.inf, -np.inf), gamma)
+
+
+def switching_function(a: float, a_pos: float, a_neg: float, xi, v):
+    """``s = xi - Gamma(v)``: positive right of the curve (brake with A_neg), negative left of it."""
+    xi = np.asarray(xi, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return xi - curve_position(a, a_pos, a_neg, v)
+
+
+def _k_and_slope(a, r, t2):
+    """K(t2) and dK/dt2 of the module docstring (case 1 equation)."""
+    z = -a * t2
+    p1 = phi1(z)
+    y = r * a * t2 * p1
+    k = r * t2 * t2 * phi2(z) + (r * t2 * p1) ** 2 * psi(y)
+    dk = r * (1.0 + r) * t2 * p1 / (1.0 + y)
+    return k, dk
+
+
+def _case2_residual(r, x, c2):
+    """Residual and slope in ``x = -a*t2`` of the a < 0, beyond-terminal-velocity equation."""
+    e = np.exp(-x)
+    inner = r - (1.0 + r) * e
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = (1.0 + r) * x + np.log(inner) - c2
+        df = (1.0 + r) * (1.0 + e / inner)
+    return f, df
+
+
+def _safeguarded_newton(fun, x, lo, hi):
+    """Newton on an increasing function with a bisection fallback inside ``[lo, hi]`` (hi may be inf).
+
+    ``fun(x) -> (f, df)`` is vectorized. Returns the root to a few ulps.
+    """
+    lo = lo.copy()
+    hi = hi.copy()
+    active = np.ones(x.shape, dtype=bool)
+    for _ in range(_MAX_NEWTON):
+        f, df = fun(x)
+        lo = np.where(f < 0.0, np.maximum(lo, x), lo)
+        hi = np.where(f > 0.0, np.minimum(hi, x), hi)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            step = f / df
+            newton = x - step
+        mid = np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * np.maximum(lo, x) + 1.0)
+        bad = ~np.isfinite(newton) | (newton <= lo) | (newton >= hi)
+        x_new = np.where(bad, mid, newton)
+        converged = (
+            (f == 0.0)
+            | (np.abs(x_new - x) <= 4.0 * _EPS * np.abs(x_new))
+            | (np.isfinite(hi) & (hi - lo <= 4.0 * _EPS * hi))
+        )
+        x = np.where(active, x_new, x)
+        active &= ~converged
+        if not active.any():
+            break
+    return x
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Vectorized result of :func:`solve` (all arrays of the broadcast input shape)."""
+
+    t1: np.ndarray
+    t2: np.ndarray
+    acc1: np.ndarray
+    acc2: np.ndarray
+    feasible: np.ndarray
+
+    @property
+    def duration(self):
+        return self.t1 + self.t2
+
+
+def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
+    """Arc durations of the minimum-time solution from ``(xi, v)`` to the origin.
+
+    Args:
+        a: drift [1/s]; ``a_pos > 0 > a_neg``: extreme accelerations [m/s^2].
+        xi, v: position error [m] and velocity [m/s], broadcastable arrays.
+
+    Returns:
+        A :class:`Solution`; infeasible states have ``feasible == False`` and inf durations, nan inputs give nan.
+    """
+    xi, v = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(v, dtype=float))
+    xi = xi.astype(float, copy=True)
+    v = v.astype(float, copy=True)
+    shape = xi.shape
+    xi = xi.ravel()
+    v = v.ravel()
+
+    gamma = curve_position(a, a_pos, a_neg, v)
+    with np.errstate(invalid="ignore"):
+        s = xi - gamma
+    scale = np.maximum(np.abs(xi), np.abs(gamma))
+    on_curve = np.abs(s) <= _ON_CURVE_ULPS * _EPS * scale
+    right = s > 0.0
+    acc1 = np.where(right, a_neg, a_pos)
+    acc2 = np.where(right, a_pos, a_neg)
+    # States on the curve take the single arc of their branch.
+    acc2 = np.where(on_curve, np.where(v > 0.0, a_neg, a_pos), acc2)
+    acc1 = np.where(on_curve, acc2, acc1)
+
+    lo_v, hi_v = velocity_band(a, a_pos, a_neg)
+    with np.errstate(invalid="ignore"):
+        feasible = (v > lo_v) & (v < hi_v) & np.isfinite(xi)
+    nan_in = np.isnan(xi) | np.isnan(v)
+
+    t1 = np.zeros_like(xi)
+    t2 = np.zeros_like(xi)
+
+    # On the curve: t2 = time from v to 0 along the branch, -(1/a)*log1p(a*v/A2).
+    idx = np.flatnonzero(on_curve & feasible)
+    if idx.size:
+        w = a * v[idx] / acc2[idx]
+        t2[idx] = -v[idx] / acc2[idx] * arcs.log1p_ratio(w)
+
+    r = -acc2 / acc1
+    w1 = a * v / acc1
+    off = ~on_curve & feasible
+    case1 = off & (w1 > -1.0)
+    case2 = off & ~(w1 > -1.0)
+
+    idx = np.flatnonzero(case1)
+    if idx.size:
+        rr = r[idx]
+        with np.errstate(invalid="ignore"):
+            target = np.maximum(-(xi[idx] / acc1[idx] - (v[idx] / acc1[idx]) ** 2 * psi(w1[idx])), 0.0)
+        root_target = np.sqrt(target)
+        guess = np.sqrt(2.0 * target / (rr * (1.0 + rr)))  # exact at a = 0
+        if a > 0.0:
+            lo = guess.copy()
+            hi = np.full_like(guess, np.inf)
+        elif a < 0.0:
+            t2c = np.log1p(1.0 / rr) / -a  # K -> inf here
+            lo = np.zeros_like(guess)
+            hi = np.minimum(guess, t2c)
+            guess = np.where(guess < t2c, guess, 0.5 * t2c)
+        if a == 0.0:
+            t2[idx] = guess
+        else:
+
+            def fun(t):
+                k, dk = _k_and_slope(a, rr, t)
+                sk = np.sqrt(k)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    return sk - root_target, np.where(sk > 0.0, dk / (2.0 * sk), np.inf)
+
+            t2[idx] = np.where(target > 0.0, _safeguarded_newton(fun, guess, lo, hi), 0.0)
+
+    idx = np.flatnonzero(case2)
+    if idx.size:  # only a < 0
+        rr = r[idx]
+        c2 = np.log(-(1.0 + w1[idx])) + a * a * xi[idx] / acc1[idx] - w1[idx]
+        xc = np.log1p(1.0 / rr)
+        guess = np.maximum((c2 - np.log(rr)) / (1.0 + rr), xc * (1.0 + 1e-3) + 1e-300)
+        x = _safeguarded_newton(
+            lambda x: _case2_residual(rr, x, c2), guess, xc.copy(), np.full_like(guess, np.inf)
+        )
+        t2[idx] = x / -a
+
+    t1 = np.where(off, np.maximum((a * xi - v - acc2 * t2) / acc1, 0.0), t1)
+    t1 = np.where(feasible, t1, np.inf)
+    t2 = np.where(feasible, t2, np.inf)
+    t1 = np.where(nan_in, np.nan, t1)
+    t2 = np.where(nan_in, np.nan, t2)
+    return Solution(
+        t1=t1.reshape(shape),
+        t2=t2.reshape(shape),
+        acc1=acc1.reshape(shape),
+        acc2=acc2.reshape(shape),
+        feasible=feasible.reshape(shape),
+    )
+
+
+def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
+    """Open velocity interval from which the target is reachable: ``(-A_pos/a, -A_neg/a)`` for a > 0."""
+    if a > 0.0:
+        return (-a_pos / a, -a_neg / a)
+    return (-np.inf, np.inf)

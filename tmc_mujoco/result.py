@@ -1,0 +1,88 @@
+"""What a simulation run produces: plain arrays that recordings, metrics and summaries consume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .axis import AxisModel, MinTimePlan
+
+
+@dataclass(frozen=True)
+class Move:
+    """One reference step of one axis.
+
+    Attributes:
+        index: k, counted from 0 per axis.
+        t_start, t_end: the interval [s] during which this set-point is commanded.
+        x0: measured state ([m], [m/s]) at ``t_start``.
+        target: set-point [m].
+        plan: the exact plan from ``x0`` under the true axis model (None if x0 is infeasible).
+    """
+
+    index: int
+    t_start: float
+    t_end: float
+    x0: tuple[float, float]
+    target: float
+    plan: MinTimePlan | None
+
+
+@dataclass(frozen=True)
+class AxisTrace:
+    """Per-axis signals, one sample per control tick (arrays of shape (N,)).
+
+    ``control`` is the controller's input u (ctrl units above the hold value); the actuator received
+    ``control + u_hold`` (plus any disturbance, which is in ``disturbance``).
+    """
+
+    name: str
+    joint: str
+    model: AxisModel
+    u_hold: float
+    position: np.ndarray
+    velocity: np.ndarray
+    control: np.ndarray
+    disturbance: np.ndarray
+    reference: np.ndarray
+    switching: np.ndarray
+    moves: tuple[Move, ...]
+
+
+@dataclass(frozen=True)
+class GeomInfo:
+    """A box-like visual of a body, in the body frame: MuJoCo geom type name, half sizes [m], pose, rgba."""
+
+    body: str
+    name: str
+    kind: str
+    size: tuple[float, float, float]
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+    rgba: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A finished run. ``time`` has shape (N,): the control ticks, plus the final time.
+
+    ``qpos``/``qvel``/``ctrl``: (N, nq) / (N, nv) / (N, nu); ``body_pos``/``body_quat``: (N, nbody, 3/4), world
+    frame, quaternions w-x-y-z, for ``body_names``.
+    """
+
+    scenario: str
+    model_path: str
+    controller: str
+    timestep: float
+    control_period: float
+    duration: float
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    axes: dict[str, AxisTrace]
+    body_names: tuple[str, ...] = ()
+    body_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    body_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
+    geoms: tuple[GeomInfo, ...] = ()

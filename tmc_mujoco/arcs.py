@@ -12,6 +12,8 @@ precision (phi2, psi: error ~ eps/|z|), so short Taylor series are used there.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 # Below this |z| the series are used; the truncation error of 12 terms at 0.05 is 0.05**12/14! << eps and the
@@ -92,3 +94,46 @@ def arc_to_origin(a: float, acc, tau):
     tau = np.asarray(tau, dtype=float)
     z = -a * tau
     return acc * tau * tau * phi2(z), -acc * tau * phi1(z)
+
+
+# --- scalar versions (plain floats, math module) for the per-tick path: same formulas, ~20x faster than numpy on
+# --- single values. Their agreement with the array versions is tested.
+_PHI2_C = tuple(float(c) for c in _PHI2_COEF[::-1])
+_PSI_C = tuple(float(c) for c in _PSI_COEF[::-1])
+
+
+def _horner_f(coef, z):
+    out = 0.0
+    for c in coef:
+        out = out * z + c
+    return out
+
+
+def phi1_f(z: float) -> float:
+    if z == 0.0:
+        return 1.0
+    try:
+        return math.expm1(z) / z
+    except OverflowError:
+        return math.inf
+
+
+def phi2_f(z: float) -> float:
+    if abs(z) < _SERIES_CUTOFF:
+        return _horner_f(_PHI2_C, z)
+    try:
+        return (math.expm1(z) - z) / (z * z)
+    except OverflowError:
+        return math.inf
+
+
+def psi_f(w: float) -> float:
+    if abs(w) < _SERIES_CUTOFF:
+        return _horner_f(_PSI_C, w)
+    if w <= -1.0:
+        return math.inf if w == -1.0 else math.nan
+    return (w - math.log1p(w)) / (w * w)
+
+
+def log1p_ratio_f(w: float) -> float:
+    return 1.0 if w == 0.0 else math.log1p(w) / w

@@ -133,8 +133,8 @@ class AxisModel:
             raise InfeasibleStateError(
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) of an axis with a = {self.a!r} > 0"
             )
-        sol = planner.solve(self.a, self.acc_pos, self.acc_neg, x1 - target, x2)
-        return MinTimePlan(self, (x1, x2), target, float(sol.t1), float(sol.t2), float(sol.acc1), float(sol.acc2))
+        t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, x1 - target, x2)
+        return MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ for asymmetric bounds it is transcendental in general. Both are solved by one sa
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -238,3 +239,90 @@ def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
     if a > 0.0:
         return (-a_pos / a, -a_neg / a)
     return (-np.inf, np.inf)
+
+
+# --- scalar path ---------------------------------------------------------------------------------------------------
+# The same solution as :func:`solve` for one state, on plain floats (the per-tick controller and ``plan()`` call it
+# once per state, where numpy's per-call overhead dominates). Tested elementwise against :func:`solve`.
+
+
+def _curve_position_f(a, a_pos, a_neg, v):
+    acc = a_pos if v < 0.0 else a_neg
+    w = a * v / acc
+    if w <= -1.0:
+        return math.inf if v < 0.0 else -math.inf
+    return v * v / acc * arcs.psi_f(w)
+
+
+def switching_function_f(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> float:
+    """Scalar :func:`switching_function`."""
+    return xi - _curve_position_f(a, a_pos, a_neg, v)
+
+
+def _newton_f(fun, x, lo, hi):
+    for _ in range(_MAX_NEWTON):
+        f, df = fun(x)
+        if f == 0.0:
+            return x
+        if f < 0.0:
+            lo = max(lo, x)
+        else:
+            hi = min(hi, x)
+        new = x - f / df if df != 0.0 and math.isfinite(df) else math.nan
+        if not (lo < new < hi):
+            new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * max(lo, x) + 1.0
+        if abs(new - x) <= 4.0 * _EPS * abs(new) or (math.isfinite(hi) and hi - lo <= 4.0 * _EPS * hi):
+            return new
+        x = new
+    return x
+
+
+def solve_one(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> tuple[float, float, float, float]:
+    """``(t1, t2, acc1, acc2)`` for one feasible, finite state; see :func:`solve`. The caller checks feasibility."""
+    phi1_f, phi2_f, psi_f = arcs.phi1_f, arcs.phi2_f, arcs.psi_f
+    gamma = _curve_position_f(a, a_pos, a_neg, v)
+    s = xi - gamma
+    if abs(s) <= _ON_CURVE_ULPS * _EPS * max(abs(xi), abs(gamma)):
+        acc2 = a_neg if v > 0.0 else a_pos
+        return 0.0, -v / acc2 * arcs.log1p_ratio_f(a * v / acc2), acc2, acc2
+    acc1, acc2 = (a_neg, a_pos) if s > 0.0 else (a_pos, a_neg)
+    r = -acc2 / acc1
+    w1 = a * v / acc1
+    if w1 > -1.0:
+        target = max(-(xi / acc1 - (v / acc1) ** 2 * psi_f(w1)), 0.0)
+        guess = math.sqrt(2.0 * target / (r * (1.0 + r)))
+        if a == 0.0 or target == 0.0:
+            t2 = guess
+        else:
+            root_target = math.sqrt(target)
+
+            def fun(t):
+                z = -a * t
+                p1 = phi1_f(z)
+                y = r * a * t * p1
+                k = r * t * t * phi2_f(z) + (r * t * p1) ** 2 * psi_f(y)
+                sk = math.sqrt(k)
+                dk = r * (1.0 + r) * t * p1 / (1.0 + y)
+                return sk - root_target, (dk / (2.0 * sk) if sk > 0.0 else math.inf)
+
+            if a > 0.0:
+                t2 = _newton_f(fun, guess, guess, math.inf)
+            else:
+                t2c = math.log1p(1.0 / r) / -a
+                start = guess if guess < t2c else 0.5 * t2c
+                t2 = _newton_f(fun, start, 0.0, min(guess, t2c))
+    else:  # a < 0, faster than the first input's terminal velocity
+        c2 = math.log(-(1.0 + w1)) + a * a * xi / acc1 - w1
+        xc = math.log1p(1.0 / r)
+
+        def fun2(x):
+            e = math.exp(-x)
+            inner = r - (1.0 + r) * e
+            if inner <= 0.0:
+                return -math.inf, math.inf
+            return (1.0 + r) * x + math.log(inner) - c2, (1.0 + r) * (1.0 + e / inner)
+
+        guess = max((c2 - math.log(r)) / (1.0 + r), xc * (1.0 + 1e-3) + 1e-300)
+        t2 = _newton_f(fun2, guess, xc, math.inf) / -a
+    t1 = max((a * xi - v - acc2 * t2) / acc1, 0.0)
+    return t1, t2, acc1, acc2

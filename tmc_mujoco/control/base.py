@@ -1,0 +1,37 @@
+"""The controller interface: plain floats in, one input out, once per control tick."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+from ..axis import AxisModel
+
+
+class AxisController(ABC):
+    """A sampled controller for one axis, holding its output for one period.
+
+    Args:
+        model: the controller's model of the axis (it may differ from the plant: model mismatch).
+        period: control period h [s].
+
+    Inputs are in the axis's own coordinates: position [m], velocity [m/s], and u is the input above the hold
+    value (0 holds the axis at rest), bounded by ``[model.u_min, model.u_max]``.
+    """
+
+    name = "base"
+
+    def __init__(self, model: AxisModel, period: float):
+        self.model = model
+        self.period = float(period)
+        self.target = 0.0
+
+    def set_target(self, target: float) -> None:
+        """Start a new move to ``target`` [m]."""
+        self.target = float(target)
+
+    @abstractmethod
+    def __call__(self, x1: float, x2: float) -> float:
+        """Input u for the tick that starts at state (x1 [m], x2 [m/s])."""
+
+    def _clip(self, u: float) -> float:
+        return min(max(u, self.model.u_min), self.model.u_max)

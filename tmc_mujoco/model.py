@@ -1,0 +1,350 @@
+"""MJCF loading and identification of decoupled prismatic axes.
+
+Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoco.axis.AxisModel`
+``x1' = x2, x2' = a*x2 + b*u`` with
+
+* ``m_eff`` = the joint's diagonal entry of the dense mass matrix ``mj_fullM`` at the keyframe (carried body
+  masses plus armature) [kg],
+* ``c`` = ``dof_damping`` [N*s/m], ``a = -c/m_eff`` [1/s],
+* ``k`` = the joint force per unit ctrl (actuator gear times its fixed gain) [N/ctrl], ``b = k/m_eff``,
+* ``hold`` = the ctrl that cancels the generalized gravity (and any other constant load) at rest [ctrl],
+  ``u = ctrl - hold``, so ``u in [ctrl_lo - hold, ctrl_hi - hold]``.
+
+The model must make that description exact: slide joints, one direct force actuator per joint, no springs,
+friction loss or velocity-dependent terms other than linear joint damping, and a mass matrix that does not couple
+the selected axes. Everything else is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint.
+
+This module and ``sim.py`` are the only ones that import mujoco.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .axis import AxisModel
+from .errors import InvalidParameter, ModelError
+
+__all__ = ["AxisIdentification", "check_decoupled", "identify_axes", "load_model"]
+
+#: Relative size of an off-diagonal mass-matrix entry above which two axes count as coupled.
+COUPLING_TOL = 1e-9
+
+_JOINT = mujoco.mjtObj.mjOBJ_JOINT
+_ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
+_KEY = mujoco.mjtObj.mjOBJ_KEY
+
+_JOINT_TYPE_NAMES = {
+    int(mujoco.mjtJoint.mjJNT_FREE): "free",
+    int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+    int(mujoco.mjtJoint.mjJNT_SLIDE): "slide",
+    int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
+}
+
+
+def load_model(path) -> mujoco.MjModel:
+    """Compile an MJCF file.
+
+    Args:
+        path: file path (str or Path).
+
+    Returns:
+        The compiled model.
+
+    Raises:
+        ModelError: the file does not exist or does not compile; the message is one line,
+            ``cannot load model 'PATH': <first line of MuJoCo's message>``.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ModelError(f"cannot load model '{p}': file not found")
+    try:
+        return mujoco.MjModel.from_xml_path(str(p))
+    except Exception as exc:  # mujoco raises ValueError; anything else is reported the same way
+        lines = [s.strip() for s in str(exc).splitlines() if s.strip()]
+        first = lines[0] if lines else type(exc).__name__
+        raise ModelError(f"cannot load model '{p}': {first}") from None
+
+
+@dataclass(frozen=True)
+class AxisIdentification:
+    """One identified axis of a MuJoCo model.
+
+    Attributes:
+        name: axis name (the key in :func:`identify_axes`' result).
+        joint: joint name in the model.
+        qpos_index: index of the joint position in ``data.qpos``.
+        dof_index: index of the joint velocity in ``data.qvel`` (row/column of the mass matrix).
+        actuator_index: index of the actuator that drives the joint.
+        mass: effective mass ``m_eff`` [kg], including armature.
+        damping: viscous joint damping ``c`` [N*s/m].
+        gear: joint force per unit ctrl [N/ctrl] (actuator gear times its fixed gain; the gear for a motor).
+        ctrl_range: effective ctrl limits ``(lo, hi)`` [ctrl]: the intersection of ``ctrlrange``, the actuator
+            ``forcerange`` and the joint ``actuatorfrcrange``, each converted to ctrl units.
+        hold: ctrl that holds the axis at rest against gravity [ctrl]; 0 for a horizontal axis.
+        model: the axis model, ``a = -damping/mass``, ``b = gear/mass``, ``u_max = ctrl_hi - hold``,
+            ``u_min = ctrl_lo - hold``.
+        joint_range: joint limits ``(lo, hi)`` [m], or None if the joint is unlimited.
+        ctrl_index: index of the actuator's input in ``data.ctrl``.
+    """
+
+    name: str
+    joint: str
+    qpos_index: int
+    dof_index: int
+    actuator_index: int
+    mass: float
+    damping: float
+    gear: float
+    ctrl_range: tuple[float, float]
+    hold: float
+    model: AxisModel
+    joint_range: tuple[float, float] | None
+    ctrl_index: int
+
+    def ctrl_of_u(self, u):
+        """MuJoCo ctrl [ctrl] for the axis input ``u`` [ctrl units above the hold]; broadcasts."""
+        return np.asarray(u, dtype=float) + self.hold
+
+    def u_of_ctrl(self, ctrl):
+        """Axis input ``u`` for a MuJoCo ctrl value; broadcasts."""
+        return np.asarray(ctrl, dtype=float) - self.hold
+
+
+def _name(model: mujoco.MjModel, objtype, i: int) -> str:
+    return mujoco.mj_id2name(model, objtype, i) or f"#{i}"
+
+
+def _names(model: mujoco.MjModel, objtype, n: int) -> str:
+    names = [_name(model, objtype, i) for i in range(n)]
+    return ", ".join(names) if names else "(none)"
+
+
+def _scaled_interval(lo: float, hi: float, k: float) -> tuple[float, float]:
+    """The interval ``[lo, hi] / k`` (k nonzero, either sign)."""
+    lo, hi = lo / k, hi / k
+    return (min(lo, hi), max(lo, hi))
+
+
+def check_decoupled(model: mujoco.MjModel, data: mujoco.MjData, dofs: Sequence[int], names=None) -> np.ndarray:
+    """Refuse a mass matrix that couples the given dofs.
+
+    Args:
+        model: the model.
+        data: data on which ``mj_forward`` (or at least ``mj_crb``) has run.
+        dofs: dof indices to check against each other.
+        names: labels for the dofs in the error message (default: the joint names).
+
+    Returns:
+        The dense mass matrix, shape ``(nv, nv)`` [kg].
+
+    Raises:
+        ModelError: ``|M_ij| > COUPLING_TOL * sqrt(M_ii * M_jj)`` for some pair of the dofs.
+    """
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    if names is None:
+        names = [_name(model, _JOINT, int(model.dof_jntid[i])) for i in dofs]
+    for p, i in enumerate(dofs):
+        for q in range(p + 1, len(dofs)):
+            j = dofs[q]
+            scale = math.sqrt(abs(M[i, i] * M[j, j]))
+            if abs(M[i, j]) > COUPLING_TOL * scale:
+                raise ModelError(
+                    f"joints '{names[p]}' and '{names[q]}' are coupled by the mass matrix: M[{i},{j}] = {M[i, j]!r} kg "
+                    f"(diagonal {M[i, i]!r}, {M[j, j]!r}); the axes must be decoupled (perpendicular slide joints)"
+                )
+    return M
+
+
+def _actuator_for(model: mujoco.MjModel, jid: int, jname: str) -> int:
+    joint_trn = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+    ids = [
+        i
+        for i in range(model.nu)
+        if int(model.actuator_trntype[i]) in joint_trn and int(model.actuator_trnid[i, 0]) == jid
+    ]
+    if not ids:
+        raise ModelError(f"joint '{jname}' has no actuator; actuators: {_names(model, _ACTUATOR, model.nu)}")
+    if len(ids) > 1:
+        listed = ", ".join(_name(model, _ACTUATOR, i) for i in ids)
+        raise ModelError(f"joint '{jname}' is driven by {len(ids)} actuators ({listed}); exactly one expected")
+    return ids[0]
+
+
+def _check_actuator(model: mujoco.MjModel, aid: int, jname: str) -> None:
+    aname = _name(model, _ACTUATOR, aid)
+    where = f"actuator '{aname}' on joint '{jname}'"
+    if int(model.actuator_dyntype[aid]) != int(mujoco.mjtDyn.mjDYN_NONE):
+        raise ModelError(f"{where} has activation dynamics; a direct force actuator (motor) is expected")
+    if int(model.actuator_gaintype[aid]) != int(mujoco.mjtGain.mjGAIN_FIXED):
+        raise ModelError(f"{where} has a non-fixed gain; a direct force actuator (motor) is expected")
+    biased = int(model.actuator_biastype[aid]) != int(mujoco.mjtBias.mjBIAS_NONE)
+    if biased and np.any(model.actuator_biasprm[aid] != 0):
+        raise ModelError(f"{where} has a bias (position/velocity feedback); a direct force actuator is expected")
+    if int(model.actuator_ctrlnum[aid]) != 1:
+        raise ModelError(f"{where} takes {int(model.actuator_ctrlnum[aid])} ctrl inputs; exactly one expected")
+    if float(model.actuator_delay[aid]) != 0.0:
+        raise ModelError(f"{where} has a delay of {float(model.actuator_delay[aid])!r} s; the axis model has none")
+    if float(model.actuator_damping[aid]) != 0.0 or np.any(model.actuator_dampingpoly[aid] != 0):
+        raise ModelError(f"{where} has actuator damping; put the damping on the joint")
+    if float(model.actuator_gainprm[aid, 0]) * float(model.actuator_gear[aid, 0]) == 0.0:
+        raise ModelError(f"{where} has zero gain or gear; the input cannot act on the axis")
+
+
+def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) -> None:
+    """Refuse joint terms that ``x2' = a*x2 + b*u`` cannot represent."""
+    terms = {
+        "stiffness": float(model.jnt_stiffness[jid]),
+        "stiffnesspoly": float(np.max(np.abs(model.jnt_stiffnesspoly[jid]))),
+        "frictionloss": float(model.dof_frictionloss[dof]),
+        "dampingpoly": float(np.max(np.abs(model.dof_dampingpoly[dof]))),
+    }
+    for term, value in terms.items():
+        if value != 0.0:
+            raise ModelError(
+                f"joint '{jname}' has {term} {value!r}; the axis model x2' = a*x2 + b*u has only linear damping"
+            )
+
+
+def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str) -> tuple[float, float]:
+    """Effective ctrl limits of actuator ``aid`` driving joint ``jid`` with joint force per ctrl ``k``."""
+    gain = float(model.actuator_gainprm[aid, 0])
+    lo, hi = -math.inf, math.inf
+    limited = False
+    if model.actuator_ctrllimited[aid]:
+        limited = True
+        lo, hi = (float(v) for v in model.actuator_ctrlrange[aid])
+    # forcerange clamps the actuator force gain*ctrl, before the gear; actuatorfrcrange clamps the joint force.
+    if model.actuator_forcelimited[aid]:
+        limited = True
+        f_lo, f_hi = _scaled_interval(*(float(v) for v in model.actuator_forcerange[aid]), gain)
+        lo, hi = max(lo, f_lo), min(hi, f_hi)
+    if model.jnt_actfrclimited[jid]:
+        limited = True
+        f_lo, f_hi = _scaled_interval(*(float(v) for v in model.jnt_actfrcrange[jid]), k)
+        lo, hi = max(lo, f_lo), min(hi, f_hi)
+    aname = _name(model, _ACTUATOR, aid)
+    if not limited:
+        raise ModelError(f"actuator '{aname}' on joint '{jname}' has no force limits; set ctrlrange or forcerange")
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise ModelError(f"actuator '{aname}' on joint '{jname}' has an empty or unbounded ctrl range [{lo!r}, {hi!r}]")
+    return (lo, hi)
+
+
+def _axis_map(joints) -> dict[str, str]:
+    if isinstance(joints, str):
+        raise ModelError(f"joints must be a mapping or a sequence of joint names, got the string {joints!r}")
+    if isinstance(joints, Mapping):
+        axes = {str(k): str(v) for k, v in joints.items()}
+    else:
+        axes = {str(j): str(j) for j in joints}
+        if len(axes) != len(joints):
+            raise ModelError(f"joint names must be distinct, got {list(joints)!r}")
+    if not axes:
+        raise ModelError("no joints selected")
+    seen: dict[str, str] = {}
+    for name, joint in axes.items():
+        if joint in seen:
+            raise ModelError(f"joint '{joint}' is selected twice (axes '{seen[joint]}' and '{name}')")
+        seen[joint] = name
+    return axes
+
+
+def identify_axes(
+    model: mujoco.MjModel, joints: Mapping[str, str] | Sequence[str], keyframe: str | None = "home"
+) -> dict[str, AxisIdentification]:
+    """Identify decoupled prismatic axes of a model.
+
+    Args:
+        model: the compiled model.
+        joints: axis name -> joint name; a sequence of joint names means axis name == joint name.
+        keyframe: keyframe at which the mass matrix and the gravity load are evaluated (at rest, ctrl 0);
+            None for the model's reference configuration ``qpos0``.
+
+    Returns:
+        Axis name -> :class:`AxisIdentification`, in the order given.
+
+    Raises:
+        ModelError: unknown keyframe or joint; a joint is not a slide joint, has spring/friction terms, has no
+            or several actuators, its actuator is not a limited direct force actuator; the mass matrix couples
+            two selected axes; the axis cannot be held at rest within its ctrl range.
+    """
+    axes = _axis_map(joints)
+    data = mujoco.MjData(model)
+    if keyframe is None:
+        mujoco.mj_resetData(model, data)
+    else:
+        kid = mujoco.mj_name2id(model, _KEY, keyframe)
+        if kid < 0:
+            raise ModelError(f"keyframe '{keyframe}' not found; keyframes: {_names(model, _KEY, model.nkey)}")
+        mujoco.mj_resetDataKeyframe(model, data, kid)
+    # The hold is the load at rest with the input off: velocity terms and the keyframe's own ctrl are removed.
+    data.qvel[:] = 0.0
+    data.ctrl[:] = 0.0
+    if model.na:
+        data.act[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+    found = []
+    for name, jname in axes.items():
+        jid = mujoco.mj_name2id(model, _JOINT, jname)
+        if jid < 0:
+            raise ModelError(f"joint '{jname}' not found; joints: {_names(model, _JOINT, model.njnt)}")
+        jtype = int(model.jnt_type[jid])
+        if jtype != int(mujoco.mjtJoint.mjJNT_SLIDE):
+            kind = _JOINT_TYPE_NAMES.get(jtype, str(jtype))
+            raise ModelError(f"joint '{jname}' is a {kind} joint, not a slide joint")
+        dof = int(model.jnt_dofadr[jid])
+        _check_joint_terms(model, jid, dof, jname)
+        aid = _actuator_for(model, jid, jname)
+        _check_actuator(model, aid, jname)
+        found.append((name, jname, jid, dof, aid))
+
+    M = check_decoupled(model, data, [f[3] for f in found], names=[f[1] for f in found])
+
+    # Net generalized force on each dof at rest with ctrl 0 (gravity, gravcomp, constant passive loads).
+    load = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
+
+    result: dict[str, AxisIdentification] = {}
+    for name, jname, jid, dof, aid in found:
+        mass = float(M[dof, dof])
+        damping = float(model.dof_damping[dof])
+        k = float(model.actuator_gear[aid, 0]) * float(model.actuator_gainprm[aid, 0])
+        lo, hi = _ctrl_range(model, aid, jid, k, jname)
+        hold = -float(load[dof]) / k
+        if hold == 0.0:
+            hold = 0.0  # normalize -0.0 so u_max/u_min print cleanly
+        if not lo < hold < hi:
+            raise ModelError(
+                f"joint '{jname}' cannot be held at rest against gravity: hold ctrl {hold!r} is outside the "
+                f"ctrl range [{lo!r}, {hi!r}] of actuator '{_name(model, _ACTUATOR, aid)}'"
+            )
+        if not mass > 0.0:
+            raise ModelError(f"joint '{jname}' has effective mass {mass!r} kg; a positive mass is expected")
+        try:
+            axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold)
+        except InvalidParameter as exc:
+            raise ModelError(f"joint '{jname}': {exc}") from None
+        jrange = tuple(float(v) for v in model.jnt_range[jid]) if model.jnt_limited[jid] else None
+        result[name] = AxisIdentification(
+            name=name,
+            joint=jname,
+            qpos_index=int(model.jnt_qposadr[jid]),
+            dof_index=dof,
+            actuator_index=aid,
+            mass=mass,
+            damping=damping,
+            gear=k,
+            ctrl_range=(lo, hi),
+            hold=hold,
+            model=axis,
+            joint_range=jrange,
+            ctrl_index=int(model.actuator_ctrladr[aid]),
+        )
+    return result

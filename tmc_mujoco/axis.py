@@ -131,7 +131,8 @@ class AxisModel:
         lo, hi = self.velocity_bounds
         if not lo < x2 < hi:
             raise InfeasibleStateError(
-                f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) of an axis with a = {self.a!r} > 0"
+                f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
+                f"of an unstable axis (a = {self.a!r} > 0)"
             )
         t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, x1 - target, x2)
         return MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)

@@ -1,0 +1,334 @@
+"""recording.write_rrd: entity layout, exact round trip, switching curves on s = 0, atomic writes.
+
+The recording is read back through a local Rerun server (``rerun.dataframe`` is gone in 0.41).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tmc_mujoco import recording
+from tmc_mujoco.axis import AxisModel
+from tmc_mujoco.result import AxisTrace, GeomInfo, Move, RunResult
+
+rr = pytest.importorskip("rerun")
+pytest.importorskip("datafusion")
+
+DT = 1e-3  # control period [s]
+T_END = 2.0  # run length [s]
+DECIMATE = 3
+# MuJoCo w-x-y-z: 90 deg about z, to check the conversion to Rerun's x-y-z-w.
+QUAT_Z90 = (np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4))
+HOME = np.array([0.1, 0.0, 0.5])  # tool position [m] at zero joint positions
+
+
+def _trace(name: str, model: AxisModel, targets: list[float], time: np.ndarray) -> AxisTrace:
+    """Signals of an axis that follows the exact plans, move by move, switching targets at equal intervals."""
+    n = time.size
+    pos, vel, ctrl, ref = (np.zeros(n) for _ in range(4))
+    bounds = np.linspace(0.0, T_END, len(targets) + 1)
+    moves, x0 = [], (0.0, 0.0)
+    for k, target in enumerate(targets):
+        t0, t1 = bounds[k], bounds[k + 1]
+        plan = model.plan(x0, target)
+        # Later moves overwrite the tick at t0: the new set-point is commanded from that tick on.
+        sel = (time >= t0 - 1e-12) & (time <= t1 + 1e-12)
+        state = plan.state_at(time[sel] - t0)
+        pos[sel], vel[sel] = state[:, 0], state[:, 1]
+        ctrl[sel] = plan.control_at(time[sel] - t0)
+        ref[sel] = target
+        moves.append(Move(k, float(t0), float(t1), x0, target, plan))
+        x0 = tuple(float(x) for x in plan.state_at(t1 - t0))
+    s = model.switching_function(pos, vel, ref)
+    return AxisTrace(name, f"{name}_slide", model, 0.0, pos, vel, ctrl, np.zeros(n), ref, s, tuple(moves))
+
+
+def make_result() -> RunResult:
+    time = np.round(np.arange(0.0, T_END + DT / 2, DT), 12)
+    axes = {
+        "x": _trace("x", AxisModel(-2.0, 0.1, 40.0), [0.3, -0.1], time),
+        "z": _trace("z", AxisModel(-1.5, 0.3, 20.0, -10.0), [0.2, 0.05], time),
+    }
+    n = time.size
+    x, z = axes["x"].position, axes["z"].position
+    body_pos = np.zeros((n, 2, 3))
+    body_pos[:, 0] = np.stack([x, np.zeros(n), np.full(n, 0.5)], axis=-1)
+    body_pos[:, 1] = HOME + np.stack([x, np.zeros(n), z], axis=-1)
+    body_quat = np.zeros((n, 2, 4))
+    body_quat[:, 0] = (1.0, 0.0, 0.0, 0.0)
+    body_quat[:, 1] = QUAT_Z90
+    geoms = (
+        GeomInfo("world", "base", "box", (1.0, 0.1, 0.02), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.5, 0.5, 0.5, 1.0)),
+        GeomInfo(
+            "x_carriage", "x_box", "box", (0.1, 0.2, 0.05), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.2, 0.4, 0.8, 1.0)
+        ),
+        GeomInfo("z_tool", "", "box", (0.02, 0.02, 0.1), (0.0, 0.0, -0.1), QUAT_Z90, (0.8, 0.3, 0.2, 1.0)),
+    )
+    return RunResult(
+        scenario="synthetic",
+        model_path="none.xml",
+        controller="exact",
+        timestep=DT,
+        control_period=DT,
+        duration=T_END,
+        time=time,
+        qpos=np.stack([x, z], axis=-1),
+        qvel=np.stack([axes["x"].velocity, axes["z"].velocity], axis=-1),
+        ctrl=np.stack([axes["x"].control, axes["z"].control], axis=-1),
+        axes=axes,
+        body_names=("x_carriage", "z_tool"),
+        body_pos=body_pos,
+        body_quat=body_quat,
+        geoms=geoms,
+    )
+
+
+@pytest.fixture(scope="module")
+def result() -> RunResult:
+    return make_result()
+
+
+@pytest.fixture(scope="module")
+def camera():
+    times = np.array([0.0, 1.0, 2.0])
+    images = np.zeros((3, 8, 12, 3), dtype=np.uint8)
+    images[:, :, :, 0] = np.arange(3)[:, None, None] * 100
+    return times, images
+
+
+@pytest.fixture(scope="module")
+def rrd(result, camera, tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rec") / "run.rrd"
+    assert recording.write_rrd(result, path, decimate=DECIMATE, camera_frames=camera) == path
+    return path
+
+
+@pytest.fixture(scope="module")
+def dataset(rrd):
+    server = rr.server.Server(host="127.0.0.1", datasets={"run": [rrd]})
+    try:
+        yield server.client().get_dataset("run")
+    finally:
+        server.shutdown()
+
+
+def read(dataset, entity: str, component: str):
+    """(times [s], values) of the rows where ``entity`` has ``component`` (latest-at filled rows are dropped)."""
+    df = dataset.filter_contents([entity]).reader(index="sim_time").to_pandas()
+    col = f"{entity}:{component}"
+    assert col in df.columns, f"{col} not in {list(df.columns)}"
+    df = df[df[col].notna()]
+    t = df["sim_time"].to_numpy().astype("timedelta64[ns]").astype(np.int64) * 1e-9
+    return t, list(df[col])
+
+
+def ulp32(x):
+    x = np.abs(np.asarray(x, dtype=np.float32))
+    return np.spacing(x).astype(float)
+
+
+def s_bound(model: AxisModel, x1_32, x2_32):
+    """Bound on |s| of a float32-rounded point of the curve: half an ulp in each coordinate times the slope of s.
+
+    ``ds/dx1 = 1``, ``ds/dx2 = -dGamma/dv = -v/(a v + A)`` with the branch's acceleration; safety factor 2.
+    """
+    v = np.asarray(x2_32, dtype=float)
+    acc = np.where(v < 0.0, model.acc_pos, model.acc_neg)
+    slope = np.abs(v / (model.a * v + acc))
+    return 2.0 * (ulp32(x1_32) / 2 + slope * ulp32(x2_32) / 2)
+
+
+# --- tests -----------------------------------------------------------------------------------------------------
+def test_rrd_verify_accepts_file(rrd):
+    rerun_bin = Path(sys.executable).parent / "rerun"
+    proc = subprocess.run([str(rerun_bin), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert not list(rrd.parent.glob("*.tmp"))
+
+
+def test_entities_exist(dataset, result):
+    paths = set()
+    for col in dataset.schema():
+        name = getattr(col, "entity_path", None)
+        if name is not None:
+            paths.add(str(name))
+    expected = {"/world/gantry/target", "/world/gantry/x_carriage", "/world/gantry/z_tool", "/world/camera"}
+    expected |= {"/world/gantry/world/base", "/world/gantry/x_carriage/x_box", "/world/gantry/z_tool/geom_2"}
+    for name, trace in result.axes.items():
+        for signal in ("position", "reference", "velocity", "control", "switching_function"):
+            expected.add(f"/plots/{name}/{signal}")
+        expected |= {f"/phase/{name}/trajectory", f"/phase/{name}/state", f"/events/{name}"}
+        for move in trace.moves:
+            for what in ("switching_curve", "switch_point", "target"):
+                expected.add(f"/phase/{name}/{what}/move_{move.index}")
+    assert expected <= paths, sorted(expected - paths)
+
+
+@pytest.mark.parametrize("axis", ["x", "z"])
+def test_series_round_trip_exactly(dataset, result, axis):
+    idx = recording.decimated_indices(result.time.size, DECIMATE)
+    assert idx[-1] == result.time.size - 1
+    trace = result.axes[axis]
+    for signal in ("position", "velocity", "control", "reference"):
+        t, values = read(dataset, f"/plots/{axis}/{signal}", "Scalars:scalars")
+        got = np.array([v[0] for v in values], dtype=float)
+        np.testing.assert_allclose(t, result.time[idx], rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(got, getattr(trace, signal)[idx])
+
+
+@pytest.mark.parametrize("axis", ["x", "z"])
+def test_trajectory_is_the_measured_path(dataset, result, axis):
+    trace = result.axes[axis]
+    t, strips = read(dataset, f"/phase/{axis}/trajectory", "LineStrips2D:strips")
+    np.testing.assert_allclose(t, [m.t_start for m in trace.moves], atol=1e-9)
+    kept = set(recording.decimated_indices(result.time.size, DECIMATE).tolist())
+    for move, strip in zip(trace.moves, strips, strict=True):
+        pts = np.array([np.asarray(p) for p in strip[0]], dtype=np.float32)
+        mi = recording.move_indices(result.time, move)
+        sel = [i for j, i in enumerate(mi) if i in kept or j in (0, mi.size - 1)]
+        expect = np.stack([trace.position[sel], trace.velocity[sel]], axis=-1).astype(np.float32)
+        np.testing.assert_array_equal(pts, expect)
+    # The per-tick state points follow the decimated ticks.
+    t, _ = read(dataset, f"/phase/{axis}/state", "Points2D:positions")
+    assert t.size == len(kept)
+
+
+@pytest.mark.parametrize("axis", ["x", "z"])
+def test_switching_curves_and_switch_points_lie_on_s_zero(dataset, result, axis):
+    trace = result.axes[axis]
+    model = trace.model
+    for move in trace.moves:
+        t, strips = read(dataset, f"/phase/{axis}/switching_curve/move_{move.index}", "LineStrips2D:strips")
+        assert t[0] == pytest.approx(move.t_start, abs=1e-9)
+        branches = [np.array([np.asarray(p) for p in s], dtype=np.float32) for s in strips[0]]
+        assert len(branches) == 2
+        assert np.all(branches[0][:, 1] <= 0) and np.all(branches[1][:, 1] >= 0)
+        pts = np.concatenate(branches)
+        # The curve covers the velocities the move visits.
+        mi = recording.move_indices(result.time, move)
+        assert pts[:, 1].min() <= trace.velocity[mi].min() and pts[:, 1].max() >= trace.velocity[mi].max()
+        x1, x2 = pts[:, 0].astype(float), pts[:, 1].astype(float)
+        s = model.switching_function(x1, x2, move.target)
+        bound = s_bound(model, pts[:, 0], pts[:, 1])
+        assert np.all(np.abs(s) <= bound), np.max(np.abs(s) / bound)
+
+        _, sw = read(dataset, f"/phase/{axis}/switch_point/move_{move.index}", "Points2D:positions")
+        sw = np.asarray(sw[0][0], dtype=np.float32)
+        np.testing.assert_array_equal(sw, np.asarray(move.plan.switch_state, dtype=np.float32))
+        s_sw = model.switching_function(float(sw[0]), float(sw[1]), move.target)
+        assert abs(s_sw) <= s_bound(model, sw[:1], sw[1:])[0]
+
+        _, tg = read(dataset, f"/phase/{axis}/target/move_{move.index}", "Points2D:positions")
+        np.testing.assert_array_equal(np.asarray(tg[0][0]), np.float32([move.target, 0.0]))
+
+
+def test_curve_stays_inside_feasible_band():
+    """a > 0: the drawn curve is finite and strictly inside (lo, hi), and on s = 0 in float64."""
+    model = AxisModel(1.0, 2.0, 3.0)  # the paper's axis: band (-6, 6) m/s
+    trace = AxisTrace("p", "p", model, 0.0, *(np.zeros(1) for _ in range(6)), ())
+    neg, pos = recording.curve_velocities(trace, np.array([-10.0, 10.0]))
+    lo, hi = model.velocity_bounds
+    for v in (neg, pos):
+        assert np.all((v > lo) & (v < hi))
+        pts = recording.switching_curve(trace, 0.5, v)
+        assert np.all(np.isfinite(pts))
+        s = model.switching_function(pts[:, 0], pts[:, 1], 0.5)
+        assert np.all(np.abs(s) <= 4 * np.spacing(np.abs(pts[:, 0]) + 1.0))
+
+
+def test_world_transforms_and_target(dataset, result):
+    t, quats = read(dataset, "/world/gantry/z_tool", "Transform3D:quaternion")
+    assert 0.009 <= np.min(np.diff(t)) and np.max(np.diff(t)) <= 0.0101  # about 100 Hz
+    np.testing.assert_allclose(np.asarray(quats[0][0]), np.array(QUAT_Z90)[[1, 2, 3, 0]], rtol=1e-7)
+    t, trans = read(dataset, "/world/gantry/z_tool", "Transform3D:translation")
+    i = int(round(t[5] / DT))
+    np.testing.assert_allclose(np.asarray(trans[5][0]), result.body_pos[i, 1], rtol=1e-6, atol=1e-7)
+    t, targets = read(dataset, "/world/gantry/target", "Points3D:positions")
+    np.testing.assert_allclose(t, [0.0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(np.asarray(targets[0][0]), HOME + [0.3, 0.0, 0.2], rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(targets[1][0]), HOME + [-0.1, 0.0, 0.05], rtol=1e-6)
+
+
+def test_events(dataset, result):
+    for name, trace in result.axes.items():
+        t, texts = read(dataset, f"/events/{name}", "TextLog:text")
+        texts = [str(x[0]) for x in texts]
+        for move in trace.moves:
+            start = [s for s in texts if s.startswith(f"{name} move {move.index} start")]
+            assert len(start) == 1 and f"T* = {move.plan.duration:.9f} s" in start[0]
+            assert any(s.startswith(f"{name} move {move.index} switch") for s in texts)
+            prefix = f"{name} move {move.index} arrived"
+            arrived = [(ti, s) for ti, s in zip(t, texts, strict=True) if s.startswith(prefix)]
+            assert len(arrived) == 1
+            t_arr = recording.arrival_time(result.time, trace, move)
+            # The exact plan reaches the target at T*, so arrival is the first tick within a tick of t_start + T*.
+            assert move.t_start + move.plan.duration - DT <= t_arr <= move.t_start + move.plan.duration + DT
+            assert arrived[0][0] == pytest.approx(t_arr, abs=1e-9)
+
+
+def test_camera_frames(dataset, camera):
+    t, _ = read(dataset, "/world/camera", "Image:buffer")
+    np.testing.assert_allclose(t, camera[0], atol=1e-9)
+
+
+def test_blueprint_is_shipped(rrd):
+    # The blueprint travels as a second (blueprint) store in the same file.
+    rerun_bin = Path(sys.executable).parent / "rerun"
+    proc = subprocess.run([str(rerun_bin), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "ViewportBlueprint" in proc.stdout and "ContainerBlueprint" in proc.stdout
+
+
+# --- atomic writes -----------------------------------------------------------------------------------------------
+def _fail(*args, **kwargs):
+    raise RuntimeError("injected failure")
+
+
+def test_failing_write_leaves_no_file(result, tmp_path, monkeypatch):
+    monkeypatch.setattr(recording, "_log_world", _fail)
+    with pytest.raises(RuntimeError, match="injected"):
+        recording.write_rrd(result, tmp_path / "out.rrd")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failing_write_keeps_existing_file(result, tmp_path, monkeypatch):
+    path = tmp_path / "out.rrd"
+    recording.write_rrd(result, path, decimate=50)
+    before = path.read_bytes()
+    monkeypatch.setattr(recording, "_log_events", _fail)
+    with pytest.raises(RuntimeError, match="injected"):
+        recording.write_rrd(result, path, decimate=7)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["out.rrd"]
+    # A successful write replaces it with a complete new file.
+    monkeypatch.undo()
+    recording.write_rrd(result, path, decimate=7)
+    assert path.read_bytes() != before
+    assert [p.name for p in tmp_path.iterdir()] == ["out.rrd"]
+
+
+@pytest.mark.parametrize("kind", ["box", "sphere", "ellipsoid", "cylinder", "capsule", "plane", "mesh"])
+def test_every_geom_kind_is_logged(result, tmp_path, kind):
+    """Each MuJoCo geom type maps to an archetype without Rerun warnings (write_rrd turns those into errors)."""
+    geom = GeomInfo("z_tool", "g", kind, (0.1, 0.2, 0.3), (0.0, 0.0, 0.1), QUAT_Z90, (1.0, 0.0, 0.0, 0.5))
+    short = dataclasses.replace(result, geoms=(geom,))
+    assert recording.write_rrd(short, tmp_path / "g.rrd", decimate=500).stat().st_size > 0
+
+
+def test_bad_input_is_an_error_not_a_partial_file(result, tmp_path):
+    geom = GeomInfo("z_tool", "g", "box", (0.1, 0.2, 0.3), (0.0, 0.1), QUAT_Z90, (1.0, 0.0, 0.0, 0.5))
+    with pytest.raises(Exception, match="PoseTranslation3D|Expected"):
+        recording.write_rrd(dataclasses.replace(result, geoms=(geom,)), tmp_path / "g.rrd", decimate=500)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_decimate_validated(result, tmp_path):
+    with pytest.raises(ValueError, match="decimate"):
+        recording.write_rrd(result, tmp_path / "out.rrd", decimate=0)
+    assert list(tmp_path.iterdir()) == []

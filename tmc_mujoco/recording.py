@@ -1,0 +1,449 @@
+"""RunResult -> Rerun recording (.rrd) with a default blueprint. The only module that imports rerun.
+
+Entity layout (``{axis}`` is a key of ``RunResult.axes``, ``{k}`` the move index; all on timeline ``sim_time``,
+a duration in seconds):
+
+``plots/{axis}/position | reference | velocity | control | switching_function``
+    ``rr.Scalars``, one sample per (decimated) control tick, sent as columns; ``rr.SeriesLines`` style static.
+    Units: [m], [m], [m/s], [ctrl units above the hold value], [m].
+``phase/{axis}/state``
+    ``rr.Points2D`` with one point, the current state ``(x1 [m], x2 [m/s])``, per decimated tick (columns).
+``phase/{axis}/trajectory``
+    ``rr.LineStrips2D``, logged at each move's ``t_start``: one strip, the decimated measured ``(x1, x2)`` path of
+    that whole move (ticks in ``[t_start, t_end]``, first and last always kept). Latest-at semantics show the path
+    of the current move; storage is linear in the run length (a growing per-tick strip would be quadratic).
+``phase/{axis}/switching_curve/move_{k}``
+    ``rr.LineStrips2D`` at ``t_start``: two strips, the branches ``v <= 0`` and ``v >= 0`` of the switching curve
+    through ``(target, 0)`` of the true axis model, over the velocities the move visits (+20 % margin, always a
+    little around 0), strictly inside the feasible velocity band.
+``phase/{axis}/switch_point/move_{k}``, ``phase/{axis}/target/move_{k}``
+    ``rr.Points2D`` at ``t_start``: the plan's switch state and ``(target, 0)``.
+    Moves without a plan (infeasible start) have no curve, switch point or target entity. The move entities are
+    cleared at ``t_end`` (except for the last move) so the phase view shows the current move only.
+``world/gantry/{body}``
+    ``rr.Transform3D`` per tick decimated to about 100 Hz: the body pose in the world frame (MuJoCo w-x-y-z
+    quaternions converted to Rerun's x-y-z-w). Bodies are flat children of ``world/gantry`` because the poses are
+    world poses.
+``world/gantry/{body}/{geom}``
+    static ``rr.Boxes3D`` (``box``; other MuJoCo geom types as ``Ellipsoids3D``/``Cylinders3D``/``Capsules3D``)
+    in the body frame; ``{geom}`` is the geom name, or ``geom_{i}`` if it has none.
+``world/gantry/target``
+    ``rr.Points3D``, the Cartesian set-point, logged whenever a reference changes. Convention: the axes named
+    ``x``, ``y``, ``z`` move the tool along the world axes of the same name with positive sign, so the target is
+    ``tool_home + (reference - position(t=0))`` per named axis and ``tool_home`` along the others; the tool is the
+    body whose name contains ``tool`` (else the last body). Skipped without a named axis or without body poses.
+``world/camera``
+    ``rr.Image`` per camera frame, if frames are given.
+``events/{axis}``
+    ``rr.TextLog``: move start (with the analytic T*), the planned switch, and the measured arrival (first time
+    after which ``|x1 - target| <= 1e-6`` m and ``|x2| <= 1e-6`` m/s hold to the end of the move).
+
+Phase-plane entities carry a static ``Transform3D(scale=(1, -1, 1))``: Rerun's 2D views point y down, the flip makes
+velocity point up on screen. The stored positions are the physical ``(x1, x2)``.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.error_utils import RerunWarning
+
+from . import planner
+from .result import AxisTrace, GeomInfo, Move, RunResult
+
+TIMELINE = "sim_time"
+# Arrival tolerances [m], [m/s]: the state counts as arrived once both errors stay below these to the end of the move.
+ARRIVAL_TOL_POS = 1e-6
+ARRIVAL_TOL_VEL = 1e-6
+# Body poses are sent at about this rate [Hz]: enough for smooth playback, far less data than 1 kHz.
+WORLD_RATE_HZ = 100.0
+# Samples per branch of a drawn switching curve.
+CURVE_SAMPLES = 256
+
+_SIGNALS = {
+    # entity name: (AxisTrace attribute, series name suffix, color); a color per signal so that position and
+    # reference differ in their shared panel.
+    "position": ("position", "x1 [m]", (31, 119, 180)),
+    "reference": ("reference", "reference [m]", (255, 127, 14)),
+    "velocity": ("velocity", "x2 [m/s]", (44, 160, 44)),
+    "control": ("control", "u", (214, 39, 40)),
+    "switching_function": ("switching", "s [m]", (148, 103, 189)),
+}
+_FLIP_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
+
+
+def write_rrd(
+    result: RunResult,
+    path,
+    *,
+    decimate: int = 1,
+    camera_frames: tuple[np.ndarray, np.ndarray] | None = None,
+    application_id: str = "tmc_mujoco",
+    recording_id: str | None = None,
+) -> Path:
+    """Write ``result`` as a Rerun recording with a default blueprint; see the module docstring for the layout.
+
+    The file appears atomically: data goes to a temporary ``*.rrd.tmp`` next to ``path`` that is renamed over
+    ``path`` only once it is complete; on any error the temporary file is removed and an existing ``path`` is left
+    untouched.
+
+    Args:
+        result: the finished run.
+        path: output file [.rrd].
+        decimate: keep every ``decimate``-th control tick in the plots and the phase plane (the last tick is
+            always kept); >= 1.
+        camera_frames: optional ``(times (K,) [s], images (K, H, W, 3) uint8)``.
+        application_id: Rerun application id.
+        recording_id: Rerun recording id; random if None.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ValueError: ``decimate`` < 1, or camera frames of the wrong shape or dtype.
+    """
+    decimate = int(decimate)
+    if decimate < 1:
+        raise ValueError(f"decimate must be >= 1, got {decimate}")
+    if camera_frames is not None:
+        cam_t, cam_img = (np.asarray(x) for x in camera_frames)
+        if cam_img.ndim != 4 or cam_img.shape[-1] != 3 or cam_t.shape != cam_img.shape[:1]:
+            raise ValueError(
+                f"camera_frames must be (times (K,), images (K, H, W, 3)), got shapes {cam_t.shape} and {cam_img.shape}"
+            )
+        if cam_img.dtype != np.uint8:
+            raise ValueError(f"camera images must be uint8 RGB, got dtype {cam_img.dtype}")
+        camera_frames = (cam_t.astype(float), cam_img)
+
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    tmp = parent / f".{path.stem}.{uuid.uuid4().hex[:12]}.rrd.tmp"
+    # O_EXCL: never clobber anything; mode 0o666 so the umask applies as for a normal file (mkstemp would give 0600).
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+    rec = None
+    try:
+        rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        rec.save(tmp)
+        with warnings.catch_warnings():
+            # Outside strict mode Rerun turns bad input into a warning and logs a partial archetype; a recording
+            # that silently lacks data is a half-written file too, so make those warnings errors.
+            warnings.simplefilter("error", RerunWarning)
+            _log_run(rec, result, decimate, camera_frames)
+            rec.send_blueprint(_blueprint(result, camera_frames is not None), make_active=True, make_default=True)
+        # flush + disconnect close the file sink (writing the footer) before the rename; fsync makes the rename
+        # durable so a crash cannot leave a renamed but empty file.
+        rec.flush()
+        rec.disconnect()
+        rec = None
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if rec is not None:
+            try:
+                rec.disconnect()
+            except Exception:  # noqa: BLE001 -- the original error matters, not a failure to close
+                pass
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+# --- helpers ---------------------------------------------------------------------------------------------------
+def decimated_indices(n: int, decimate: int) -> np.ndarray:
+    """Every ``decimate``-th index of ``range(n)``, always including the last one; shape (M,)."""
+    if n == 0:
+        return np.zeros(0, dtype=int)
+    idx = np.arange(0, n, decimate)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def move_indices(time: np.ndarray, move: Move) -> np.ndarray:
+    """Indices of the ticks in ``[t_start, t_end]`` of a move."""
+    return np.flatnonzero((time >= move.t_start) & (time <= move.t_end))
+
+
+def arrival_time(time: np.ndarray, trace: AxisTrace, move: Move) -> float | None:
+    """First tick time [s] of a move after which the state stays within the arrival tolerances; None if never."""
+    idx = move_indices(time, move)
+    if idx.size == 0:
+        return None
+    ok = (np.abs(trace.position[idx] - move.target) <= ARRIVAL_TOL_POS) & (
+        np.abs(trace.velocity[idx]) <= ARRIVAL_TOL_VEL
+    )
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    first = 0 if bad.size == 0 else bad[-1] + 1
+    return float(time[idx[first]])
+
+
+def curve_velocities(trace: AxisTrace, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity samples [m/s] of the two branches of a drawn switching curve: ``(v <= 0, v >= 0)``.
+
+    The range covers ``velocities`` with a 20 % margin and at least a little around 0, clipped strictly inside the
+    feasible band (the curve runs off to infinity on its edges, a > 0).
+    """
+    v_lo = float(np.min(velocities)) if velocities.size else 0.0
+    v_hi = float(np.max(velocities)) if velocities.size else 0.0
+    margin = 0.2 * (v_hi - v_lo)
+    around0 = max(0.2 * max(abs(v_lo), abs(v_hi)), 1e-3)
+    v_lo = min(v_lo - margin, -around0)
+    v_hi = max(v_hi + margin, around0)
+    band_lo, band_hi = trace.model.velocity_bounds
+    if np.isfinite(band_lo) and np.isfinite(band_hi):
+        inset = 1e-3 * (band_hi - band_lo)
+        v_lo = max(v_lo, band_lo + inset)
+        v_hi = min(v_hi, band_hi - inset)
+    return np.linspace(v_lo, 0.0, CURVE_SAMPLES), np.linspace(0.0, v_hi, CURVE_SAMPLES)
+
+
+def switching_curve(trace: AxisTrace, target: float, v: np.ndarray) -> np.ndarray:
+    """Points ``(x1 [m], x2 [m/s])`` of the switching curve through ``(target, 0)`` at velocities ``v``; (M, 2)."""
+    m = trace.model
+    x1 = target + planner.curve_position(m.a, m.acc_pos, m.acc_neg, v)
+    return np.stack([x1, v], axis=-1)
+
+
+def _entity(*parts: str) -> str:
+    return "/".join(rr.escape_entity_path_part(p) if i else p for i, p in enumerate(parts))
+
+
+def _time_col(t) -> rr.TimeColumn:
+    return rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))
+
+
+# --- logging ---------------------------------------------------------------------------------------------------
+def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_frames) -> None:
+    rec.send_recording_name(result.scenario or "tmc_mujoco run")
+    rec.send_property(
+        "run",
+        rr.AnyValues(
+            scenario=result.scenario,
+            model_path=result.model_path,
+            controller=result.controller,
+            timestep=result.timestep,
+            control_period=result.control_period,
+            duration=result.duration,
+        ),
+    )
+    time = np.asarray(result.time, dtype=float)
+    idx = decimated_indices(time.size, decimate)
+    for name, trace in result.axes.items():
+        _log_plots(rec, name, trace, time, idx)
+        _log_phase(rec, name, trace, time, idx)
+        _log_events(rec, name, trace, time)
+    _log_world(rec, result)
+    if camera_frames is not None:
+        _log_camera(rec, *camera_frames)
+
+
+def _log_plots(rec, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
+    for signal, (attr, label, color) in _SIGNALS.items():
+        entity = _entity("plots", name, signal)
+        rec.log(entity, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
+        values = np.asarray(getattr(trace, attr), dtype=float)[idx]
+        rec.send_columns(entity, indexes=[_time_col(time[idx])], columns=rr.Scalars.columns(scalars=values))
+
+
+def _log_phase(rec, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
+    root = _entity("phase", name)
+    for child in ("state", "trajectory", "switching_curve", "switch_point", "target"):
+        rec.log(f"{root}/{child}", _FLIP_Y, static=True)
+    x1 = np.asarray(trace.position, dtype=float)
+    x2 = np.asarray(trace.velocity, dtype=float)
+    rec.log(f"{root}/state", rr.Points2D.from_fields(radii=-4.0, colors=[(255, 255, 255)]), static=True)
+    rec.send_columns(
+        f"{root}/state",
+        indexes=[_time_col(time[idx])],
+        columns=rr.Points2D.columns(positions=np.stack([x1[idx], x2[idx]], axis=-1)),
+    )
+    kept = np.zeros(time.size, dtype=bool)
+    kept[idx] = True
+    for k, move in enumerate(trace.moves):
+        mi = move_indices(time, move)
+        if mi.size == 0:
+            continue
+        sel = kept[mi]
+        sel[[0, -1]] = True
+        path_idx = mi[sel]
+        rec.set_time(TIMELINE, duration=move.t_start)
+        rec.log(
+            f"{root}/trajectory",
+            rr.LineStrips2D([np.stack([x1[path_idx], x2[path_idx]], axis=-1)], colors=[(31, 119, 180)], radii=-1.5),
+        )
+        if move.plan is None:
+            continue
+        move_name = f"move_{move.index}"
+        neg, pos = curve_velocities(trace, x2[mi])
+        rec.log(
+            f"{root}/switching_curve/{move_name}",
+            rr.LineStrips2D(
+                [switching_curve(trace, move.target, neg), switching_curve(trace, move.target, pos)],
+                colors=[(148, 103, 189)],
+                radii=-1.0,
+            ),
+        )
+        rec.log(
+            f"{root}/switch_point/{move_name}",
+            rr.Points2D([move.plan.switch_state], colors=[(214, 39, 40)], radii=-5.0),
+        )
+        rec.log(f"{root}/target/{move_name}", rr.Points2D([(move.target, 0.0)], colors=[(255, 127, 14)], radii=-5.0))
+        if k + 1 < len(trace.moves):
+            # Clear at the end so old curves do not pile up in the view; the data stays in the store at t_start.
+            rec.set_time(TIMELINE, duration=move.t_end)
+            for child in ("switching_curve", "switch_point", "target"):
+                rec.log(f"{root}/{child}/{move_name}", rr.Clear(recursive=False))
+    rec.reset_time()
+
+
+def _log_events(rec, name: str, trace: AxisTrace, time: np.ndarray) -> None:
+    entity = _entity("events", name)
+    for move in trace.moves:
+        plan = move.plan
+        tag = f"{name} move {move.index}"
+        x0 = f"({move.x0[0]:.6g} m, {move.x0[1]:.6g} m/s)"
+        rec.set_time(TIMELINE, duration=move.t_start)
+        if plan is None:
+            rec.log(entity, rr.TextLog(f"{tag} start: x0 = {x0}, target {move.target:.6g} m, infeasible", level="WARN"))
+        else:
+            rec.log(
+                entity,
+                rr.TextLog(
+                    f"{tag} start at t = {move.t_start:.6f} s: x0 = {x0}, target {move.target:.6g} m, "
+                    f"T* = {plan.duration:.9f} s (planned arrival t = {move.t_start + plan.duration:.6f} s)",
+                    level="INFO",
+                ),
+            )
+            if 0.0 < plan.switch_time < plan.duration:
+                t_sw = move.t_start + plan.switch_time
+                sx, sv = plan.switch_state
+                rec.set_time(TIMELINE, duration=t_sw)
+                rec.log(
+                    entity,
+                    rr.TextLog(
+                        f"{tag} switch (plan) at t = {t_sw:.6f} s: state ({sx:.6g} m, {sv:.6g} m/s), "
+                        f"u {plan.controls[0]:.6g} -> {plan.controls[1]:.6g}",
+                        level="INFO",
+                    ),
+                )
+        t_arr = arrival_time(time, trace, move)
+        if t_arr is None:
+            rec.set_time(TIMELINE, duration=move.t_end)
+            rec.log(entity, rr.TextLog(f"{tag}: not arrived by t = {move.t_end:.6f} s", level="WARN"))
+        else:
+            rec.set_time(TIMELINE, duration=t_arr)
+            took = t_arr - move.t_start
+            extra = (
+                "" if plan is None else f", T* = {plan.duration:.9f} s, measured - T* = {took - plan.duration:+.3e} s"
+            )
+            rec.log(entity, rr.TextLog(f"{tag} arrived at t = {t_arr:.6f} s (after {took:.6f} s{extra})"))
+    rec.reset_time()
+
+
+def _quat_xyzw(wxyz) -> np.ndarray:
+    q = np.asarray(wxyz, dtype=float)
+    return q[..., [1, 2, 3, 0]]
+
+
+def _geom_archetype(g: GeomInfo):
+    """A Rerun archetype for one MuJoCo geom in its body frame (MuJoCo ``size`` semantics per type)."""
+    color = [tuple(g.rgba)]
+    quat = [rr.Quaternion(xyzw=_quat_xyzw(g.quat))]
+    sx, sy, sz = (float(s) for s in g.size)
+    if g.kind in ("sphere", "ellipsoid"):
+        half = (sx, sx, sx) if g.kind == "sphere" else (sx, sy, sz)
+        return rr.Ellipsoids3D(half_sizes=[half], centers=[g.pos], quaternions=quat, colors=color, fill_mode="solid")
+    if g.kind == "cylinder":  # size = (radius, half length); both MuJoCo and Rerun put the axis on local z
+        return rr.Cylinders3D(
+            lengths=[2 * sy], radii=[sx], centers=[g.pos], quaternions=quat, colors=color, fill_mode="solid"
+        )
+    if g.kind == "capsule":
+        return rr.Capsules3D(lengths=[2 * sy], radii=[sx], translations=[g.pos], quaternions=quat, colors=color)
+    # box, and a box-like fallback for anything else (plane: half extents in x, y)
+    if g.kind == "plane":
+        sz = 1e-3
+    return rr.Boxes3D(half_sizes=[(sx, sy, sz)], centers=[g.pos], quaternions=quat, colors=color, fill_mode="solid")
+
+
+def _log_world(rec, result: RunResult) -> None:
+    root = "world/gantry"
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    for i, g in enumerate(result.geoms):
+        rec.log(_entity(root, g.body, g.name or f"geom_{i}"), _geom_archetype(g), static=True)
+
+    time = np.asarray(result.time, dtype=float)
+    pos = np.asarray(result.body_pos, dtype=float)
+    quat = np.asarray(result.body_quat, dtype=float)
+    names = tuple(result.body_names)
+    if not names or pos.ndim != 3 or pos.shape[0] != time.size or pos.shape[1] != len(names):
+        return
+    stride = max(1, round(1.0 / (WORLD_RATE_HZ * result.control_period))) if result.control_period > 0 else 1
+    idx = decimated_indices(time.size, stride)
+    for b, body in enumerate(names):
+        rec.send_columns(
+            _entity(root, body),
+            indexes=[_time_col(time[idx])],
+            columns=rr.Transform3D.columns(translation=pos[idx, b], quaternion=_quat_xyzw(quat[idx, b])),
+        )
+    _log_target(rec, result, time, pos, names)
+
+
+def _log_target(rec, result: RunResult, time: np.ndarray, pos: np.ndarray, names: Sequence[str]) -> None:
+    named = [(i, result.axes[c]) for i, c in enumerate("xyz") if c in result.axes]
+    if not named or time.size == 0:
+        return
+    tool = next((b for b, n in enumerate(names) if "tool" in n.lower()), len(names) - 1)
+    target = np.repeat(pos[:1, tool], time.size, axis=0)
+    changed = np.zeros(time.size, dtype=bool)
+    changed[0] = True
+    for i, trace in named:
+        ref = np.asarray(trace.reference, dtype=float)
+        target[:, i] += ref - float(trace.position[0])
+        changed[1:] |= ref[1:] != ref[:-1]
+    idx = np.flatnonzero(changed)
+    rec.log("world/gantry/target", rr.Points3D.from_fields(colors=[(255, 127, 14)], radii=-6.0), static=True)
+    rec.send_columns(
+        "world/gantry/target", indexes=[_time_col(time[idx])], columns=rr.Points3D.columns(positions=target[idx])
+    )
+
+
+def _log_camera(rec, times: np.ndarray, images: np.ndarray) -> None:
+    for t, img in zip(times, images, strict=True):
+        rec.set_time(TIMELINE, duration=float(t))
+        rec.log("world/camera", rr.Image(img))
+    rec.reset_time()
+
+
+# --- blueprint -------------------------------------------------------------------------------------------------
+def _blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
+    rows = []
+    for name in result.axes:
+        plots = _entity("plots", name)
+        series = rrb.Vertical(
+            rrb.TimeSeriesView(
+                origin=plots, contents=["$origin/position", "$origin/reference"], name=f"{name}: position [m]"
+            ),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/velocity"], name=f"{name}: velocity [m/s]"),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
+        )
+        phase = rrb.Spatial2DView(origin=_entity("phase", name), name=f"{name}: phase plane (x1 [m], x2 [m/s])")
+        rows.append(rrb.Horizontal(series, phase, column_shares=[3, 2]))
+    left = [rrb.Spatial3DView(origin="world", contents=["+ $origin/**", "- /world/camera"], name="gantry")]
+    if with_camera:
+        left.append(rrb.Spatial2DView(origin="world/camera", name="camera"))
+    left.append(rrb.TextLogView(origin="events", name="events"))
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*left), rrb.Vertical(*rows), column_shares=[2, 3]),
+        collapse_panels=True,
+    )

@@ -83,7 +83,8 @@ def arc(a: float, acc, x1, x2, t):
     with np.errstate(over="ignore", invalid="ignore"):
         v = x2 * np.exp(z) + acc * t * p1
         x = x1 + x2 * t * p1 + acc * t * t * phi2(z)
-    return x, v
+    x, v = np.broadcast_arrays(x, v)  # v does not depend on x1: give both the documented broadcast shape
+    return x.copy(), v.copy()
 
 
 def arc_to_origin(a: float, acc, tau):

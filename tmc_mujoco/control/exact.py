@@ -13,9 +13,11 @@ from .base import AxisController
 
 # Relative slack on the bounds when accepting a dead-beat solution: rounding only.
 _BOUND_SLACK = 1e-12
-# At rest within this (relative to the scale of the move) the hold input is applied, so rounding noise never flips
-# the sign of u. Landing errors are ~1e-16 of the scale; the metric's tolerance is 1e-6.
-_REST_TOL = 1e-12
+# At rest within this band (relative to the move's position and velocity scales, at least 1 m and 1 m/s) the hold
+# input is applied, so rounding noise never flips the sign of u. The landing error is set by the representation of the
+# target: one ulp of position, amplified by the dead-beat gain (~1/(b h^2)), is ~1e-13 m/s. On an unstable axis (a > 0)
+# that drift grows like e^(a t) and is corrected (one dead-beat pair) only once it leaves the band: ~8/a seconds later.
+_REST_TOL = 1e-9
 
 
 class ExactSampled(AxisController):
@@ -55,11 +57,11 @@ class ExactSampled(AxisController):
         # Plain floats: this runs every tick, where numpy's per-call overhead would dominate.
         self._phi2 = tuple(map(float, (phi @ phi).ravel()))
         self._deadbeat = tuple(map(float, np.linalg.inv(np.column_stack([phi @ gam, gam])).ravel()))
-        self._scale = 1.0
+        self._scale_x = self._scale_v = 1.0
 
     def set_target(self, target):
         super().set_target(target)
-        self._scale = 0.0
+        self._scale_x = self._scale_v = 1.0
 
     def _tick_end(self, xi, v, u):
         return xi + self._g1 * v + self._gp * u, self._e * v + self._gv * u
@@ -67,8 +69,9 @@ class ExactSampled(AxisController):
     def __call__(self, x1, x2):
         m = self.model
         xi = x1 - self.target
-        self._scale = max(self._scale, abs(xi), abs(x2) * self.period, 1e-300)
-        if abs(xi) <= _REST_TOL * max(self._scale, 1.0) and abs(x2) <= _REST_TOL * max(self._scale, 1.0) / self.period:
+        self._scale_x = max(self._scale_x, abs(xi))
+        self._scale_v = max(self._scale_v, abs(x2))
+        if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
             return 0.0
         p00, p01, p10, p11 = self._phi2
         r0, r1 = -(p00 * xi + p01 * x2), -(p10 * xi + p11 * x2)

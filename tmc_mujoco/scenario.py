@@ -1,0 +1,231 @@
+"""Scenarios as TOML files -> frozen dataclasses, with errors that name the offending key."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .control import CONTROLLERS
+from .errors import ScenarioError
+from .resources import bundled_scenarios
+
+
+@dataclass(frozen=True)
+class AxisSpec:
+    """One axis of a scenario: the MJCF slide joint, the initial state and the set-point steps.
+
+    Attributes:
+        joint: slide joint name in the MJCF.
+        initial: (position [m], velocity [m/s]).
+        reference: ((time [s], set-point [m]), ...), strictly increasing times, the first at 0.
+    """
+
+    joint: str
+    initial: tuple[float, float]
+    reference: tuple[tuple[float, float], ...]
+
+    def reference_at(self, t: float) -> float:
+        value = self.reference[0][1]
+        for t_k, sp in self.reference:
+            if t_k <= t:
+                value = sp
+        return value
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Additive input disturbance on one axis: ``amplitude`` [units of u] during ``start <= t < stop`` [s]."""
+
+    axis: str
+    start: float
+    stop: float
+    amplitude: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A simulation to run. ``mismatch_a``/``mismatch_b`` scale a and b inside the controllers only."""
+
+    name: str
+    model: Path
+    duration: float
+    control_period: float
+    controller: str
+    axes: dict[str, AxisSpec]
+    disturbances: tuple[Disturbance, ...] = ()
+    mismatch_a: float = 1.0
+    mismatch_b: float = 1.0
+    synchronized: bool = False
+    options: dict = field(default_factory=dict)
+    source: str = "<dict>"
+
+    def with_controller(self, name: str) -> Scenario:
+        if name not in CONTROLLERS:
+            raise ScenarioError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLERS)}")
+        return replace(self, controller=name)
+
+
+_TOP_KEYS = {"name", "model", "duration", "control_period", "controller", "axes", "disturbances", "mismatch",
+             "synchronized", "options"}
+_AXIS_KEYS = {"joint", "initial", "reference"}
+_DIST_KEYS = {"axis", "start", "stop", "amplitude"}
+_MISMATCH_KEYS = {"a", "b"}
+_OPTION_KEYS = {"tanh_k": "number", "lqr_gains": "pair", "lqr_saturate": "bool", "lqr_pos_scale": "number",
+                "lqr_vel_scale": "number"}
+
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, msg: str):
+        raise ScenarioError(f"{self.source}: {key}: {msg}")
+
+    def keys(self, table, allowed, where):
+        if not isinstance(table, dict):
+            self.fail(where, f"expected a table, got {table!r}")
+        for k in table:
+            if k not in allowed:
+                name = f"{where}.{k}" if where else k
+                self.fail(name, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+
+    def number(self, value, key, *, positive=False, nonneg=False):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(key, f"expected a number, got {value!r}")
+        x = float(value)
+        if not math.isfinite(x):
+            self.fail(key, f"expected a finite number, got {x!r}")
+        if positive and x <= 0:
+            self.fail(key, f"expected a number > 0, got {x!r}")
+        if nonneg and x < 0:
+            self.fail(key, f"expected a number >= 0, got {x!r}")
+        return x
+
+    def string(self, value, key):
+        if not isinstance(value, str):
+            self.fail(key, f"expected a string, got {value!r}")
+        return value
+
+    def pair(self, value, key, what="[position, velocity]"):
+        if not isinstance(value, list) or len(value) != 2:
+            self.fail(key, f"expected {what} (two numbers), got {value!r}")
+        return (self.number(value[0], f"{key}[0]"), self.number(value[1], f"{key}[1]"))
+
+
+def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str | None = None) -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML; relative model paths are relative to ``base_dir``."""
+    rd = _Reader(source)
+    rd.keys(data, _TOP_KEYS, "")
+    for required in ("model", "duration", "axes"):
+        if required not in data:
+            rd.fail(required, "missing (required)")
+    model = Path(base_dir) / rd.string(data["model"], "model")
+    if not model.is_file():
+        rd.fail("model", f"file not found: {model}")
+    duration = rd.number(data["duration"], "duration", positive=True)
+    period = rd.number(data.get("control_period", 0.001), "control_period", positive=True)
+    controller = rd.string(data.get("controller", "exact"), "controller")
+    if controller not in CONTROLLERS:
+        rd.fail("controller", f"unknown controller {controller!r}; controllers: {', '.join(CONTROLLERS)}")
+    synchronized = data.get("synchronized", False)
+    if not isinstance(synchronized, bool):
+        rd.fail("synchronized", f"expected true or false, got {synchronized!r}")
+
+    axes_t = data["axes"]
+    rd.keys(axes_t, set(axes_t) if isinstance(axes_t, dict) else set(), "axes")
+    if not axes_t:
+        rd.fail("axes", "expected at least one axis table, e.g. [axes.x]")
+    axes = {}
+    for ax_name, spec in axes_t.items():
+        where = f"axes.{ax_name}"
+        rd.keys(spec, _AXIS_KEYS, where)
+        joint = rd.string(spec.get("joint", ax_name), f"{where}.joint")
+        initial = rd.pair(spec.get("initial", [0.0, 0.0]), f"{where}.initial")
+        ref = spec.get("reference")
+        if ref is None:
+            rd.fail(f"{where}.reference", "missing (required): a list of [time s, set-point m] steps")
+        if not isinstance(ref, list) or not ref:
+            rd.fail(f"{where}.reference", f"expected a non-empty list of [time, set-point] pairs, got {ref!r}")
+        steps = tuple(rd.pair(step, f"{where}.reference[{i}]", "[time, set-point]") for i, step in enumerate(ref))
+        times = [t for t, _ in steps]
+        if times[0] != 0.0:
+            rd.fail(f"{where}.reference[0]", f"the first step must be at time 0, got {times[0]!r}")
+        if any(t1 <= t0 for t0, t1 in zip(times, times[1:], strict=False)):
+            rd.fail(f"{where}.reference", f"step times must increase strictly, got {times}")
+        if times[-1] >= duration:
+            rd.fail(f"{where}.reference", f"step at t = {times[-1]!r} s is not before duration = {duration!r} s")
+        axes[ax_name] = AxisSpec(joint, initial, steps)
+
+    dists = []
+    raw = data.get("disturbances", [])
+    if not isinstance(raw, list):
+        rd.fail("disturbances", f"expected an array of tables [[disturbances]], got {raw!r}")
+    for i, d in enumerate(raw):
+        where = f"disturbances[{i}]"
+        rd.keys(d, _DIST_KEYS, where)
+        for k in _DIST_KEYS:
+            if k not in d:
+                rd.fail(f"{where}.{k}", "missing (required)")
+        axis = rd.string(d["axis"], f"{where}.axis")
+        if axis not in axes:
+            rd.fail(f"{where}.axis", f"unknown axis {axis!r}; axes: {', '.join(axes)}")
+        start = rd.number(d["start"], f"{where}.start", nonneg=True)
+        stop = rd.number(d["stop"], f"{where}.stop")
+        if stop <= start:
+            rd.fail(f"{where}.stop", f"expected stop > start = {start!r}, got {stop!r}")
+        dists.append(Disturbance(axis, start, stop, rd.number(d["amplitude"], f"{where}.amplitude")))
+
+    mism = data.get("mismatch", {})
+    rd.keys(mism, _MISMATCH_KEYS, "mismatch")
+    ma = rd.number(mism.get("a", 1.0), "mismatch.a")
+    mb = rd.number(mism.get("b", 1.0), "mismatch.b")
+    if mb == 0.0:
+        rd.fail("mismatch.b", "expected a nonzero scale factor, got 0.0")
+
+    opts_t = data.get("options", {})
+    rd.keys(opts_t, set(_OPTION_KEYS), "options")
+    options = {}
+    for k, v in opts_t.items():
+        kind = _OPTION_KEYS[k]
+        if kind == "number":
+            options[k] = rd.number(v, f"options.{k}", positive=True)
+        elif kind == "pair":
+            options[k] = rd.pair(v, f"options.{k}", "[k1, k2]")
+        elif not isinstance(v, bool):
+            rd.fail(f"options.{k}", f"expected true or false, got {v!r}")
+        else:
+            options[k] = v
+
+    scen_name = name or rd.string(data.get("name", "scenario"), "name")
+    return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
+                    synchronized, options, source)
+
+
+def load(path: Path | str) -> Scenario:
+    """Read a scenario TOML file (stdlib tomllib); every error is a one-line :class:`ScenarioError`."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {str(path)!r}: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
+    return from_dict(data, path.parent, source=str(path), name=data.get("name", path.stem) if isinstance(
+        data.get("name", path.stem), str) else None)
+
+
+def resolve(path_or_name: str | None) -> Path:
+    """A scenario path, or the bundled scenario of that name (default: ``gantry``)."""
+    if path_or_name is None:
+        path_or_name = "gantry"
+    bundled = bundled_scenarios()
+    if path_or_name in bundled:
+        return bundled[path_or_name]
+    p = Path(path_or_name)
+    if p.suffix == ".toml" or p.exists():
+        return p
+    raise ScenarioError(f"no scenario file or bundled scenario {path_or_name!r}; bundled: {', '.join(bundled)}")

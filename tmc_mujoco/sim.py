@@ -69,6 +69,15 @@ def prepare(scenario: Scenario):
             f"timestep {m.opt.timestep!r} s"
         )
     ids = identify_axes(m, {name: spec.joint for name, spec in scenario.axes.items()})
+    if scenario.synchronized:
+        times = {name: [t for t, _ in spec.reference] for name, spec in scenario.axes.items()}
+        first_name, first = next(iter(times.items()))
+        for name, ts in times.items():
+            if ts != first:
+                raise ScenarioError(
+                    f"{scenario.source}: axes.{name}.reference: a synchronized scenario needs the same step times on "
+                    f"every axis; {first_name!r} has {first}, {name!r} has {ts}"
+                )
     for name, spec in scenario.axes.items():
         ident = ids[name]
         rng = ident.joint_range
@@ -104,13 +113,16 @@ def _geoms(m: mujoco.MjModel) -> tuple[GeomInfo, ...]:
     return tuple(out)
 
 
-def run(scenario: Scenario, *, controller: str | None = None, synchronized_plans=None) -> RunResult:
+def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
     """Simulate ``scenario`` headless and return every signal at every control tick.
+
+    With ``scenario.synchronized`` every reference step is a synchronized move: at its start the controllers'
+    bounds are scaled (:func:`tmc_mujoco.sync.plan_synchronized`, on the controllers' own models) so that all axes
+    arrive together at the slowest axis's minimum time.
 
     Args:
         scenario: what to run.
         controller: overrides ``scenario.controller``.
-        synchronized_plans: reserved for synchronized moves (see :mod:`tmc_mujoco.sync`).
     """
     if controller is not None:
         scenario = scenario.with_controller(controller)
@@ -149,19 +161,33 @@ def run(scenario: Scenario, *, controller: str | None = None, synchronized_plans
     moves = {ax.name: [] for ax in axes}
     tick = {"k": 0, "armed": False}
 
-    def compute(k):
+    def start_moves(k):
+        """Axes whose next reference step begins at tick k get their new target (all together if synchronized)."""
+        starting = []
         for ax in axes:
-            ident = ax.ident
-            x1 = float(d.qpos[ident.qpos_index])
-            x2 = float(d.qvel[ident.dof_index])
             j = move_idx[ax.name]
             while j + 1 < len(ax.move_ticks) and ax.move_ticks[j + 1] <= k:
                 j += 1
             if j != move_idx[ax.name]:
                 move_idx[ax.name] = j
-                target = ax.setpoints[j]
-                ax.controller.set_target(target)
-                moves[ax.name].append((k, (x1, x2), target))
+                x0 = (float(d.qpos[ax.ident.qpos_index]), float(d.qvel[ax.ident.dof_index]))
+                starting.append((ax, x0, ax.setpoints[j]))
+                moves[ax.name].append((k, x0, ax.setpoints[j]))
+        scales = [1.0] * len(starting)
+        if scenario.synchronized and starting:
+            from .sync import plan_synchronized
+
+            scales = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
+                                       [x0 for _, x0, _ in starting], [t for _, _, t in starting]).scales
+        for (ax, _, target), scale in zip(starting, scales, strict=True):
+            ax.controller.set_target(target, bound_scale=scale)
+
+    def compute(k):
+        start_moves(k)
+        for ax in axes:
+            ident = ax.ident
+            x1 = float(d.qpos[ident.qpos_index])
+            x2 = float(d.qvel[ident.dof_index])
             target = ax.controller.target
             u = ax.controller(x1, x2)
             dist = sum(amp for k0, k1, amp in ax.disturbances if k0 <= k < k1)

@@ -21,13 +21,16 @@ class AxisController(ABC):
     name = "base"
 
     def __init__(self, model: AxisModel, period: float):
+        self.base_model = model
         self.model = model
         self.period = float(period)
         self.target = 0.0
 
-    def set_target(self, target: float) -> None:
-        """Start a new move to ``target`` [m]."""
+    def set_target(self, target: float, bound_scale: float = 1.0) -> None:
+        """Start a new move to ``target`` [m], using the bounds scaled by ``bound_scale`` in (0, 1] for it
+        (a synchronized move slows the faster axes down this way)."""
         self.target = float(target)
+        self.model = self.base_model if bound_scale == 1.0 else self.base_model.scaled(bound_scale=bound_scale)
 
     @abstractmethod
     def __call__(self, x1: float, x2: float) -> float:

@@ -59,8 +59,8 @@ class ExactSampled(AxisController):
         self._deadbeat = tuple(map(float, np.linalg.inv(np.column_stack([phi @ gam, gam])).ravel()))
         self._scale_x = self._scale_v = 1.0
 
-    def set_target(self, target):
-        super().set_target(target)
+    def set_target(self, target, bound_scale=1.0):
+        super().set_target(target, bound_scale)
         self._scale_x = self._scale_v = 1.0
 
     def _tick_end(self, xi, v, u):

@@ -32,6 +32,9 @@ a duration in seconds):
     ``x``, ``y``, ``z`` move the tool along the world axes of the same name with positive sign, so the target is
     ``tool_home + (reference - position(t=0))`` per named axis and ``tool_home`` along the others; the tool is the
     body whose name contains ``tool`` (else the last body). Skipped without a named axis or without body poses.
+``world/gantry/tool_path``
+    static ``rr.LineStrips3D``, only with ``write_rrd(..., tool_path=True)``: one strip, the world positions of the
+    tool body (the same body and point as ``world/gantry/target``) at the ~100 Hz ticks of the body poses.
 ``world/camera``
     ``rr.Image`` per camera frame, if frames are given.
 ``events/{axis}``
@@ -87,6 +90,7 @@ def write_rrd(
     camera_frames: tuple[np.ndarray, np.ndarray] | None = None,
     application_id: str = "tmc_mujoco",
     recording_id: str | None = None,
+    tool_path: bool = False,
 ) -> Path:
     """Write ``result`` as a Rerun recording with a default blueprint; see the module docstring for the layout.
 
@@ -102,6 +106,7 @@ def write_rrd(
         camera_frames: optional ``(times (K,) [s], images (K, H, W, 3) uint8)``.
         application_id: Rerun application id.
         recording_id: Rerun recording id; random if None.
+        tool_path: also log the tool's 3D path as a line strip (``world/gantry/tool_path``).
 
     Returns:
         The path written.
@@ -135,7 +140,7 @@ def write_rrd(
             # Outside strict mode Rerun turns bad input into a warning and logs a partial archetype; a recording
             # that silently lacks data is a half-written file too, so make those warnings errors.
             warnings.simplefilter("error", RerunWarning)
-            _log_run(rec, result, decimate, camera_frames)
+            _log_run(rec, result, decimate, camera_frames, tool_path)
             rec.send_blueprint(_blueprint(result, camera_frames is not None), make_active=True, make_default=True)
         # flush + disconnect close the file sink (writing the footer) before the rename; fsync makes the rename
         # durable so a crash cannot leave a renamed but empty file.
@@ -223,7 +228,7 @@ def _time_col(t) -> rr.TimeColumn:
 
 
 # --- logging ---------------------------------------------------------------------------------------------------
-def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_frames) -> None:
+def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_frames, tool_path=False) -> None:
     rec.send_recording_name(result.scenario or "tmc_mujoco run")
     rec.send_property(
         "run",
@@ -242,7 +247,7 @@ def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_f
         _log_plots(rec, name, trace, time, idx)
         _log_phase(rec, name, trace, time, idx)
         _log_events(rec, name, trace, time)
-    _log_world(rec, result)
+    _log_world(rec, result, tool_path)
     if camera_frames is not None:
         _log_camera(rec, *camera_frames)
 
@@ -375,7 +380,7 @@ def _geom_archetype(g: GeomInfo):
     return rr.Boxes3D(half_sizes=[(sx, sy, sz)], centers=[g.pos], quaternions=quat, colors=color, fill_mode="solid")
 
 
-def _log_world(rec, result: RunResult) -> None:
+def _log_world(rec, result: RunResult, tool_path: bool = False) -> None:
     root = "world/gantry"
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for i, g in enumerate(result.geoms):
@@ -396,13 +401,21 @@ def _log_world(rec, result: RunResult) -> None:
             columns=rr.Transform3D.columns(translation=pos[idx, b], quaternion=_quat_xyzw(quat[idx, b])),
         )
     _log_target(rec, result, time, pos, names)
+    if tool_path:
+        strip = pos[idx, _tool_index(names)]
+        rec.log("world/gantry/tool_path", rr.LineStrips3D([strip], colors=[(255, 215, 0)], radii=-1.5), static=True)
+
+
+def _tool_index(names: Sequence[str]) -> int:
+    """The tool body: the first whose name contains ``tool``, else the last body."""
+    return next((b for b, n in enumerate(names) if "tool" in n.lower()), len(names) - 1)
 
 
 def _log_target(rec, result: RunResult, time: np.ndarray, pos: np.ndarray, names: Sequence[str]) -> None:
     named = [(i, result.axes[c]) for i, c in enumerate("xyz") if c in result.axes]
     if not named or time.size == 0:
         return
-    tool = next((b for b, n in enumerate(names) if "tool" in n.lower()), len(names) - 1)
+    tool = _tool_index(names)
     target = np.repeat(pos[:1, tool], time.size, axis=0)
     changed = np.zeros(time.size, dtype=bool)
     changed[0] = True

@@ -1,0 +1,315 @@
+"""Synchronized moves (tmc_mujoco.sync): the planner, the synchronized controller mode in MuJoCo, ``tmc-mujoco move``.
+
+Independent checks: the scaled bang-bang plans are integrated open loop with scipy ``solve_ivp`` from the axis
+equations (not the planner's arc formulas); the MuJoCo runs are measured with the metrics module's arrival test.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli, sync
+from tmc_mujoco.metrics import run_metrics
+from tmc_mujoco.model import identify_axes, load_model
+from tmc_mujoco.resources import models_dir
+from tmc_mujoco.sim import run
+from tmc_mujoco.sync import REL_TOL, SyncError, plan_synchronized
+
+PAPER = AxisModel(1.0, 2.0, 3.0)  # a > 0: band |x2| < 6 m/s
+X = AxisModel(-20 / 21.05, 1 / 21.05, 60.0)
+Z = AxisModel(-4 / 3.02, 1 / 3.02, 20.57, -79.43)  # gravity-loaded: asymmetric
+
+
+def integrate(plan, t_end):
+    """Open-loop ``x1' = x2, x2' = a x2 + b u`` under the plan's two inputs, by DOP853; state at ``t_end``."""
+    m = plan.axis
+    u1, u2 = plan.controls
+    y = np.array(plan.x0, dtype=float)
+    peak = np.abs(y).copy()
+    for u, t0, t1 in ((u1, 0.0, plan.switch_time), (u2, plan.switch_time, t_end)):
+        if t1 <= t0:
+            continue
+        sol = solve_ivp(lambda _t, s, u=u: [s[1], m.a * s[1] + m.b * u], (t0, t1), y, method="DOP853",
+                        rtol=1e-13, atol=1e-15, dense_output=False)
+        assert sol.success
+        y = sol.y[:, -1]
+        peak = np.maximum(peak, np.abs(sol.y).max(axis=1))
+    return y, peak
+
+
+def random_case(rng):
+    """Two to four random axes (damped, undamped, unstable; either sign of b; asymmetric bounds) and moves."""
+    n = int(rng.integers(2, 5))
+    axes, x0s, targets = [], [], []
+    for _ in range(n):
+        kind = rng.choice(["damped", "zero", "unstable"], p=[0.6, 0.15, 0.25])
+        a = {"damped": -rng.uniform(0.05, 3.0), "zero": 0.0, "unstable": rng.uniform(0.05, 1.0)}[kind]
+        b = rng.uniform(0.05, 3.0) * rng.choice([-1.0, 1.0])
+        u_max = rng.uniform(0.5, 50.0)
+        axis = AxisModel(a, b, u_max, -u_max * rng.uniform(0.2, 5.0))
+        lo, hi = axis.velocity_bounds
+        v = 0.0 if rng.random() < 0.3 else rng.uniform(-1.0, 1.0)
+        if a > 0.0:
+            v = rng.uniform(0.6 * lo, 0.6 * hi)  # inside the band, not at its edge
+        axes.append(axis)
+        x0s.append((rng.uniform(-1.0, 1.0), v))
+        targets.append(rng.uniform(-1.0, 1.0))
+    return axes, x0s, targets
+
+
+# --- the planner -------------------------------------------------------------------------------------------------
+def test_gantry_plan_structure():
+    x0s = [(0.0, 0.0), (0.1, 0.0)]
+    sp = plan_synchronized([X, Z], x0s, [0.4, 0.25])
+    own = (X.plan(x0s[0], 0.4).duration, Z.plan(x0s[1], 0.25).duration)
+    assert sp.own_times == own  # exactly the single-axis planner
+    assert sp.slowest == 0 and sp.t_sync == own[0] and sp.scales[0] == 1.0
+    assert sp.plans[0] == X.plan(x0s[0], 0.4)
+    assert 0.0 < sp.scales[1] < 1.0
+    assert sp.plans[1].axis == Z.scaled(bound_scale=sp.scales[1])
+    assert abs(sp.plans[1].duration - sp.t_sync) <= REL_TOL * sp.t_sync
+    assert sp.arrival_times == tuple(p.duration for p in sp.plans)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_random_plans_end_at_targets_at_t_sync(seed):
+    rng = np.random.default_rng(1000 + seed)
+    axes, x0s, targets = random_case(rng)
+    sp = plan_synchronized(axes, x0s, targets)
+    assert sp.t_sync == max(sp.own_times)
+    assert sp.own_times[sp.slowest] == sp.t_sync and sp.scales[sp.slowest] == 1.0
+    for axis, x0, target, own, lam, plan in zip(axes, x0s, targets, sp.own_times, sp.scales, sp.plans, strict=True):
+        assert own == axis.plan(x0, target).duration
+        assert 0.0 < lam <= 1.0
+        assert plan.axis == axis.scaled(bound_scale=lam)
+        assert abs(plan.duration - sp.t_sync) <= REL_TOL * sp.t_sync, (plan.duration, sp.t_sync)
+        assert plan.switch_time >= 0.0 and plan.final_time >= 0.0  # at most one switch, by construction
+        for u in plan.controls:  # inside the scaled bounds, hence inside the true ones
+            assert lam * axis.u_min * (1 + 1e-15) <= u <= lam * axis.u_max * (1 + 1e-15)
+        end, peak = integrate(plan, sp.t_sync)
+        assert abs(end[0] - target) <= 1e-9 * max(peak[0], 1e-3), (end, target)
+        assert abs(end[1]) <= 1e-9 * max(peak[1], 1e-3), end
+
+
+def test_at_target_axis_holds():
+    sp = plan_synchronized([X, Z, X], [(0.0, 0.0), (0.1, 0.0), (0.2, 0.0)], [0.4, 0.1, 0.2])
+    for i in (1, 2):
+        assert sp.scales[i] == 1.0 and sp.own_times[i] == 0.0
+        assert sp.plans[i].duration == 0.0 and sp.plans[i].controls == (0.0, 0.0)
+    assert sp.arrival_times[1:] == (0.0, 0.0)
+    # At the target but moving is an ordinary move.
+    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.1, 0.2)], [0.4, 0.1])
+    assert sp.scales[1] < 1.0 and abs(sp.plans[1].duration - sp.t_sync) <= REL_TOL * sp.t_sync
+
+
+def test_all_at_target_and_single_axis_and_ties():
+    sp = plan_synchronized([X, Z], [(0.1, 0.0), (0.2, 0.0)], [0.1, 0.2])
+    assert sp.t_sync == 0.0 and sp.scales == (1.0, 1.0)
+    sp = plan_synchronized([Z], [(0.0, 0.0)], [-0.2])
+    assert sp.scales == (1.0,) and sp.t_sync == Z.plan((0.0, 0.0), -0.2).duration
+    sp = plan_synchronized([X, X], [(0.0, 0.0), (0.5, 0.0)], [0.3, 0.8])  # the same move shifted: a tie
+    assert sp.own_times[0] == sp.own_times[1] and sp.scales == (1.0, 1.0)
+
+
+def test_tiny_move_gets_tiny_scale():
+    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 0.0)], [0.4, 1e-12])
+    assert 0.0 < sp.scales[1] < 1e-10
+    assert abs(sp.plans[1].duration - sp.t_sync) <= REL_TOL * sp.t_sync
+
+
+def test_unstable_axis_scale_keeps_start_feasible():
+    # v = 3 m/s on the paper axis: the scaled band (-6 lam, 6 lam) contains it only for lam > 0.5.
+    slow = AxisModel(0.0, 1.0, 1.0)
+    for t_sync in (3.0, 5.0, 20.0):  # the paper axis alone needs 1.63 s; lambda - 0.5 ~ 3e-5 at 20 s
+        sp = plan_synchronized([slow, PAPER], [(0.0, 0.0), (0.1, 3.0)], [(t_sync / 2) ** 2, 0.0])
+        assert sp.t_sync == pytest.approx(t_sync, rel=1e-14)
+        lam = sp.scales[1]
+        assert 0.5 < lam < 1.0
+        assert PAPER.scaled(bound_scale=lam).is_feasible(3.0)
+        assert abs(sp.plans[1].duration - sp.t_sync) <= REL_TOL * sp.t_sync
+        if t_sync <= 5.0:  # open loop, an unstable axis amplifies the integrator's own error by e^(a t)
+            end, peak = integrate(sp.plans[1], sp.t_sync)
+            assert abs(end[0]) <= 1e-9 * peak[0] and abs(end[1]) <= 1e-9 * peak[1]
+
+
+def test_unstable_axis_at_its_edge_refuses():
+    # a*T_sync = 60 from half the band: lambda would have to lie within rounding of 0.5.
+    with pytest.raises(SyncError, match=r"axis 1: .*not T_sync = 60.0 s"):
+        plan_synchronized([AxisModel(0.0, 1.0, 1.0), PAPER], [(0.0, 0.0), (0.1, 3.0)], [900.0, 0.0])
+    with pytest.raises(InfeasibleStateError, match=r"axis 'p': x0\[1\] = 7.0 m/s is outside"):
+        plan_synchronized([X, PAPER], [(0.0, 0.0), (0.0, 7.0)], [0.1, 0.0], names=["x", "p"])
+
+
+@pytest.mark.parametrize("axis, x0, target", [(X, (0.0, 0.0), 0.3), (Z, (0.1, -0.5), -0.2), (PAPER, (0.2, 2.0), 0.0),
+                                              (AxisModel(0.0, -1.0, 2.0, -0.5), (0.0, 0.0), 1.0)])
+def test_min_time_decreases_with_bound_scale(axis, x0, target):
+    lam = np.geomspace(1e-3, 1.0, 200)
+    lam = lam[[axis.scaled(bound_scale=s).is_feasible(x0[1]) for s in lam]]
+    t = np.array([axis.scaled(bound_scale=s).plan(x0, target).duration for s in lam])
+    assert np.all(np.diff(t) < 0.0)
+
+
+def test_band_edge_to_rounding_counts_as_infeasible():
+    # v is 1 ulp inside velocity_bounds, but 1 + a*v/A_pos <= 0 in floating point: the planner's arcs are outside
+    # their domain there (AxisModel.plan raises a bare ValueError); the root search must see T* = inf.
+    m = AxisModel(0.7566665232371353, -1.0925654547292234, 2.8904288594445786, -1.0379708863861152)
+    v = -1.4987462754774672
+    assert m.is_feasible(v) and not 1.0 + m.a * v / m.acc_pos > 0.0
+    assert sync._duration(m, (-0.5304583170765771, v), -0.9725985798297314, 1.0) == math.inf
+
+
+def test_invalid_input():
+    with pytest.raises(InvalidParameter, match="one x0 and one target per axis"):
+        plan_synchronized([X, Z], [(0.0, 0.0)], [0.1, 0.2])
+    with pytest.raises(InvalidParameter, match="at least one axis"):
+        plan_synchronized([], [], [])
+    with pytest.raises(InvalidParameter, match=r"targets\[1\] must be finite"):
+        plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 0.0)], [0.1, math.nan])
+    with pytest.raises(InvalidParameter, match=r"x0s\[0\] must be a pair"):
+        plan_synchronized([X], [0.0], [0.1])
+
+
+# --- MuJoCo: the synchronized controller mode --------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def gantry_ids():
+    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in sync.GANTRY_AXES})
+
+
+@pytest.mark.parametrize(
+    "start, targets, slowest",
+    [
+        ((0.0, 0.0, 0.0), (0.4, -0.1, 0.25), "x"),  # z up, scaled
+        ((0.1, 0.0, 0.25), (-0.3, 0.1, -0.28), "x"),  # z down, scaled
+        ((0.0, 0.0, -0.28), (0.03, -0.05, 0.28), "z"),  # z up, slowest
+        ((0.0, 0.1, 0.28), (0.02, 0.1, -0.28), "z"),  # z down, slowest; y holds at its target
+    ],
+)
+def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
+    models = [gantry_ids[n].model for n in sync.GANTRY_AXES]
+    sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
+    assert sync.GANTRY_AXES[sp.slowest] == slowest
+    result = run(sync.move_scenario(start, targets, sp.t_sync))
+    metrics = run_metrics(result)
+    h = result.control_period
+    for i, name in enumerate(sync.GANTRY_AXES):
+        mm = metrics[name][0]
+        trace = result.axes[name]
+        u = trace.control[:-1]
+        assert mm.arrival_time is not None, name
+        assert mm.final_error[0] == pytest.approx(0.0, abs=1e-9)
+        if sp.plans[i].duration == 0.0:  # holds at its target
+            assert mm.arrival_time == 0.0 and np.all(u == 0.0)
+            continue
+        assert abs(mm.arrival_time - sp.t_sync) <= 2 * h, (name, mm.arrival_time, sp.t_sync)
+        if name == slowest:
+            assert abs(mm.arrival_time - trace.moves[0].plan.duration) <= 2 * h  # its own T*
+        else:
+            lam = sp.scales[i]
+            m = models[i]
+            assert lam < 1.0
+            assert u.max() <= lam * m.u_max * (1 + 1e-9) and u.min() >= lam * m.u_min * (1 + 1e-9), (name, lam)
+            assert u.max() < m.u_max and u.min() > m.u_min
+
+
+def test_synchronized_scenario_every_step_synchronized():
+    from tmc_mujoco import scenario as scen
+
+    s = scen.load(scen.resolve("sync_demo"))
+    assert s.synchronized
+    result = run(s)
+    metrics = run_metrics(result)
+    h = result.control_period
+    n_moves = len(next(iter(s.axes.values())).reference)
+    for k in range(n_moves):
+        mms = {name: metrics[name][k] for name in s.axes}
+        # An axis whose step is 0 holds: its measured start differs from rest only by rounding (~1e-18 m/s here),
+        # so the planner sees a minute move, and the controller's rest band holds it at its target.
+        moving = {n: mm for n, mm in mms.items() if abs(mm.target - mm.x0[0]) > 1e-9 or abs(mm.x0[1]) > 1e-9}
+        assert moving
+        t_sync = max(mm.analytic_time for mm in moving.values())
+        for name, mm in mms.items():
+            assert mm.arrival_time is not None
+            expected = t_sync if name in moving else 0.0
+            assert abs(mm.arrival_time - expected) <= 2 * h, (k, name, mm.arrival_time, expected)
+
+
+# --- the ``move`` command ----------------------------------------------------------------------------------------
+def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
+    summ = tmp_path / "s.json"
+    rc = cli.main(["move", "-0.2", "0.15", "-0.1", "--from", "0.1", "0", "0.2", "--no-rrd", "--summary", str(summ)])
+    out = capsys.readouterr().out
+    assert rc == 0
+    data = json.loads(summ.read_text())
+    models = [gantry_ids[n].model for n in sync.GANTRY_AXES]
+    sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
+    assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
+    assert f"T_sync = {sp.t_sync:.9f} s" in out
+    assert {"scenario", "model", "controller", "timestep", "control_period", "duration", "axes"} <= set(data)
+    assert data["duration"] == pytest.approx(sp.t_sync + sync.MARGIN, abs=1e-3)
+    for i, name in enumerate(sync.GANTRY_AXES):
+        mv = data["axes"][name]["moves"][0]
+        assert mv["analytic_time"] == sp.t_sync and mv["own_time"] == sp.own_times[i]
+        assert mv["scale"] == sp.scales[i]
+        assert abs(mv["arrival_time"] - sp.t_sync) <= 2e-3
+        assert name in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["move", "0", "0", "0.5"], "target for axis 'z' = 0.5 m is outside joint 'z' range [-0.3, 0.3] m"),
+        (["move", "0", "-0.45", "0"], "target for axis 'y' = -0.45 m is outside joint 'y' range [-0.4, 0.4] m"),
+        (["move", "0", "0", "0", "--from", "0.6", "0", "0"],
+         "start for axis 'x' = 0.6 m is outside joint 'x' range [-0.5, 0.5] m"),
+        (["move", "nan", "0", "0"], "target for axis 'x' = nan m is not a finite number"),
+    ],
+)
+def test_cli_move_outside_workspace(argv, message, tmp_path, capsys):
+    summ = tmp_path / "s.json"
+    assert cli.main([*argv, "--no-rrd", "--summary", str(summ)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"tmc-mujoco: error: {message}\n"
+    assert not summ.exists()
+
+
+def test_move_errors_are_tmc_errors():
+    assert issubclass(SyncError, TmcError)
+
+
+def test_cli_move_recording_has_tool_path(tmp_path, capsys):
+    rr = pytest.importorskip("rerun")
+    pytest.importorskip("datafusion")
+    rrd, summ = tmp_path / "m.rrd", tmp_path / "s.json"
+    assert cli.main(["move", "0.2", "0.1", "0.15", "--rrd", str(rrd), "--summary", str(summ)]) == 0
+    capsys.readouterr()
+    result = run(sync.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"]))
+    tool = result.body_names.index("z_carriage")  # no body named tool*: the last body, as for the target
+    server = rr.server.Server(host="127.0.0.1", datasets={"run": [rrd]})
+    try:
+        dataset = server.client().get_dataset("run")
+        df = dataset.filter_contents(["/world/gantry/tool_path"]).reader(index=None).to_pandas()  # static
+    finally:
+        server.shutdown()
+    col = "/world/gantry/tool_path:LineStrips3D:strips"
+    strips = [s for s in df[col] if s is not None]
+    pts = np.array([np.asarray(p) for p in strips[0][0]], dtype=np.float32)
+    from tmc_mujoco import recording
+
+    idx = recording.decimated_indices(result.time.size, round(1.0 / (recording.WORLD_RATE_HZ * 1e-3)))
+    np.testing.assert_array_equal(pts, result.body_pos[idx, tool].astype(np.float32))
+    # It runs from the start to the target: home + the commanded displacement.
+    home = result.body_pos[0, tool]
+    np.testing.assert_allclose(pts[-1], home + np.array([0.2, 0.1, 0.15]), atol=1e-6)
+    # The hook is opt-in: a default recording has no tool path.
+    plain = recording.write_rrd(result, tmp_path / "plain.rrd")
+    server = rr.server.Server(host="127.0.0.1", datasets={"plain": [plain]})
+    try:
+        paths = {str(getattr(c, "entity_path", "")) for c in server.client().get_dataset("plain").schema()}
+    finally:
+        server.shutdown()
+    assert "/world/gantry/target" in paths and "/world/gantry/tool_path" not in paths

@@ -1,0 +1,410 @@
+"""Synchronized point-to-point moves: every axis arrives at its target at the same, minimum common time.
+
+Each axis alone has its minimum time ``T*_i`` (:meth:`AxisModel.plan`). No axis can arrive before its own T*, so
+the minimum common arrival time is ``T_sync = max_i T*_i``; the slowest axis runs its own time-optimal plan, and
+every other axis is slowed down to arrive exactly at ``T_sync``.
+
+How an axis is slowed down. Both input bounds are scaled by one factor ``lambda in (0, 1]``
+(:meth:`AxisModel.scaled` with ``bound_scale``) and the axis runs the *time-optimal* plan of the scaled model: still
+bang-bang with at most one switch, with ``|u|`` strictly inside the true bounds, and asymmetric (gravity) bounds
+stay in the same proportion. Enlarging the bounds enlarges the set of admissible inputs, so ``T*(lambda)`` is
+non-increasing; it is continuous, tends to infinity as ``lambda -> 0`` (no input, no stop at the target) and, for
+an unstable axis (a > 0), as lambda approaches the value ``lambda_min`` at which the shrinking feasible velocity band
+``(-lambda*A_pos/a, -lambda*A_neg/a)`` reaches the initial velocity. So for every ``T >= T*(1)`` there is exactly
+one ``lambda`` with ``T*(lambda) = T``: a well-posed 1-D root. It is solved on ``log(T*)`` as a function of
+``log(lambda)`` (a straight line of slope -1/2 for the double integrator, so nearly linear in general) by a
+bracketed Illinois (modified regula falsi) iteration with bisection steps where the bracket holds an infeasible
+end or does not shrink, to full double precision; every evaluated pair is checked to be monotone.
+
+Choices, stated:
+
+* An axis already at its target at rest keeps scale 1 and a plan of duration 0: it holds (input 0) for the whole
+  move. It is the one exception to ``plan.duration == t_sync``; nothing else is meaningful (``T*(lambda) = 0`` for
+  every lambda). An axis at its target but moving is an ordinary move.
+* Axes whose own T* equals ``T_sync`` (the slowest, and exact ties) keep scale 1 and their own plan.
+* "Not reachable with one switch" does not occur with bound scaling: by the argument above every ``T_sync >= T*_i``
+  is met by a one-switch plan. What can fail is representability: on an unstable axis far slower than the slowest
+  axis allows (``a*T_sync`` beyond about 30) the scale must lie within rounding of ``lambda_min``, where
+  ``T*(lambda)`` is ill-conditioned; if the scaled plan then misses ``T_sync`` by more than :data:`REL_TOL`,
+  :class:`SyncError` is raised rather than a plan that arrives at another time. An axis whose own state is
+  infeasible (a > 0, velocity outside its band) raises :class:`InfeasibleStateError` naming the axis.
+
+The module also registers the ``tmc-mujoco move X Y Z`` sub-command (see :func:`register`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from .axis import AxisModel, MinTimePlan
+from .errors import InfeasibleStateError, InvalidParameter, TmcError
+
+# The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
+REL_TOL = 1e-10
+_EPS = 2.220446049250313e-16
+_MAX_ITER = 200
+# T*(lambda) may rise by this much (relative) between two evaluated scales before it counts as non-monotone:
+# rounding of the planner near an unstable axis's band edge, never a real increase.
+_MONOTONE_SLACK = 1e-9
+# log(lambda) is not searched below this (lambda ~ 1e-300): a move that small is at its target to rounding.
+_LOG_LAMBDA_FLOOR = -690.0
+
+
+class SyncError(TmcError, ArithmeticError):
+    """A synchronized plan cannot be computed to the required accuracy."""
+
+
+@dataclass(frozen=True)
+class SyncPlan:
+    """Synchronized plans of several axes.
+
+    Attributes:
+        t_sync: the common arrival time [s], ``max(own_times)``.
+        own_times: each axis's own minimum time T* [s] (full bounds).
+        scales: each axis's bound scale lambda in (0, 1]; 1 for the slowest axis and for axes at their target.
+        plans: each axis's time-optimal plan on ``axis.scaled(bound_scale=scale)``; ``duration == t_sync`` to
+            :data:`REL_TOL` relative, except 0 for an axis already at its target at rest.
+        slowest: index of the slowest axis (the first one, on ties).
+    """
+
+    t_sync: float
+    own_times: tuple[float, ...]
+    scales: tuple[float, ...]
+    plans: tuple[MinTimePlan, ...]
+    slowest: int
+
+    def __post_init__(self):
+        n = len(self.own_times)
+        if not (len(self.scales) == len(self.plans) == n and 0 <= self.slowest < n):
+            raise InvalidParameter(
+                f"SyncPlan: own_times, scales and plans must have one entry per axis and slowest an index, got "
+                f"{n}, {len(self.scales)}, {len(self.plans)} entries and slowest = {self.slowest}"
+            )
+
+    @property
+    def arrival_times(self) -> tuple[float, ...]:
+        """Planned arrival of each axis [s]: ``t_sync``, or 0 for an axis that holds at its target."""
+        return tuple(p.duration for p in self.plans)
+
+
+def _pair(x0, i: int) -> tuple[float, float]:
+    try:
+        x1, x2 = x0
+        x1, x2 = float(x1), float(x2)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"x0s[{i}] must be a pair (position [m], velocity [m/s]), got {x0!r}") from None
+    if not (math.isfinite(x1) and math.isfinite(x2)):
+        raise InvalidParameter(f"x0s[{i}] must be finite, got ({x1!r}, {x2!r})")
+    return x1, x2
+
+
+def _lambda_min(axis: AxisModel, v: float) -> float:
+    """Smallest scale whose feasible band still contains velocity ``v`` (exclusive); 0 unless a > 0."""
+    if axis.a <= 0.0 or v == 0.0:
+        return 0.0
+    acc = axis.acc_pos if v < 0.0 else axis.acc_neg
+    return -axis.a * v / acc  # band edge -lambda*acc/a == v
+
+
+def _duration(axis: AxisModel, x0, target: float, lam: float) -> float:
+    """T* [s] on the model with bounds scaled by ``lam``; inf where x0 is outside the scaled band.
+
+    On an unstable axis the band test is made as the planner's arcs make it, ``1 + a*v/A > 0`` with the
+    acceleration of the velocity's branch: within an ulp of the band edge :attr:`AxisModel.velocity_bounds`
+    (``-A/a``) can admit a velocity for which the arc functions are outside their domain.
+    """
+    m = axis.scaled(bound_scale=lam)
+    v = x0[1]
+    if not m.is_feasible(v):
+        return math.inf
+    if m.a > 0.0 and v != 0.0 and not 1.0 + m.a * v / (m.acc_pos if v < 0.0 else m.acc_neg) > 0.0:
+        return math.inf
+    try:
+        t = m.plan(x0, target).duration
+    except (ValueError, ArithmeticError):  # the edge of the band to rounding: nothing reaches the target from here
+        return math.inf
+    return t if t >= 0.0 else math.inf
+
+
+def _scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str) -> float:
+    """The bound scale lambda in (0, 1) with ``T*(lambda) == t_sync``, for ``own < t_sync``.
+
+    Root of the decreasing ``g(s) = log T*(e^s) - log t_sync`` on ``s = log(lambda) <= 0``: bracket ``[s_lo, s_hi]``
+    with ``g(s_lo) > 0`` (possibly +inf: infeasible) and ``g(s_hi) <= 0``; Illinois steps, bisection where an end is
+    infinite or a step would not shrink the bracket enough.
+    """
+    log_ts = math.log(t_sync)
+    evals: list[tuple[float, float]] = []
+
+    def g(s: float) -> float:
+        t = _duration(axis, x0, target, math.exp(s))
+        evals.append((s, t))
+        return math.log(t) - log_ts if t > 0.0 else -math.inf
+
+    s_hi, g_hi = 0.0, math.log(own) - log_ts
+    # Double-integrator guess T ~ lambda^(-1/2), kept above the band edge of an unstable axis.
+    s_guess = 2.0 * g_hi
+    lam_min = _lambda_min(axis, x0[1])
+    if lam_min > 0.0:
+        s_guess = max(s_guess, 0.5 * (math.log(lam_min)))  # the midpoint (in log) between lambda_min and 1
+    step = max(1.0, -s_guess)
+    s = s_guess
+    while True:
+        gs = g(s)
+        if gs > 0.0:
+            s_lo, g_lo = s, gs
+            break
+        s_hi, g_hi = s, gs
+        s -= step
+        step *= 2.0
+        if s < _LOG_LAMBDA_FLOOR:
+            raise SyncError(f"axis {name}: no bound scale >= 1e-300 slows it to T_sync = {t_sync!r} s")
+
+    side = 0
+    for _ in range(_MAX_ITER):
+        width = s_hi - s_lo
+        if g_hi == 0.0 or width <= 4.0 * _EPS * max(1.0, abs(s_lo)):
+            break
+        if math.isfinite(g_lo):
+            s_new = s_hi - g_hi * (s_hi - s_lo) / (g_hi - g_lo)
+            if not (s_lo < s_new < s_hi):
+                s_new = 0.5 * (s_lo + s_hi)
+        else:
+            s_new = 0.5 * (s_lo + s_hi)
+        if s_new in (s_lo, s_hi):
+            break
+        gn = g(s_new)
+        if gn > 0.0:
+            s_lo, g_lo = s_new, gn
+            if side == -1:
+                g_hi *= 0.5  # Illinois: the retained end's value is halved so it does not stagnate
+            side = -1
+        else:
+            s_hi, g_hi = s_new, gn
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        if abs(gn) <= 2.0 * _EPS:
+            break
+    else:  # pragma: no cover - the bracket halves at least every other step
+        raise SyncError(f"axis {name}: the bound-scale iteration did not converge for T_sync = {t_sync!r} s")
+
+    _check_monotone(evals, name)
+    # The evaluated point whose duration is closest to t_sync.
+    s_best, _ = min((e for e in evals if math.isfinite(e[1])), key=lambda e: abs(e[1] - t_sync))
+    return math.exp(s_best)
+
+
+def _check_monotone(evals: list[tuple[float, float]], name: str) -> None:
+    """T*(lambda) must not increase with lambda (to rounding); anything else means a planner fault."""
+    pts = sorted(evals)
+    for (s0, t0), (s1, t1) in zip(pts, pts[1:], strict=False):
+        if math.isfinite(t0) and t1 > t0 * (1.0 + _MONOTONE_SLACK):
+            raise SyncError(
+                f"axis {name}: T*(lambda) is not monotone: T*({math.exp(s0)!r}) = {t0!r} s < "
+                f"T*({math.exp(s1)!r}) = {t1!r} s"
+            )
+
+
+def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[str] | None = None) -> SyncPlan:
+    """Plans that bring every axis to its target at rest at the same, minimum common time.
+
+    Args:
+        axes: the axis models, shape (n,).
+        x0s: initial states ``(position [m], velocity [m/s])``, one per axis.
+        targets: target positions [m], one per axis.
+        names: axis names for messages (default: ``axis 0``, ``axis 1``, ...).
+
+    Returns:
+        A :class:`SyncPlan`; see the module docstring for the choices at the target and at the feasibility edge.
+
+    Raises:
+        InvalidParameter: mismatched lengths, no axis, non-finite states or targets.
+        InfeasibleStateError: an unstable axis (a > 0) starts outside its feasible velocity band.
+        SyncError: a scaled plan cannot end at ``t_sync`` to :data:`REL_TOL` (see the module docstring).
+    """
+    axes = tuple(axes)
+    x0s = list(x0s)
+    targets = list(targets)
+    n = len(axes)
+    if n == 0 or len(x0s) != n or len(targets) != n:
+        raise InvalidParameter(
+            f"plan_synchronized needs one x0 and one target per axis and at least one axis, got {n} axes, "
+            f"{len(x0s)} x0s and {len(targets)} targets"
+        )
+    labels = [repr(str(s)) for s in names] if names is not None else [str(i) for i in range(n)]
+    if len(labels) != n:
+        raise InvalidParameter(f"names must have one entry per axis ({n}), got {len(labels)}")
+    states = [_pair(x0, i) for i, x0 in enumerate(x0s)]
+    tgts = []
+    for i, t in enumerate(targets):
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise InvalidParameter(f"targets[{i}] must be a number, got {t!r}") from None
+        if not math.isfinite(t):
+            raise InvalidParameter(f"targets[{i}] must be finite, got {t!r}")
+        tgts.append(t)
+    own_plans = []
+    for i, (axis, x0, t) in enumerate(zip(axes, states, tgts, strict=True)):
+        if not isinstance(axis, AxisModel):
+            raise InvalidParameter(f"axes[{i}] must be an AxisModel, got {type(axis).__name__}")
+        try:
+            own_plans.append(axis.plan(x0, t))
+        except InfeasibleStateError as exc:
+            raise InfeasibleStateError(f"axis {labels[i]}: {exc}") from None
+    own = tuple(p.duration for p in own_plans)
+    slowest = max(range(n), key=lambda i: own[i])
+    t_sync = own[slowest]
+
+    scales, plans = [], []
+    for i, (axis, x0, t) in enumerate(zip(axes, states, tgts, strict=True)):
+        if own[i] >= t_sync or own[i] == 0.0:
+            # The slowest axis (and ties) run their own plan; an axis at its target at rest holds.
+            scales.append(1.0)
+            plans.append(own_plans[i])
+            continue
+        lam = _scale_for(axis, x0, t, t_sync, own[i], labels[i])
+        plan = axis.scaled(bound_scale=lam).plan(x0, t)
+        if not abs(plan.duration - t_sync) <= REL_TOL * t_sync:
+            raise SyncError(
+                f"axis {labels[i]}: the closest bound scale {lam!r} gives T* = {plan.duration!r} s, not T_sync = "
+                f"{t_sync!r} s to {REL_TOL:g} relative (T*(lambda) is ill-conditioned there: an unstable axis "
+                f"hovering at its feasibility edge for a*T_sync = {axis.a * t_sync:.3g})"
+            )
+        scales.append(lam)
+        plans.append(plan)
+    return SyncPlan(t_sync, own, tuple(scales), tuple(plans), slowest)
+
+
+# --- the ``move`` sub-command ------------------------------------------------------------------------------------
+GANTRY_AXES = ("x", "y", "z")
+MARGIN = 0.5  # [s] simulated after T_sync, so the recording shows the axes at rest
+CONTROL_PERIOD = 0.001  # [s]
+
+
+def register(subparsers) -> None:
+    """Add ``move X Y Z [--from X Y Z] [--rrd PATH] [--no-rrd] [--summary PATH]`` to the ``tmc-mujoco`` CLI."""
+    p = subparsers.add_parser(
+        "move",
+        help="one synchronized point-to-point move of the gantry: all axes arrive together at the minimum common time",
+        description="Plan and simulate one synchronized move of the bundled gantry (models/cartesian3.xml): every "
+        "axis arrives at its target at T_sync = the slowest axis's minimum time; the others run the time-optimal "
+        "plan of their bounds scaled down.",
+    )
+    for axis in GANTRY_AXES:
+        p.add_argument(axis, type=float, help=f"target {axis} [m]")
+    p.add_argument("--from", dest="start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+                   help="start position [m] at rest (default: home, 0 0 0)")
+    p.add_argument("--rrd", help="recording path (default out/move.rrd)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
+    p.add_argument("--summary", help="JSON summary path (default out/move_summary.json)")
+    p.set_defaults(func=_move)
+
+
+def _check_positions(ids, start, targets) -> None:
+    for what, values in (("start", start), ("target", targets)):
+        for name, value in zip(GANTRY_AXES, values, strict=True):
+            if not math.isfinite(value):
+                raise InvalidParameter(f"{what} for axis {name!r} = {value!r} m is not a finite number")
+            rng = ids[name].joint_range
+            if rng is not None and not rng[0] <= value <= rng[1]:
+                raise InvalidParameter(
+                    f"{what} for axis {name!r} = {value!r} m is outside joint {ids[name].joint!r} range "
+                    f"[{rng[0]!r}, {rng[1]!r}] m"
+                )
+
+
+def move_scenario(start, targets, t_sync: float):
+    """The :class:`~tmc_mujoco.scenario.Scenario` of one synchronized gantry move (duration T_sync + margin)."""
+    from .resources import models_dir
+    from .scenario import from_dict
+
+    data = {
+        "name": "move",
+        "model": "cartesian3.xml",
+        "duration": t_sync + MARGIN,
+        "control_period": CONTROL_PERIOD,
+        "controller": "exact",
+        "synchronized": True,
+        "axes": {name: {"joint": name, "initial": [s, 0.0], "reference": [[0.0, t]]}
+                 for name, s, t in zip(GANTRY_AXES, start, targets, strict=True)},
+    }
+    return from_dict(data, models_dir(), source="move", name="move")
+
+
+def move_summary(result, metrics, sync: SyncPlan) -> dict:
+    """The ``simulate`` summary plus ``t_sync`` and ``slowest``; per move ``analytic_time`` is the planned arrival
+    (T_sync; 0 for an axis that holds at its target), ``own_time`` the axis's own T* and ``scale`` its bound scale."""
+    from .summary import summary
+
+    out = summary(result, metrics)
+    out["t_sync"] = sync.t_sync
+    out["slowest"] = GANTRY_AXES[sync.slowest]
+    for i, name in enumerate(GANTRY_AXES):
+        mv = out["axes"][name]["moves"][0]
+        mv["analytic_time"] = sync.t_sync if sync.plans[i].duration > 0.0 else 0.0
+        mv["own_time"] = sync.own_times[i]
+        mv["scale"] = sync.scales[i]
+    return out
+
+
+def _move(args) -> int:
+    from .atomic import write_json
+    from .metrics import run_metrics
+    from .model import identify_axes, load_model
+    from .resources import models_dir
+    from .sim import run
+
+    start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
+    targets = (args.x, args.y, args.z)
+    m = load_model(models_dir() / "cartesian3.xml")
+    ids = identify_axes(m, {name: name for name in GANTRY_AXES})
+    _check_positions(ids, start, targets)
+    sync = plan_synchronized([ids[n].model for n in GANTRY_AXES], [(s, 0.0) for s in start], targets,
+                             names=GANTRY_AXES)
+    scenario = move_scenario(start, targets, sync.t_sync)
+    result = run(scenario)
+    metrics = run_metrics(result)
+    print(move_table(result, metrics, sync, start, targets))
+
+    rrd = None if args.no_rrd else Path(args.rrd or Path("out") / "move.rrd")
+    summary_path = Path(args.summary or Path("out") / "move_summary.json")
+    if rrd is not None:
+        from .recording import write_rrd
+
+        write_rrd(result, rrd, tool_path=True)
+        print(f"recording  {rrd}  ({rrd.stat().st_size / 1e6:.1f} MB)")
+    write_json(summary_path, move_summary(result, metrics, sync))
+    print(f"summary    {summary_path}")
+    return 0
+
+
+def move_table(result, metrics, sync: SyncPlan, start, targets) -> str:
+    """The printed table: per axis start, target, own T*, bound scale, planned and measured arrival."""
+    h = result.control_period
+    lines = [
+        f"synchronized move  from ({', '.join(f'{s:g}' for s in start)}) m  to "
+        f"({', '.join(f'{t:g}' for t in targets)}) m  control period {h * 1e3:g} ms",
+        f"T_sync = {sync.t_sync:.9f} s  (slowest axis: {GANTRY_AXES[sync.slowest]})",
+        f"{'axis':<5} {'from [m]':>9} {'target [m]':>10} {'own T* [s]':>12} {'scale':>12} {'planned [s]':>12} "
+        f"{'arrival [s]':>12} {'arr-plan [ticks]':>16} {'u range used':>20} {'scaled bounds':>20}",
+    ]
+    for i, name in enumerate(GANTRY_AXES):
+        mm = metrics[name][0]
+        planned = sync.plans[i].duration
+        bounds = sync.plans[i].axis
+        u = result.axes[name].control[:-1]
+        arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"
+        late = "" if mm.arrival_time is None else f"{(mm.arrival_time - planned) / h:+.3f}"
+        used = f"[{u.min():.4g}, {u.max():.4g}]"
+        allowed = f"[{bounds.u_min:.4g}, {bounds.u_max:.4g}]"
+        lines.append(f"{name:<5} {start[i]:>9.4f} {targets[i]:>10.4f} {sync.own_times[i]:>12.9f} "
+                     f"{sync.scales[i]:>12.9f} {planned:>12.9f} {arr:>12} {late:>16} {used:>20} {allowed:>20}")
+    return "\n".join(lines)
+
+
+__all__ = ["REL_TOL", "SyncError", "SyncPlan", "move_scenario", "move_summary", "plan_synchronized", "register"]

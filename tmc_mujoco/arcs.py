@@ -138,3 +138,10 @@ def psi_f(w: float) -> float:
 
 def log1p_ratio_f(w: float) -> float:
     return 1.0 if w == 0.0 else math.log1p(w) / w
+
+
+def arc_f(a: float, acc: float, x1: float, x2: float, t: float) -> tuple[float, float]:
+    """Scalar :func:`arc`."""
+    z = a * t
+    p1 = phi1_f(z)
+    return x1 + x2 * t * p1 + acc * t * t * phi2_f(z), x2 * math.exp(z) + acc * t * p1

@@ -64,7 +64,14 @@ def load_model(path) -> mujoco.MjModel:
     if not p.is_file():
         raise ModelError(f"cannot load model '{p}': file not found")
     try:
-        return mujoco.MjModel.from_xml_path(str(p))
+        # The compiler runs the model once; a Python control callback installed by someone else then fails with
+        # "Python exception raised" (the model is not yet wrapped), so it is set aside while compiling.
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(None)
+        try:
+            return mujoco.MjModel.from_xml_path(str(p))
+        finally:
+            mujoco.set_mjcb_control(previous)
     except Exception as exc:  # mujoco raises ValueError; anything else is reported the same way
         lines = [s.strip() for s in str(exc).splitlines() if s.strip()]
         first = lines[0] if lines else type(exc).__name__

@@ -55,7 +55,7 @@ def curve_position(a: float, a_pos: float, a_neg: float, v):
     v = np.asarray(v, dtype=float)
     acc = np.where(v < 0.0, a_pos, a_neg)
     w = a * v / acc
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):
         gamma = v * v / acc * psi(w)
     out_of_band = w <= -1.0
     return np.where(out_of_band, np.where(v < 0.0, np.inf, -np.inf), gamma)
@@ -74,7 +74,8 @@ def _k_and_slope(a, r, t2):
     p1 = phi1(z)
     y = r * a * t2 * p1
     k = r * t2 * t2 * phi2(z) + (r * t2 * p1) ** 2 * psi(y)
-    dk = r * (1.0 + r) * t2 * p1 / (1.0 + y)
+    with np.errstate(divide="ignore"):  # 1 + y == 0 where t2 rounds onto t2c (K = inf there)
+        dk = r * (1.0 + r) * t2 * p1 / (1.0 + y)
     return k, dk
 
 
@@ -105,9 +106,12 @@ def _safeguarded_newton(fun, x, lo, hi):
             newton = x - step
         mid = np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * np.maximum(lo, x) + 1.0)
         bad = ~np.isfinite(newton) | (newton <= lo) | (newton >= hi)
-        x_new = np.where(bad, mid, newton)
+        # An exact root or a sub-threshold Newton step is final: the bracket test would reject it (x sits on lo or
+        # hi after the update above) and replace it by a bisection/expansion step (a -> 0: T* off by 2x or 3x).
+        done = (f == 0.0) | (np.abs(step) <= 4.0 * _EPS * np.abs(x))
+        x_new = np.where(done, np.where(f == 0.0, x, newton), np.where(bad, mid, newton))
         converged = (
-            (f == 0.0)
+            done
             | (np.abs(x_new - x) <= 4.0 * _EPS * np.abs(x_new))
             | (np.isfinite(hi) & (hi - lo <= 4.0 * _EPS * hi))
         )
@@ -180,7 +184,12 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     w1 = a * v / acc1
     off = ~on_curve & feasible
     case1 = off & (w1 > -1.0)
-    case2 = off & ~(w1 > -1.0)
+    case2 = off & (w1 < -1.0)
+    # Exactly at the first input's terminal velocity (a < 0): the first arc cruises at constant velocity onto the
+    # curve, where the final arc from that velocity takes log1p(1/r)/|a| (the common limit of both equations).
+    cruise = off & (w1 == -1.0)
+    if cruise.any():
+        t2[cruise] = np.log1p(1.0 / r[cruise]) / -a
 
     idx = np.flatnonzero(case1)
     if idx.size:
@@ -193,7 +202,8 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
             lo = guess.copy()
             hi = np.full_like(guess, np.inf)
         elif a < 0.0:
-            t2c = np.log1p(1.0 / rr) / -a  # K -> inf here
+            with np.errstate(over="ignore"):  # |a| tiny: t2c = inf, no bound
+                t2c = np.log1p(1.0 / rr) / -a  # K -> inf here
             lo = np.zeros_like(guess)
             hi = np.minimum(guess, t2c)
             guess = np.where(guess < t2c, guess, 0.5 * t2c)
@@ -302,6 +312,8 @@ def solve_one(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> tupl
                 y = r * a * t * p1
                 k = r * t * t * phi2_f(z) + (r * t * p1) ** 2 * psi_f(y)
                 sk = math.sqrt(k)
+                if 1.0 + y <= 0.0:  # t rounds onto t2c, where K -> inf (a < 0, the root can sit within ulps of it)
+                    return math.inf, math.inf
                 dk = r * (1.0 + r) * t * p1 / (1.0 + y)
                 return sk - root_target, (dk / (2.0 * sk) if sk > 0.0 else math.inf)
 
@@ -311,6 +323,8 @@ def solve_one(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> tupl
                 t2c = math.log1p(1.0 / r) / -a
                 start = guess if guess < t2c else 0.5 * t2c
                 t2 = _newton_f(fun, start, 0.0, min(guess, t2c))
+    elif w1 == -1.0:  # a < 0, cruising at the first input's terminal velocity (see solve)
+        t2 = math.log1p(1.0 / r) / -a
     else:  # a < 0, faster than the first input's terminal velocity
         c2 = math.log(-(1.0 + w1)) + a * a * xi / acc1 - w1
         xc = math.log1p(1.0 / r)

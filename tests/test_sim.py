@@ -1,0 +1,243 @@
+"""The gantry simulation: exact sampled control in MuJoCo against the analytic times, and its error paths."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from tmc_mujoco import scenario as scen
+from tmc_mujoco.cli import main
+from tmc_mujoco.errors import ScenarioError
+from tmc_mujoco.metrics import run_metrics
+from tmc_mujoco.resources import models_dir, scenarios_dir
+from tmc_mujoco.sim import run
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def check_exact(result, max_late_ticks=2.0):
+    """Every move arrives within 2 control periods of T*, final error <= 1e-9 (scale), <= 2 switches, none after."""
+    h = result.control_period
+    for name, mms in run_metrics(result).items():
+        for mm in mms:
+            assert mm.analytic_time is not None, (name, mm)
+            assert mm.arrival_time is not None, (name, mm)
+            late = mm.arrival_time - mm.analytic_time
+            # A sampled law cannot beat the continuous optimum; allow the tick rounding of the first sample only.
+            assert -1e-9 <= late <= max_late_ticks * h + 1e-12, (name, mm.index, late / h)
+            scale = max(1.0, abs(mm.target), abs(mm.x0[0]), abs(mm.x0[1]))
+            assert abs(mm.final_error[0]) <= 1e-9 * scale, (name, mm)
+            assert abs(mm.final_error[1]) <= 1e-9 * scale, (name, mm)
+            assert mm.switches <= 2, (name, mm)
+            assert mm.switches_after == 0, (name, mm)
+
+
+@pytest.mark.parametrize("name", ["gantry", "paper"])
+def test_bundled_scenarios_arrive_at_the_analytic_times(name):
+    result = run(scen.load(scenarios_dir() / f"{name}.toml"))
+    check_exact(result)
+
+
+def test_gantry_vertical_axis_uses_asymmetric_bounds_and_moves_both_ways():
+    result = run(scen.load(scenarios_dir() / "gantry.toml"))
+    z = result.axes["z"]
+    assert z.model.u_max < -z.model.u_min  # lifting has less authority than lowering
+    targets = [mv.target - mv.x0[0] for mv in z.moves]
+    assert any(d > 0 for d in targets) and any(d < 0 for d in targets)
+    # the actuator force is the controller input plus the gravity hold
+    k = 1500
+    assert result.ctrl[k][2] == pytest.approx(z.control[k] + z.u_hold, abs=1e-12)
+
+
+def _random_model(rng, path: Path, n_axes: int):
+    """A gantry-like chain of perpendicular slide joints with random masses, damping and limits."""
+    axes = "xyz"[:n_axes]
+    dirs = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
+    body = ""
+    actuators = ""
+    masses = rng.uniform(0.5, 20.0, n_axes)
+    for i, ax in enumerate(axes):
+        damping = rng.uniform(0.1, 3.0) * masses[i:].sum()
+        limit = rng.uniform(5.0, 80.0) * masses[i:].sum() ** 0.5
+        if ax == "z":
+            limit = max(limit, 1.6 * masses[i:].sum() * 9.81)
+        body += (f'<body name="b{ax}" pos="0 0 0"><joint name="{ax}" type="slide" axis="{dirs[ax]}" range="-1 1" '
+                 f'damping="{damping}" armature="{rng.uniform(0, 0.1)}"/>'
+                 f'<geom type="box" size="0.05 0.05 0.05" mass="{masses[i]}" contype="0" conaffinity="0"/>')
+        lo = -limit * rng.uniform(0.5, 1.0)
+        actuators += f'<motor joint="{ax}" gear="1" ctrlrange="{lo} {limit}"/>'
+    body += "</body>" * n_axes
+    xml = (f'<mujoco><compiler autolimits="true"/><option timestep="0.001" integrator="RK4"/>'
+           f'<worldbody>{body}</worldbody><actuator>{actuators}</actuator>'
+           f'<keyframe><key name="home"/></keyframe></mujoco>')
+    path.write_text(xml)
+    return axes
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_random_gantries_arrive_at_the_analytic_times(tmp_path, seed):
+    from tmc_mujoco.model import identify_axes, load_model
+
+    rng = np.random.default_rng(seed)
+    n_axes = int(rng.integers(1, 4))
+    axes = _random_model(rng, tmp_path / "m.xml", n_axes)
+    ids = identify_axes(load_model(tmp_path / "m.xml"), list(axes))
+    period = 0.001 * int(rng.choice([1, 1, 2, 5]))
+    init = {ax: (float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.3, 0.3))) for ax in axes}
+    tgt = {ax: (float(rng.uniform(-0.8, 0.8)), float(rng.uniform(-0.8, 0.8))) for ax in axes}
+    # Step times from the exact plans, so every move has time to arrive and rest.
+    t_step = max(ids[ax].model.plan(init[ax], tgt[ax][0]).duration for ax in axes) + 0.2
+    t_step = period * np.ceil(t_step / period)
+    t_end = t_step + max(ids[ax].model.plan((tgt[ax][0], 0.0), tgt[ax][1]).duration for ax in axes) + 0.2
+    spec = {"model": "m.xml", "duration": float(t_end), "control_period": period, "axes": {}}
+    for ax in axes:
+        spec["axes"][ax] = {"initial": list(init[ax]), "reference": [[0.0, tgt[ax][0]], [float(t_step), tgt[ax][1]]]}
+    check_exact(run(scen.from_dict(spec, tmp_path, source="random")))
+
+
+def test_callback_is_restored_after_a_run_and_after_a_failing_run(monkeypatch):
+    calls = []
+
+    def sentinel(m, d):
+        calls.append(1)
+
+    mujoco.set_mjcb_control(sentinel)
+    try:
+        sc = scen.load(scenarios_dir() / "paper.toml")
+        run(scen.from_dict({"model": str(sc.model), "duration": 0.05,
+                            "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}))
+        assert mujoco.get_mjcb_control() is sentinel
+
+        from tmc_mujoco.control.exact import ExactSampled
+
+        def boom(self, x1, x2):
+            raise RuntimeError("controller failed")
+
+        monkeypatch.setattr(ExactSampled, "__call__", boom)
+        with pytest.raises(RuntimeError, match="controller failed"):
+            run(scen.from_dict({"model": str(sc.model), "duration": 0.05,
+                                "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}))
+        assert mujoco.get_mjcb_control() is sentinel
+    finally:
+        mujoco.set_mjcb_control(None)
+
+
+def test_control_is_latched_per_tick_not_per_rk4_stage():
+    """With a 5 ms period the input is constant over 5 steps of 4 RK4 stages each, and the sampled state is the
+    state at the tick (checked against the closed-form zero-order-hold transition of the axis)."""
+    sc = scen.load(scenarios_dir() / "paper.toml")
+    sc = scen.from_dict({"model": str(sc.model), "duration": 0.5, "control_period": 0.005, "controller": "lqr",
+                         "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 0.5]]}}})
+    r = run(sc)
+    ax = r.axes["x"]
+    from tmc_mujoco.arcs import arc
+
+    for k in range(0, len(r.time) - 1, 7):
+        x, v = arc(ax.model.a, ax.model.b * ax.control[k], ax.position[k], ax.velocity[k], 0.005)
+        assert x == pytest.approx(ax.position[k + 1], abs=1e-12)
+        assert v == pytest.approx(ax.velocity[k + 1], abs=1e-12)
+
+
+def test_paper_law_chatters_and_that_is_measured_not_hidden():
+    result = run(scen.load(scenarios_dir() / "paper.toml"), controller="paper")
+    mm = run_metrics(result)["x"][0]
+    assert mm.switches > 100  # a sign flip nearly every tick along the curve
+    assert mm.arrival_time is None  # it never settles within 1e-6 of the target
+
+
+def test_disturbance_and_mismatch_enter_as_specified():
+    sc = scen.load(scenarios_dir() / "paper.toml")
+    sc = scen.from_dict({"model": str(sc.model), "duration": 1.0, "controller": "exact",
+                         "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 0.0]]}},
+                         "disturbances": [{"axis": "x", "start": 0.2, "stop": 0.3, "amplitude": 2.0}]})
+    r = run(sc)
+    ax = r.axes["x"]
+    assert np.all(ax.disturbance[200:300] == 2.0) and np.all(ax.disturbance[:200] == 0) and ax.disturbance[300] == 0
+    assert r.ctrl[250][0] == pytest.approx(ax.control[250] + 2.0, abs=1e-12)
+    check_exact_after = run_metrics(r)["x"][0]
+    assert check_exact_after.arrival_time is not None  # rejected: back at the target after the pulse
+
+
+# --- the command line ------------------------------------------------------------------------------------------------
+
+
+def _cli(args, cwd, capsys=None):
+    proc = subprocess.run([sys.executable, "-m", "tmc_mujoco.cli", *args], cwd=cwd, capture_output=True, text=True,
+                          env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    return proc
+
+
+def test_simulate_cli_writes_summary_with_schema(tmp_path):
+    out = tmp_path / "s.json"
+    proc = _cli(["simulate", "--scenario", "paper", "--no-rrd", "--summary", str(out)], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(out.read_text())
+    for key in ("scenario", "model", "controller", "timestep", "control_period", "duration", "axes"):
+        assert key in data
+    x = data["axes"]["x"]
+    assert (x["a"], x["b"], x["u_min"], x["u_max"]) == (1.0, 2.0, -3.0, 3.0)
+    mv = x["moves"][0]
+    for key in ("t_start", "x0", "target", "analytic_time", "arrival_time", "final_error", "switches",
+                "peak_output", "peak_control"):
+        assert key in mv
+    assert mv["x0"] == [-3.0, 5.0] and mv["target"] == 2.0
+    assert "T*" in proc.stdout
+
+
+def test_script_is_the_same_code_path(tmp_path):
+    out = tmp_path / "s.json"
+    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "simulate_headless.py"), "--scenario", "paper",
+                           "--no-rrd", "--summary", str(out)], cwd=tmp_path, capture_output=True, text=True,
+                          env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out.read_text())["scenario"] == "paper"
+
+
+BAD = {
+    "unknown joint": ('[axes.x]\njoint = "q"\nreference = [[0.0, 0.1]]\n', r"joint 'q' not found; joints: x, y, z"),
+    "outside range": ('[axes.x]\njoint = "x"\nreference = [[0.0, 0.9]]\n', r"axes\.x\.reference\[0\].*range"),
+    "period": ('control_period = 0.0015\n[axes.x]\njoint = "x"\nreference = [[0.0, 0.1]]\n',
+               r"control_period.*not a multiple"),
+    "unknown key": ('colour = 3\n[axes.x]\njoint = "x"\nreference = [[0.0, 0.1]]\n', r"colour: unknown key"),
+    "wrong type": ('[axes.x]\njoint = "x"\ninitial = "zero"\nreference = [[0.0, 0.1]]\n', r"axes\.x\.initial"),
+    "malformed": ('[axes.x\n', r"malformed TOML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scenarios_fail_with_one_line_and_write_nothing(tmp_path, case):
+    body, pattern = BAD[case]
+    model = models_dir() / "cartesian3.xml"
+    (tmp_path / "bad.toml").write_text(f'model = "{model}"\nduration = 2.0\n' + body)
+    out = tmp_path / "out"
+    proc = _cli(["simulate", "bad.toml", "--rrd", str(out / "r.rrd"), "--summary", str(out / "s.json")], tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    import re
+
+    assert re.search(pattern, lines[0]), lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_unstable_axis_initial_velocity_outside_band_is_refused(tmp_path):
+    model = models_dir() / "paper_axis.xml"
+    (tmp_path / "bad.toml").write_text(f'model = "{model}"\nduration = 2.0\n[axes.x]\ninitial = [0.0, 7.0]\n'
+                                       'reference = [[0.0, 1.0]]\n')
+    with pytest.raises(ScenarioError, match=r"axes\.x\.initial\[1\].*feasible band \(-6\.0, 6\.0\)"):
+        run(scen.load(tmp_path / "bad.toml"))
+    assert main(["simulate", str(tmp_path / "bad.toml"), "--no-rrd", "--summary", str(tmp_path / "s.json")]) == 2
+    assert not (tmp_path / "s.json").exists()
+
+
+def test_unknown_bundled_scenario_lists_the_bundled_ones(capsys):
+    assert main(["simulate", "--scenario", "nope", "--no-rrd"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "nope" in err and "gantry" in err and "paper" in err and len(err.splitlines()) == 1

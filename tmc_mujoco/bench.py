@@ -19,7 +19,8 @@ Rows (each with its ratio and, where the project has one, its goal):
 * optional, with casadi: a free-final-time OCP (time-scaled, RK4 multiple shooting, N = 200, IPOPT) on >= 20 random
   feasible cases: its T against ours (``ours <= theirs + 1e-6``; the worst gap ``min(theirs - ours)`` is reported)
   and the speed ratio (their total solve time over our total ``plan()`` time).
-* sweep scaling (full mode only): the same small gantry sweep on a warm process pool of 2 workers vs 1 (goal >= 1.8x).
+* sweep scaling (full mode only): the same 32-case gantry sweep on warm process pools of 2 workers vs 1, the best of
+  3 alternating runs each (goal >= 1.8x).
 
 ``--quick`` shrinks every size (10^5 states, 10^3 plan calls, 3 OCP cases, one repeat, no scaling) to run in seconds.
 ``--json`` writes the figures (schema in :func:`run_bench`) atomically.
@@ -380,8 +381,10 @@ def bench_scaling() -> dict:
     from .sweep import scaling, spec_from_dict
 
     spec = spec_from_dict(SCALING_SPEC, source="<bench scaling spec>", name="bench-scaling")
-    rate = scaling(spec, workers=(1, 2))
-    return {"cases": spec.n_cases, "cases_per_s_1": rate[1], "cases_per_s_2": rate[2], "ratio": rate[2] / rate[1]}
+    load = os.getloadavg()[0]  # other processes on the machine make 2 workers share fewer than 2 cores
+    rate = scaling(spec, workers=(1, 2), trials=3)
+    return {"cases": spec.n_cases, "cases_per_s_1": rate[1], "cases_per_s_2": rate[2], "ratio": rate[2] / rate[1],
+            "loadavg_1min_before": load}
 
 
 # --- the run --------------------------------------------------------------------------------------------------------
@@ -455,7 +458,8 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     if scaling:
         log("sweep scaling")
         sc = bench_scaling()
-        rows.append(Row(f"sweep, {sc['cases']} gantry cases, 2 workers vs 1", sc["cases_per_s_2"], "cases/s",
+        rows.append(Row(f"sweep, {sc['cases']} gantry cases, 2 workers vs 1 (load avg before "
+                        f"{sc['loadavg_1min_before']:.2f})", sc["cases_per_s_2"], "cases/s",
                         sc["ratio"], "1 worker", ">= 1.8x"))
 
     figures = {

@@ -637,17 +637,21 @@ def summary_text(res: SweepResult, spec_arg: str, out: Path | None) -> str:
 
 
 # --- scaling --------------------------------------------------------------------------------------------------------
-def scaling(spec: SweepSpec, workers=(1, 2), cases=None) -> dict[int, float]:
-    """Cases per second of the same cases with each pool size (warm pools, no progress bar)."""
-    out = {}
-    for n in workers:
-        pool = process_pool(n)
-        try:
+def scaling(spec: SweepSpec, workers=(1, 2), cases=None, trials: int = 3) -> dict[int, float]:
+    """Cases per second of the same cases with each pool size: warm pools, no progress bar, the best of ``trials``
+    alternating runs (the best filters out other processes competing for the cores)."""
+    cases = list(range(spec.n_cases)) if cases is None else list(cases)
+    pools = {n: process_pool(n) for n in workers}
+    out = dict.fromkeys(workers, 0.0)
+    try:
+        for n, pool in pools.items():
             warm_up(pool, n)
-            cases = list(range(spec.n_cases)) if cases is None else list(cases)
-            res = run_sweep(spec, executor=pool, workers=n, progress=False, cases=cases)
-            out[n] = len(cases) / res.wall
-        finally:
+        for _ in range(trials):
+            for n, pool in pools.items():
+                res = run_sweep(spec, executor=pool, workers=n, progress=False, cases=cases)
+                out[n] = max(out[n], len(cases) / res.wall)
+    finally:
+        for pool in pools.values():
             pool.shutdown(wait=True)
     return out
 

@@ -155,11 +155,15 @@ def test_min_time_decreases_with_bound_scale(axis, x0, target):
 
 
 def test_band_edge_to_rounding_counts_as_infeasible():
-    # v is 1 ulp inside velocity_bounds, but 1 + a*v/A_pos <= 0 in floating point: the planner's arcs are outside
-    # their domain there (AxisModel.plan raises a bare ValueError); the root search must see T* = inf.
+    # v is 1 ulp inside velocity_bounds, but 1 + a*v/A_pos <= 0 in floating point, outside the arcs' domain:
+    # feasibility follows the arcs, plan() refuses it cleanly, and the root search sees T* = inf.
     m = AxisModel(0.7566665232371353, -1.0925654547292234, 2.8904288594445786, -1.0379708863861152)
     v = -1.4987462754774672
-    assert m.is_feasible(v) and not 1.0 + m.a * v / m.acc_pos > 0.0
+    lo, hi = m.velocity_bounds
+    assert lo < v < hi and not 1.0 + m.a * v / m.acc_pos > 0.0
+    assert not m.is_feasible(v)
+    with pytest.raises(InfeasibleStateError, match="feasible velocity band"):
+        m.plan((-0.5304583170765771, v), -0.9725985798297314)
     assert sync._duration(m, (-0.5304583170765771, v), -0.9725985798297314, 1.0) == math.inf
 
 

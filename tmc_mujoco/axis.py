@@ -71,9 +71,8 @@ class AxisModel:
         return planner.velocity_band(self.a, self.acc_pos, self.acc_neg)
 
     def is_feasible(self, x2) -> np.ndarray:
-        lo, hi = self.velocity_bounds
-        x2 = np.asarray(x2, dtype=float)
-        return (x2 > lo) & (x2 < hi)
+        """Whether the target is reachable from velocity ``x2`` [m/s] (elementwise)."""
+        return planner.in_band(self.a, self.acc_pos, self.acc_neg, np.asarray(x2, dtype=float))
 
     def scaled(self, a_scale: float = 1.0, b_scale: float = 1.0, bound_scale: float = 1.0) -> AxisModel:
         """A copy with ``a``, ``b`` and both bounds multiplied by the given factors."""
@@ -91,9 +90,19 @@ class AxisModel:
         xi = np.asarray(x1, dtype=float) - np.asarray(target, dtype=float)
         return planner.switching_function(self.a, self.acc_pos, self.acc_neg, xi, x2)
 
-    def u_of_acc(self, acc):
-        """Input that produces acceleration ``acc`` [m/s^2]."""
-        return np.asarray(acc, dtype=float) / self.b
+    @property
+    def u_pos(self) -> float:
+        """The bound that gives :attr:`acc_pos` (u_max if b > 0, else u_min)."""
+        return self.u_max if self.b > 0 else self.u_min
+
+    @property
+    def u_neg(self) -> float:
+        """The bound that gives :attr:`acc_neg`."""
+        return self.u_min if self.b > 0 else self.u_max
+
+    def bang(self, acc: float) -> float:
+        """The bound whose acceleration is ``acc`` (exactly the bound, not ``acc/b`` rounded)."""
+        return self.u_pos if acc == self.acc_pos else self.u_neg
 
     def control(self, x1, x2, target=0.0):
         """Bang-bang law, paper eq. (24) generalized: the extreme input that decelerates toward the curve.
@@ -103,7 +112,7 @@ class AxisModel:
         """
         x2 = np.asarray(x2, dtype=float)
         s = self.switching_function(x1, x2, target)
-        u_pos, u_neg = self.acc_pos / self.b, self.acc_neg / self.b
+        u_pos, u_neg = self.u_pos, self.u_neg
         on = np.where(x2 > 0.0, u_neg, np.where(x2 < 0.0, u_pos, 0.0))
         return np.where(s > 0.0, u_neg, np.where(s < 0.0, u_pos, on))
 
@@ -128,8 +137,8 @@ class AxisModel:
         x1 = _finite("x0[0]", x1)
         x2 = _finite("x0[1]", x2)
         target = _finite("target", target)
-        lo, hi = self.velocity_bounds
-        if not lo < x2 < hi:
+        if not planner.in_band(self.a, self.acc_pos, self.acc_neg, x2):
+            lo, hi = self.velocity_bounds
             raise InfeasibleStateError(
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
                 f"of an unstable axis (a = {self.a!r} > 0)"
@@ -173,7 +182,7 @@ class MinTimePlan:
         """(u before the switch, u after); (0, 0) if already at the target."""
         if self.at_target:
             return (0.0, 0.0)
-        return (self.acc1 / self.axis.b, self.acc2 / self.axis.b)
+        return (self.axis.bang(self.acc1), self.axis.bang(self.acc2))
 
     @property
     def switch_state(self) -> tuple[float, float]:

@@ -166,9 +166,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     acc2 = np.where(on_curve, np.where(v > 0.0, a_neg, a_pos), acc2)
     acc1 = np.where(on_curve, acc2, acc1)
 
-    lo_v, hi_v = velocity_band(a, a_pos, a_neg)
-    with np.errstate(invalid="ignore"):
-        feasible = (v > lo_v) & (v < hi_v) & np.isfinite(xi)
+    feasible = in_band(a, a_pos, a_neg, v) & np.isfinite(xi) & np.isfinite(v)
     nan_in = np.isnan(xi) | np.isnan(v)
 
     t1 = np.zeros_like(xi)
@@ -242,6 +240,18 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
         acc2=acc2.reshape(shape),
         feasible=feasible.reshape(shape),
     )
+
+
+def in_band(a: float, a_pos: float, a_neg: float, v):
+    """Feasibility of velocity ``v`` as the arcs see it: ``1 + a*v/A > 0`` for both extreme inputs.
+
+    The same test as the one the arc formulas need, so a velocity an ulp inside :func:`velocity_band` (where
+    ``-A/a`` and ``1 + a*v/A`` round differently) is judged consistently.
+    """
+    if a <= 0.0:
+        return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        return (1.0 + a * v / a_pos > 0.0) & (1.0 + a * v / a_neg > 0.0)
 
 
 def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:

@@ -35,5 +35,5 @@ class PaperTanhLaw(AxisController):
         if s != 0.0:
             return float(self.model.control(x1, x2, self.target))
         # On the curve the state brakes with its branch's input: acc_neg for x2 > 0, acc_pos for x2 < 0.
-        branch_u = (self.model.acc_neg if x2 > 0.0 else self.model.acc_pos) / self.model.b
+        branch_u = self.model.u_neg if x2 > 0.0 else self.model.u_pos
         return abs(math.tanh(self.k * x2)) * branch_u

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -39,6 +40,8 @@ def _plan(args) -> int:
 
 
 def _simulate(args) -> int:
+    if args.camera:  # MuJoCo picks its GL backend when first imported
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from . import scenario as scen
     from .atomic import write_json
     from .metrics import run_metrics
@@ -127,6 +130,10 @@ def main(argv=None) -> int:
         return args.func(args)
     except TmcError as exc:
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output that cannot be written: the path and the reason, not a traceback
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"tmc-mujoco: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("tmc-mujoco: interrupted", file=sys.stderr)

@@ -129,6 +129,7 @@ def write_rrd(
 
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
+    parent.mkdir(parents=True, exist_ok=True)
     tmp = parent / f".{path.stem}.{uuid.uuid4().hex[:12]}.rrd.tmp"
     # O_EXCL: never clobber anything; mode 0o666 so the umask applies as for a normal file (mkstemp would give 0600).
     os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))

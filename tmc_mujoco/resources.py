@@ -22,6 +22,10 @@ def scenarios_dir() -> Path:
     return _dir("scenarios")
 
 
+def sweeps_dir() -> Path:
+    return _dir("sweeps")
+
+
 def bundled_scenarios() -> dict[str, Path]:
     """Scenario name (file stem) -> path."""
     return {p.stem: p for p in sorted(scenarios_dir().glob("*.toml"))}

@@ -181,9 +181,9 @@ def _plain(value):
 
 def bundled_sweeps() -> dict[str, Path]:
     """Bundled SPEC name (file stem) -> path (the ``sweeps/`` folder)."""
-    from .resources import _dir
+    from .resources import sweeps_dir
 
-    d = _dir("sweeps")
+    d = sweeps_dir()
     return {p.stem: p for p in sorted(d.glob("*.toml"))} if d.is_dir() else {}
 
 

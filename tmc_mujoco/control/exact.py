@@ -9,8 +9,9 @@ from ..errors import InfeasibleStateError
 from ..planner import switching_function_f
 from .base import AxisController
 
-# Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly the
-# bound; rounding puts it a few ulps beyond, and the clipped input's error (1e-9 of one tick) stays inside the rest band.
+# Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly
+# the bound; rounding puts it a few ulps beyond, and the clipped input's error (1e-9 of one tick) stays inside the
+# rest band.
 _BOUND_SLACK = 1e-9
 # At rest within this band (relative to the move's position and velocity scales, at least 1 m and 1 m/s) the hold
 # input is applied, so rounding noise never flips the sign of u. The landing error is set by the representation of the

@@ -73,7 +73,8 @@ _AXIS_KEYS = {"joint", "initial", "reference"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
 _OPTION_KEYS = {"tanh_k": "number", "lqr_gains": "pair", "lqr_saturate": "bool", "lqr_pos_scale": "number",
-                "lqr_vel_scale": "number"}
+                "lqr_vel_scale": "number", "bl_delta": "number", "ptos_alpha": "number", "ptos_k2": "number",
+                "lut_size": "number", "lut_cubic": "bool"}
 
 
 class _Reader:

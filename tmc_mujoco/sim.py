@@ -53,6 +53,19 @@ def _controller_options(name: str, options: dict) -> dict:
         if "lqr_vel_scale" in options:
             out["vel_scale"] = options["lqr_vel_scale"]
         return out
+    if name in ("paper-band", "paper-sat"):
+        out = {"delta": options["bl_delta"]} if "bl_delta" in options else {}
+        if name == "paper-band" and "tanh_k" in options:
+            out["k"] = options["tanh_k"]
+        return out
+    if name == "ptos":
+        keys = {"ptos_alpha": "alpha", "ptos_k2": "k2"}
+        return {keys[k]: v for k, v in options.items() if k in keys}
+    if name == "lut":
+        out = {"table_size": int(options["lut_size"])} if "lut_size" in options else {}
+        if "lut_cubic" in options:
+            out["cubic"] = options["lut_cubic"]
+        return out
     return {}
 
 

@@ -4,15 +4,22 @@ from __future__ import annotations
 
 from ..errors import InvalidParameter
 from .base import AxisController
+from .boundary import PaperBandLaw, SaturatedLayerLaw
 from .exact import ExactSampled
 from .lqr import LQR, PAPER_EQ27_GAINS, lqr_gains
+from .lut import LutSampled
 from .paper import PaperLaw, PaperTanhLaw
+from .ptos import PTOS
 
 CONTROLLERS = {
     "exact": ExactSampled,
     "paper": PaperLaw,
     "paper-tanh": PaperTanhLaw,
     "lqr": LQR,
+    "paper-band": PaperBandLaw,
+    "paper-sat": SaturatedLayerLaw,
+    "ptos": PTOS,
+    "lut": LutSampled,
 }
 
 
@@ -30,9 +37,13 @@ __all__ = [
     "CONTROLLERS",
     "ExactSampled",
     "LQR",
+    "LutSampled",
     "PAPER_EQ27_GAINS",
+    "PaperBandLaw",
     "PaperLaw",
     "PaperTanhLaw",
+    "PTOS",
+    "SaturatedLayerLaw",
     "lqr_gains",
     "make_controller",
 ]

@@ -657,7 +657,8 @@ def problems(draw, symmetric=None):
     x1 = draw(st.floats(-50.0, 50.0)) + target
     lo, hi = axis.velocity_bounds
     f = draw(st.floats(-0.98, 0.98))
-    v = f * 20.0 if not np.isfinite(lo) else 0.5 * (lo + hi) + 0.5 * f * (hi - lo)
+    # (a tiny but positive: the band is finite but wider than a double, so hi - lo overflows)
+    v = f * 20.0 if not np.isfinite(hi - lo) else 0.5 * (lo + hi) + 0.5 * f * (hi - lo)
     return axis, (x1, float(np.clip(v, -50.0, 50.0))), target
 
 

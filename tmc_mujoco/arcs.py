@@ -39,22 +39,30 @@ def phi1(z):
     return np.where(z == 0.0, 1.0, out)
 
 
+def _with_series(direct, z, coef):
+    """``direct`` with the entries where |z| is small replaced by the series (evaluated only there)."""
+    small = np.abs(z) < _SERIES_CUTOFF
+    if direct.ndim == 0:
+        return _horner(coef, z) if small else direct
+    if small.any():
+        direct[small] = _horner(coef, z[small])
+    return direct
+
+
 def phi2(z):
     """(e^z - 1 - z)/z^2, with phi2(0) = 1/2."""
     z = np.asarray(z, dtype=float)
-    small = np.abs(z) < _SERIES_CUTOFF
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         direct = (np.expm1(z) - z) / (z * z)
-    return np.where(small, _horner(_PHI2_COEF, np.where(small, z, 0.0)), direct)
+    return _with_series(direct, z, _PHI2_COEF)
 
 
 def psi(w):
     """(w - log1p(w))/w^2 for w > -1, with psi(0) = 1/2; +inf at w = -1, nan below."""
     w = np.asarray(w, dtype=float)
-    small = np.abs(w) < _SERIES_CUTOFF
     with np.errstate(invalid="ignore", divide="ignore"):
         direct = (w - np.log1p(w)) / (w * w)
-    return np.where(small, _horner(_PSI_COEF, np.where(small, w, 0.0)), direct)
+    return _with_series(direct, w, _PSI_COEF)
 
 
 def log1p_ratio(w):

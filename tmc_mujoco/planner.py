@@ -79,6 +79,30 @@ def _k_and_slope(a, r, t2):
     return k, dk
 
 
+def _table_guess(a: float, r: float, target: np.ndarray) -> np.ndarray:
+    """Initial t2 for ``K(t2) = target`` from a table of K for this (a, r), interpolated in log-log coordinates.
+
+    A batch of states of one axis shares (a, r), so one table of 2000 K values serves all of them; the guess is good
+    to ~1e-6 and Newton then needs two or three steps instead of ten or more. For a < 0 the table is laid out in
+    ``u = -log(1 - t2/t2c)``, which resolves the logarithmic singularity of K at ``t2c``.
+    """
+    if a < 0.0:
+        t2c = math.log1p(1.0 / r) / -a
+        u = np.geomspace(1e-9, 60.0, 2000)
+        t = -t2c * np.expm1(-u)
+        coord = u
+    else:
+        t = np.geomspace(1e-9, 1e9, 2000) / a
+        coord = t
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        k, _ = _k_and_slope(a, r, t)
+        ok = np.isfinite(k) & (k > 0.0)
+        lk, lc = np.log(k[ok]), np.log(coord[ok])
+        keep = np.concatenate([[True], np.diff(lk) > 0.0])  # strictly increasing for interp
+        c = np.exp(np.interp(np.log(target), lk[keep], lc[keep]))
+    return -t2c * np.expm1(-c) if a < 0.0 else c
+
+
 def _case2_residual(r, x, c2):
     """Residual and slope in ``x = -a*t2`` of the a < 0, beyond-terminal-velocity equation."""
     e = np.exp(-x)
@@ -92,32 +116,36 @@ def _case2_residual(r, x, c2):
 def _safeguarded_newton(fun, x, lo, hi):
     """Newton on an increasing function with a bisection fallback inside ``[lo, hi]`` (hi may be inf).
 
-    ``fun(x) -> (f, df)`` is vectorized. Returns the root to a few ulps.
+    ``fun(x, idx) -> (f, df)`` evaluates the function at ``x`` for the elements ``idx``; only elements not yet
+    converged are evaluated, so the cost follows the slowest few, not the size of the batch. Returns the root to a
+    few ulps.
     """
+    x = x.copy()
     lo = lo.copy()
     hi = hi.copy()
-    active = np.ones(x.shape, dtype=bool)
+    idx = np.arange(x.size)
     for _ in range(_MAX_NEWTON):
-        f, df = fun(x)
-        lo = np.where(f < 0.0, np.maximum(lo, x), lo)
-        hi = np.where(f > 0.0, np.minimum(hi, x), hi)
+        xs, los, his = x[idx], lo[idx], hi[idx]
+        f, df = fun(xs, idx)
+        los = np.where(f < 0.0, np.maximum(los, xs), los)
+        his = np.where(f > 0.0, np.minimum(his, xs), his)
         with np.errstate(invalid="ignore", divide="ignore"):
             step = f / df
-            newton = x - step
-        mid = np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * np.maximum(lo, x) + 1.0)
-        bad = ~np.isfinite(newton) | (newton <= lo) | (newton >= hi)
+            newton = xs - step
+        mid = np.where(np.isfinite(his), 0.5 * (los + his), 2.0 * np.maximum(los, xs) + 1.0)
+        bad = ~np.isfinite(newton) | (newton <= los) | (newton >= his)
         # An exact root or a sub-threshold Newton step is final: the bracket test would reject it (x sits on lo or
         # hi after the update above) and replace it by a bisection/expansion step (a -> 0: T* off by 2x or 3x).
-        done = (f == 0.0) | (np.abs(step) <= 4.0 * _EPS * np.abs(x))
-        x_new = np.where(done, np.where(f == 0.0, x, newton), np.where(bad, mid, newton))
+        done = (f == 0.0) | (np.abs(step) <= 4.0 * _EPS * np.abs(xs))
+        x_new = np.where(done, np.where(f == 0.0, xs, newton), np.where(bad, mid, newton))
         converged = (
             done
-            | (np.abs(x_new - x) <= 4.0 * _EPS * np.abs(x_new))
-            | (np.isfinite(hi) & (hi - lo <= 4.0 * _EPS * hi))
+            | (np.abs(x_new - xs) <= 4.0 * _EPS * np.abs(x_new))
+            | (np.isfinite(his) & (his - los <= 4.0 * _EPS * his))
         )
-        x = np.where(active, x_new, x)
-        active &= ~converged
-        if not active.any():
+        x[idx], lo[idx], hi[idx] = x_new, los, his
+        idx = idx[~converged]
+        if idx.size == 0:
             break
     return x
 
@@ -179,6 +207,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
         t2[idx] = -v[idx] / acc2[idx] * arcs.log1p_ratio(w)
 
     r = -acc2 / acc1
+    symmetric = a_pos == -a_neg
     w1 = a * v / acc1
     off = ~on_curve & feasible
     case1 = off & (w1 > -1.0)
@@ -195,7 +224,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
         with np.errstate(invalid="ignore"):
             target = np.maximum(-(xi[idx] / acc1[idx] - (v[idx] / acc1[idx]) ** 2 * psi(w1[idx])), 0.0)
         root_target = np.sqrt(target)
-        guess = np.sqrt(2.0 * target / (rr * (1.0 + rr)))  # exact at a = 0
+        guess = np.sqrt(2.0 * target / (rr * (1.0 + rr)))  # exact at a = 0, a bound otherwise
         if a > 0.0:
             lo = guess.copy()
             hi = np.full_like(guess, np.inf)
@@ -205,15 +234,32 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
             lo = np.zeros_like(guess)
             hi = np.minimum(guess, t2c)
             guess = np.where(guess < t2c, guess, 0.5 * t2c)
+        if a != 0.0 and not symmetric and idx.size > 64:
+            for r_value in np.unique(rr):
+                sel = (rr == r_value) & (target > 0.0)
+                if sel.any():
+                    tab = _table_guess(a, float(r_value), target[sel])
+                    inside = np.isfinite(tab) & (tab > lo[sel]) & (tab < hi[sel])
+                    guess[sel] = np.where(inside, tab, guess[sel])
         if a == 0.0:
             t2[idx] = guess
+        elif symmetric:
+            # r = 1: K is a quadratic in e^(-a*t2). With S = sqrt(-G*phi1(a^2 G)) the root is t2 = S*L(-a*S) for
+            # a < 0 and a*(-G) + S*L(a*S) for a > 0 (the form without 1 - a*S, which cancels near the band edge),
+            # L(w) = log1p(w)/w; both tend to S at a = 0.
+            with np.errstate(over="ignore", invalid="ignore"):
+                big_s = np.sqrt(target * phi1(-a * a * target))
+            if a > 0.0:
+                t2[idx] = a * target + big_s * arcs.log1p_ratio(a * big_s)
+            else:
+                t2[idx] = big_s * arcs.log1p_ratio(-a * big_s)
         else:
 
-            def fun(t):
-                k, dk = _k_and_slope(a, rr, t)
+            def fun(t, sel):
+                k, dk = _k_and_slope(a, rr[sel], t)
                 sk = np.sqrt(k)
                 with np.errstate(invalid="ignore", divide="ignore"):
-                    return sk - root_target, np.where(sk > 0.0, dk / (2.0 * sk), np.inf)
+                    return sk - root_target[sel], np.where(sk > 0.0, dk / (2.0 * sk), np.inf)
 
             t2[idx] = np.where(target > 0.0, _safeguarded_newton(fun, guess, lo, hi), 0.0)
 
@@ -221,12 +267,16 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     if idx.size:  # only a < 0
         rr = r[idx]
         c2 = np.log(-(1.0 + w1[idx])) + a * a * xi[idx] / acc1[idx] - w1[idx]
-        xc = np.log1p(1.0 / rr)
-        guess = np.maximum((c2 - np.log(rr)) / (1.0 + rr), xc * (1.0 + 1e-3) + 1e-300)
-        x = _safeguarded_newton(
-            lambda x: _case2_residual(rr, x, c2), guess, xc.copy(), np.full_like(guess, np.inf)
-        )
-        t2[idx] = x / -a
+        if symmetric:
+            # r = 1: e^(-a*t2) = 1 + sqrt(1 + e^c2), written with logaddexp so large c2 does not overflow.
+            t2[idx] = np.logaddexp(0.0, 0.5 * np.logaddexp(0.0, c2)) / -a
+        else:
+            xc = np.log1p(1.0 / rr)
+            guess = np.maximum((c2 - np.log(rr)) / (1.0 + rr), xc * (1.0 + 1e-3) + 1e-300)
+            x = _safeguarded_newton(
+                lambda x, sel: _case2_residual(rr[sel], x, c2[sel]), guess, xc.copy(), np.full_like(guess, np.inf)
+            )
+            t2[idx] = x / -a
 
     t1 = np.where(off, np.maximum((a * xi - v - acc2 * t2) / acc1, 0.0), t1)
     t1 = np.where(feasible, t1, np.inf)

@@ -241,3 +241,40 @@ def test_unknown_bundled_scenario_lists_the_bundled_ones(capsys):
     assert main(["simulate", "--scenario", "nope", "--no-rrd"]) == 2
     err = capsys.readouterr().err.strip()
     assert "nope" in err and "gantry" in err and "paper" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("name", ["gantry", "paper"])
+def test_batched_mode_reproduces_the_callback_run(name):
+    """Stepping held-input stretches in C gives the per-tick callback run (bitwise on the bundled scenarios)."""
+    sc = scen.load(scenarios_dir() / f"{name}.toml")
+    a = run(sc, mode="callback")
+    b = run(sc, mode="batched")
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    np.testing.assert_array_equal(a.ctrl, b.ctrl)
+    for ax in a.axes:
+        np.testing.assert_array_equal(a.axes[ax].control, b.axes[ax].control)
+        np.testing.assert_array_equal(a.axes[ax].switching, b.axes[ax].switching)
+
+
+def test_batched_mode_with_disturbance_and_mismatch_matches_to_rounding():
+    """Where the plant leaves the controller's prediction the promise is refused and the tick is computed."""
+    sc = scen.load(scenarios_dir() / "gantry.toml")
+    spec = {"model": str(sc.model), "duration": 3.0, "mismatch": {"a": 1.2, "b": 0.9},
+            "disturbances": [{"axis": "x", "start": 0.3, "stop": 0.4, "amplitude": 5.0}],
+            "axes": {n: {"initial": list(s.initial), "reference": [[0.0, s.reference[0][1]], [1.5, 0.05]]}
+                     for n, s in sc.axes.items()}}
+    s2 = scen.from_dict(spec)
+    a, b = run(s2, mode="callback"), run(s2, mode="batched")
+    assert np.abs(a.qpos - b.qpos).max() <= 1e-12
+    ma, mb = run_metrics(a), run_metrics(b)
+    for ax in ma:
+        for x, y in zip(ma[ax], mb[ax], strict=True):
+            assert x.switches == y.switches and x.switches_after == y.switches_after
+            assert (x.arrival_time is None) == (y.arrival_time is None)
+            if x.arrival_time is not None:
+                assert abs(x.arrival_time - y.arrival_time) <= sc.control_period + 1e-12
+
+
+def test_unknown_mode_is_refused():
+    with pytest.raises(ScenarioError, match="unknown simulation mode 'fast'; modes: callback, batched"):
+        run(scen.load(scenarios_dir() / "paper.toml"), mode="fast")

@@ -56,7 +56,7 @@ def _simulate(args) -> int:
         scenario = scenario.with_controller(args.controller)
     if args.decimate < 1:
         raise TmcError(f"--decimate must be >= 1, got {args.decimate}")
-    result = run(scenario)
+    result = run(scenario, mode=args.mode)
     metrics = run_metrics(result)
     print(table(result, metrics))
     out_dir = Path("out")
@@ -100,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--summary", help="JSON summary path (default out/SCENARIO_summary.json)")
     sm.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
     sm.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
+    sm.add_argument("--mode", choices=("callback", "batched"), default="callback",
+                    help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
+                         "with held-input stretches stepped in C")
     sm.set_defaults(func=_simulate)
 
     for register in _extensions():

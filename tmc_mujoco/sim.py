@@ -32,6 +32,7 @@ class _Axis:
     move_ticks: list  # tick index at which each reference step starts
     setpoints: list
     disturbances: list  # (k_start, k_stop, amplitude)
+    dist: np.ndarray | None = None  # the disturbance at every tick
 
 
 def _ticks(t: float, period: float) -> int:
@@ -126,7 +127,88 @@ def _geoms(m: mujoco.MjModel) -> tuple[GeomInfo, ...]:
     return tuple(out)
 
 
-def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
+MODES = ("callback", "batched")
+
+
+def _run_callback(m, d, n_ticks, n_sub, compute):
+    """Every tick through the MuJoCo control callback, installed for the run and restored after it."""
+    tick = {"k": 0, "armed": False}
+
+    def callback(_m, _d):
+        if tick["armed"]:
+            tick["armed"] = False
+            compute(tick["k"])
+
+    previous = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(callback)
+    try:
+        for k in range(n_ticks):
+            tick["k"] = k
+            tick["armed"] = True
+            mujoco.mj_step(m, d, n_sub)
+            if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
+                raise RuntimeError("the control callback was not called")
+        # The final state, with the input the controller would apply next (not applied).
+        compute(n_ticks)
+    finally:
+        mujoco.set_mjcb_control(previous)
+
+
+def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, sig):
+    """The same run with constant-input stretches stepped in C.
+
+    At a tick every controller is called as usual; if all of them promise to hold their output for K > 1 ticks
+    (and no reference step or disturbance edge falls inside), the K ticks are rolled out by ``mujoco.rollout``
+    with the input held, and each controller then checks, on the states actually reached, that it would have
+    given the same output at every one of them; the run resumes at the first tick where one would not. The result
+    is the callback run's, without a Python call per RK4 stage or per tick.
+    """
+    from mujoco import rollout
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    scratch = mujoco.MjData(m)
+    nq, nv = m.nq, m.nv
+    next_event = iter(events + [n_ticks])
+    event = next(next_event)
+    k = 0
+    while k < n_ticks:
+        compute(k)
+        while event <= k:
+            event = next(next_event)
+        horizon = min([ax.controller.hold_ticks() for ax in axes] + [event - k, n_ticks - k])
+        if horizon <= 1:
+            mujoco.mj_step(m, d, n_sub)
+            k += 1
+            continue
+        mujoco.mj_getState(m, d, state, spec)
+        controls = np.broadcast_to(d.ctrl, (horizon * n_sub, m.nu))
+        states, _ = rollout.rollout(m, scratch, state, controls)
+        ticks = states[0, n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
+        tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
+        accepted = horizon  # ticks k+1 .. k+accepted-1 keep the input; the run resumes at k+accepted
+        for ax in axes:
+            ok = ax.controller.holds(tq[: horizon - 1, ax.ident.qpos_index], tv[: horizon - 1, ax.ident.dof_index])
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                accepted = min(accepted, int(bad[0]) + 1)
+        span = slice(k + 1, k + accepted)
+        qpos[span] = tq[: accepted - 1]
+        qvel[span] = tv[: accepted - 1]
+        ctrl[span] = d.ctrl
+        for ax in axes:
+            x = tq[: accepted - 1, ax.ident.qpos_index]
+            v = tv[: accepted - 1, ax.ident.dof_index]
+            ax.controller.observe(x, v)
+            sg = sig[ax.name]
+            sg["x"][span], sg["v"][span] = x, v
+            sg["u"][span], sg["ref"][span] = sg["u"][k], sg["ref"][k]
+        mujoco.mj_setState(m, d, ticks[accepted - 1], spec)
+        k += accepted
+    compute(n_ticks)
+
+
+def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callback") -> RunResult:
     """Simulate ``scenario`` headless and return every signal at every control tick.
 
     With ``scenario.synchronized`` every reference step is a synchronized move: at its start the controllers'
@@ -136,7 +218,11 @@ def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
     Args:
         scenario: what to run.
         controller: overrides ``scenario.controller``.
+        mode: ``"callback"`` (every tick from the MuJoCo control callback) or ``"batched"`` (the same run, with
+            stretches of held input stepped in C; see :func:`_run_batched`).
     """
+    if mode not in MODES:
+        raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
     if controller is not None:
         scenario = scenario.with_controller(controller)
     m, ids = prepare(scenario)
@@ -169,10 +255,13 @@ def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
     qpos = np.empty((n, m.nq))
     qvel = np.empty((n, m.nv))
     ctrl = np.empty((n, m.nu))
-    sig = {ax.name: {k: np.empty(n) for k in ("x", "v", "u", "dist", "ref", "s")} for ax in axes}
+    sig = {ax.name: {k: np.empty(n) for k in ("x", "v", "u", "ref")} for ax in axes}
+    for ax in axes:
+        ax.dist = np.zeros(n)
+        for k0, k1, amp in ax.disturbances:
+            ax.dist[k0:k1] += amp
     move_idx = {ax.name: -1 for ax in axes}
     moves = {ax.name: [] for ax in axes}
-    tick = {"k": 0, "armed": False}
 
     def start_moves(k):
         """Axes whose next reference step begins at tick k get their new target (all together if synchronized)."""
@@ -201,38 +290,27 @@ def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
             ident = ax.ident
             x1 = float(d.qpos[ident.qpos_index])
             x2 = float(d.qvel[ident.dof_index])
-            target = ax.controller.target
             u = ax.controller(x1, x2)
-            dist = sum(amp for k0, k1, amp in ax.disturbances if k0 <= k < k1)
-            d.ctrl[ident.actuator_index] = u + ident.hold + dist
+            d.ctrl[ident.actuator_index] = u + ident.hold + ax.dist[k]
             s = sig[ax.name]
-            true = ident.model
-            s["x"][k], s["v"][k], s["u"][k], s["dist"][k], s["ref"][k] = x1, x2, u, dist, target
-            s["s"][k] = planner.switching_function_f(true.a, true.acc_pos, true.acc_neg, x1 - target, x2)
+            s["x"][k], s["v"][k], s["u"][k], s["ref"][k] = x1, x2, u, ax.controller.target
         qpos[k] = d.qpos
         qvel[k] = d.qvel
         ctrl[k] = d.ctrl
 
-    def callback(_m, _d):
-        if tick["armed"]:
-            tick["armed"] = False
-            compute(tick["k"])
+    if mode == "callback":
+        _run_callback(m, d, n_ticks, n_sub, compute)
+    else:
+        events = sorted({k for ax in axes for k in ax.move_ticks}
+                        | {k for ax in axes for k0, k1, _ in ax.disturbances for k in (k0, k1)})
+        _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, sig)
 
-    previous = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(callback)
-    try:
-        for k in range(n_ticks):
-            tick["k"] = k
-            tick["armed"] = True
-            for _ in range(n_sub):
-                mujoco.mj_step(m, d)
-            if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
-                raise RuntimeError("the control callback was not called")
-        # The final state, with the input the controller would apply next (not applied).
-        tick["k"] = n_ticks
-        compute(n_ticks)
-    finally:
-        mujoco.set_mjcb_control(previous)
+    for ax in axes:
+        s = sig[ax.name]
+        s["dist"] = ax.dist
+        true = ax.ident.model
+        with np.errstate(invalid="ignore"):
+            s["s"] = planner.switching_function(true.a, true.acc_pos, true.acc_neg, s["x"] - s["ref"], s["v"])
 
     body_ids = list(range(m.nbody))  # few bodies; the static ones (world, frame) too, so the 3D view is complete
     body_names = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body_{b}")
@@ -259,10 +337,28 @@ def run(scenario: Scenario, *, controller: str | None = None) -> RunResult:
 
 
 def _body_poses(m, qpos, body_ids):
-    """World poses of the bodies at every sample: kinematics only, no physics."""
+    """World poses of the bodies at every sample: kinematics only, no physics.
+
+    With slide joints only (a gantry), body positions are affine in qpos and orientations constant, so one
+    kinematics pass per joint gives the exact map and the poses of every sample are one matrix product.
+    """
     d = mujoco.MjData(m)
-    pos = np.empty((len(qpos), len(body_ids), 3))
-    quat = np.empty((len(qpos), len(body_ids), 4))
+    n = len(qpos)
+    if m.njnt and np.all(m.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE):
+        d.qpos[:] = m.qpos0
+        mujoco.mj_kinematics(m, d)
+        base = d.xpos[body_ids].copy()
+        quat = np.broadcast_to(d.xquat[body_ids], (n, len(body_ids), 4)).copy()
+        jac = np.empty((m.nq, len(body_ids), 3))
+        for j in range(m.nq):
+            d.qpos[:] = m.qpos0
+            d.qpos[j] += 1.0
+            mujoco.mj_kinematics(m, d)
+            jac[j] = d.xpos[body_ids] - base
+        pos = base + np.einsum("nj,jbk->nbk", qpos - m.qpos0, jac)
+        return pos, quat
+    pos = np.empty((n, len(body_ids), 3))
+    quat = np.empty((n, len(body_ids), 4))
     for i, q in enumerate(qpos):
         d.qpos[:] = q
         mujoco.mj_kinematics(m, d)

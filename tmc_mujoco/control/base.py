@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+import numpy as np
+
 from ..axis import AxisModel
 
 
@@ -35,6 +37,24 @@ class AxisController(ABC):
     @abstractmethod
     def __call__(self, x1: float, x2: float) -> float:
         """Input u for the tick that starts at state (x1 [m], x2 [m/s])."""
+
+    # --- batched stepping (optional) ---------------------------------------------------------------------------
+    # A controller whose output is known to stay the same for several ticks lets the simulation step those ticks
+    # in C. The promise is checked afterwards on the states actually reached, with the same decision rule, so the
+    # result equals calling the controller at every tick.
+
+    def hold_ticks(self) -> int:
+        """Ticks, from the last call on, for which the last output holds if the state follows this controller's
+        model (1: no promise)."""
+        return 1
+
+    def holds(self, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+        """Whether the last output is again the output at each of these states (shape (K,) each)."""
+        return np.zeros(np.shape(x1), dtype=bool)
+
+    def observe(self, x1: np.ndarray, x2: np.ndarray) -> None:
+        """Ticks accepted under :meth:`holds` without a call: update any state a call would have updated."""
+        return None
 
     def _clip(self, u: float) -> float:
         return min(max(u, self.model.u_min), self.model.u_max)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 
-from .. import arcs
+import numpy as np
+
+from .. import arcs, planner
 from ..errors import InfeasibleStateError
 from ..planner import switching_function_f
 from .base import AxisController
@@ -18,6 +20,13 @@ _BOUND_SLACK = 1e-9
 # target: one ulp of position, amplified by the dead-beat gain (~1/(b h^2)), is ~1e-13 m/s. On an unstable axis (a > 0)
 # that drift grows like e^(a t) and is corrected (one dead-beat pair) only once it leaves the band: ~8/a seconds later.
 _REST_TOL = 1e-9
+# How closely the measured states must follow the model's arc for a promise on the final arc to stand.
+_FOLLOW_TOL = 1e-12
+# The last ticks before landing are left to the per-tick rule: there several sequences of the same length may land,
+# and the search may prefer another one than the promise assumed.
+_ARC_MARGIN = 10
+# A promise to hold the rest input is renewed this often (the check then runs on the states reached).
+_REST_HOLD_TICKS = 1000
 # How many ticks beyond ceil(T*/h) the tick planner searches before it falls back.
 _EXTRA_TICKS = 3
 
@@ -54,6 +63,7 @@ class ExactSampled(AxisController):
         a, b, h = model.a, model.b, self.period
         self._gp, self._gv = arcs.arc_f(a, b, 0.0, 0.0, h)  # Gamma: one tick of unit input from rest
         self._scale_x = self._scale_v = 1.0
+        self._hold = (None, 1, 0.0)  # (kind of the last output, ticks it holds, the output)
 
     def set_target(self, target, bound_scale=1.0):
         super().set_target(target, bound_scale)
@@ -67,7 +77,9 @@ class ExactSampled(AxisController):
         xi = x1 - self.target
         self._scale_x = max(self._scale_x, abs(xi))
         self._scale_v = max(self._scale_v, abs(x2))
+        self._hold = (None, 1, 0.0)
         if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
+            self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
         try:
             plan = m.plan((xi, x2))
@@ -77,11 +89,48 @@ class ExactSampled(AxisController):
         u1, u2 = plan.controls
         h = self.period
         if plan.switch_time >= 2.0 * h:
+            # Promised only while the switch stays a tick clear of the 2h threshold, so rounding differences
+            # between this scalar rule and the vectorized check in holds() cannot change a decision.
+            self._hold = ("bang", max(1, int((plan.switch_time - 3.0 * h) / h) + 1), u1)
             return u1
-        u = self._tick_plan(xi, x2, plan)
-        if u is not None:
-            return self._clip(u)
+        found = self._tick_plan(xi, x2, plan)
+        if found is not None:
+            u, n1, n2 = found
+            if n1 == 0 and u == u2 and n2 > _ARC_MARGIN:
+                # Riding the final arc: u2 for n2 more ticks if the state follows the model.
+                self._hold = ("arc", n2 - _ARC_MARGIN, u2)
+                self._arc_start = (xi, x2)
+            return u
         return self._onto_curve(xi, x2, u1, u2) if plan.switch_time < h else u1
+
+    def hold_ticks(self):
+        return self._hold[1]
+
+    def holds(self, x1, x2):
+        kind, _, u = self._hold
+        xi = np.asarray(x1, dtype=float) - self.target
+        v = np.asarray(x2, dtype=float)
+        rest = (np.abs(xi) <= _REST_TOL * self._scale_x) & (np.abs(v) <= _REST_TOL * self._scale_v)
+        if kind == "rest":
+            return rest
+        if kind == "arc":
+            # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of
+            # this one and gives u again.
+            j = np.arange(1, xi.size + 1) * self.period
+            xp, vp = arcs.arc(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], j)
+            close = (np.abs(xi - xp) <= _FOLLOW_TOL * self._scale_x) & (np.abs(v - vp) <= _FOLLOW_TOL * self._scale_v)
+            return ~rest & close
+        if kind != "bang":
+            return np.zeros(xi.shape, dtype=bool)
+        m = self.model
+        sol = planner.solve(m.a, m.acc_pos, m.acc_neg, xi, v)
+        same_bang = np.where(sol.acc1 == m.acc_pos, m.u_pos, m.u_neg) == u
+        return ~rest & sol.feasible & (sol.t1 >= 3.0 * self.period) & same_bang
+
+    def observe(self, x1, x2):
+        if len(x1):
+            self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
+            self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))
 
     def _tick_plan(self, xi, v, plan):
         """First input of the shortest feasible tick sequence (n1 x first, u_a, n2 x second, u_b), or None.
@@ -102,7 +151,7 @@ class ExactSampled(AxisController):
                 u = -arcs.arc_f(a, 0.0, xi, v, h)[1] / gv  # velocity zero after one tick
                 x_end, _ = arcs.arc_f(a, b * u, xi, v, h)
                 if lo <= u <= hi and abs(x_end) <= 1e-12 * max(1.0, abs(xi)):
-                    return u
+                    return self._snap(u), 0, 0
                 continue
             candidates = [(u1, k1, u2), (u1, k1 - 1, u2), (u1, k1 + 1, u2), (u2, n - 2, u2)]
             for first, n1, second in candidates:
@@ -121,8 +170,16 @@ class ExactSampled(AxisController):
                 u_a = (-fx * gv + fv * gp) / det
                 u_b = (-ga_x * fv + ga_v * fx) / det
                 if lo <= u_a <= hi and lo <= u_b <= hi:
-                    return first if n1 > 0 else u_a
+                    return (first if n1 > 0 else self._snap(u_a)), n1, n2
         return None
+
+    def _snap(self, u):
+        """Clip to the bounds, and a value within the slack of a bound is that bound: riding a bound uses it exactly."""
+        m = self.model
+        for bound in (m.u_min, m.u_max):
+            if abs(u - bound) <= _BOUND_SLACK * abs(bound):
+                return bound
+        return self._clip(u)
 
     def _onto_curve(self, xi, v, u1, u2):
         """Constant u in [min(u1,u2), max(u1,u2)] whose tick ends on the switching curve."""

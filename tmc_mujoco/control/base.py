@@ -7,6 +7,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from ..axis import AxisModel
+from ..planner import switching_function_f
 
 
 class AxisController(ABC):
@@ -55,6 +56,21 @@ class AxisController(ABC):
     def observe(self, x1: np.ndarray, x2: np.ndarray) -> None:
         """Ticks accepted under :meth:`holds` without a call: update any state a call would have updated."""
         return None
+
+    # --- scalar switching-curve helpers for the per-tick path (numpy on single values costs ~20x more) ---------
+    def _s(self, x1: float, x2: float) -> float:
+        """The switching function at (x1, x2) for the current target, on plain floats."""
+        m = self.model
+        return switching_function_f(m.a, m.acc_pos, m.acc_neg, x1 - self.target, x2)
+
+    def _bang(self, s: float, x2: float) -> float:
+        """Eq. (24) generalized, given s: brake toward the curve; on it, the branch's input; 0 at the target."""
+        m = self.model
+        if s > 0.0:
+            return m.u_neg
+        if s < 0.0:
+            return m.u_pos
+        return m.u_neg if x2 > 0.0 else (m.u_pos if x2 < 0.0 else 0.0)
 
     def _clip(self, u: float) -> float:
         return min(max(u, self.model.u_min), self.model.u_max)

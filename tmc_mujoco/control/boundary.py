@@ -26,9 +26,6 @@ class _Layer(AxisController):
             raise InvalidParameter(f"boundary layer delta must be > 0 m, got {delta!r}")
         self.delta = float(delta)
 
-    def _s(self, x1, x2):
-        return float(self.model.switching_function(x1, x2, self.target))
-
 
 class PaperBandLaw(_Layer):
     """``|s| > delta``: ``-u_max*sgn(b*s)``; ``|s| <= delta``: ``-u_max*tanh(k*x2)`` (sign for b, branch bound).
@@ -47,10 +44,9 @@ class PaperBandLaw(_Layer):
     def __call__(self, x1, x2):
         s = self._s(x1, x2)
         if not abs(s) <= self.delta:
-            return float(self.model.control(x1, x2, self.target))
+            return self._bang(s, x2)
         m = self.model
-        branch_u = (m.acc_neg if x2 > 0.0 else m.acc_pos) / m.b
-        return abs(math.tanh(self.k * x2)) * branch_u
+        return abs(math.tanh(self.k * x2)) * (m.u_neg if x2 > 0.0 else m.u_pos)
 
 
 class SaturatedLayerLaw(_Layer):
@@ -68,4 +64,4 @@ class SaturatedLayerLaw(_Layer):
         if math.isnan(s):
             return 0.0
         r = max(-1.0, min(1.0, s / self.delta))
-        return r * (m.acc_neg / m.b if r > 0.0 else -m.acc_pos / m.b)
+        return r * (m.u_neg if r > 0.0 else -m.u_pos)

@@ -14,7 +14,7 @@ class PaperLaw(AxisController):
     name = "paper"
 
     def __call__(self, x1: float, x2: float) -> float:
-        return float(self.model.control(x1, x2, self.target))
+        return self._bang(self._s(x1, x2), x2)
 
 
 class PaperTanhLaw(AxisController):
@@ -31,9 +31,9 @@ class PaperTanhLaw(AxisController):
         self.k = float(k)
 
     def __call__(self, x1: float, x2: float) -> float:
-        s = float(self.model.switching_function(x1, x2, self.target))
+        s = self._s(x1, x2)
         if s != 0.0:
-            return float(self.model.control(x1, x2, self.target))
+            return self._bang(s, x2)
         # On the curve the state brakes with its branch's input: acc_neg for x2 > 0, acc_pos for x2 < 0.
         branch_u = self.model.u_neg if x2 > 0.0 else self.model.u_pos
         return abs(math.tanh(self.k * x2)) * branch_u

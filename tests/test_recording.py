@@ -15,6 +15,7 @@ import pytest
 
 from tmc_mujoco import recording
 from tmc_mujoco.axis import AxisModel
+from tmc_mujoco.metrics import move_metrics
 from tmc_mujoco.result import AxisTrace, GeomInfo, Move, RunResult
 
 rr = pytest.importorskip("rerun")
@@ -266,7 +267,7 @@ def test_events(dataset, result):
             prefix = f"{name} move {move.index} arrived"
             arrived = [(ti, s) for ti, s in zip(t, texts, strict=True) if s.startswith(prefix)]
             assert len(arrived) == 1
-            t_arr = recording.arrival_time(result.time, trace, move)
+            t_arr = move.t_start + move_metrics(result, trace, move).arrival_time
             # The exact plan reaches the target at T*, so arrival is the first tick within a tick of t_start + T*.
             assert move.t_start + move.plan.duration - DT <= t_arr <= move.t_start + move.plan.duration + DT
             assert arrived[0][0] == pytest.approx(t_arr, abs=1e-9)

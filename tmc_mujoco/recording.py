@@ -59,12 +59,11 @@ import rerun.blueprint as rrb
 from rerun.error_utils import RerunWarning
 
 from . import planner
+from .metrics import move_metrics
 from .result import AxisTrace, GeomInfo, Move, RunResult
 
 TIMELINE = "sim_time"
 # Arrival tolerances [m], [m/s]: the state counts as arrived once both errors stay below these to the end of the move.
-ARRIVAL_TOL_POS = 1e-6
-ARRIVAL_TOL_VEL = 1e-6
 # Body poses are sent at about this rate [Hz]: enough for smooth playback, far less data than 1 kHz.
 WORLD_RATE_HZ = 100.0
 # Samples per branch of a drawn switching curve.
@@ -178,21 +177,6 @@ def move_indices(time: np.ndarray, move: Move) -> np.ndarray:
     return np.flatnonzero((time >= move.t_start) & (time <= move.t_end))
 
 
-def arrival_time(time: np.ndarray, trace: AxisTrace, move: Move) -> float | None:
-    """First tick time [s] of a move after which the state stays within the arrival tolerances; None if never."""
-    idx = move_indices(time, move)
-    if idx.size == 0:
-        return None
-    ok = (np.abs(trace.position[idx] - move.target) <= ARRIVAL_TOL_POS) & (
-        np.abs(trace.velocity[idx]) <= ARRIVAL_TOL_VEL
-    )
-    if not ok[-1]:
-        return None
-    bad = np.flatnonzero(~ok)
-    first = 0 if bad.size == 0 else bad[-1] + 1
-    return float(time[idx[first]])
-
-
 def curve_velocities(trace: AxisTrace, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Velocity samples [m/s] of the two branches of a drawn switching curve: ``(v <= 0, v >= 0)``.
 
@@ -247,7 +231,7 @@ def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_f
     for name, trace in result.axes.items():
         _log_plots(rec, name, trace, time, idx)
         _log_phase(rec, name, trace, time, idx)
-        _log_events(rec, name, trace, time)
+        _log_events(rec, name, trace, result)
     _log_world(rec, result, tool_path)
     if camera_frames is not None:
         _log_camera(rec, *camera_frames)
@@ -312,7 +296,7 @@ def _log_phase(rec, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarr
     rec.reset_time()
 
 
-def _log_events(rec, name: str, trace: AxisTrace, time: np.ndarray) -> None:
+def _log_events(rec, name: str, trace: AxisTrace, result: RunResult) -> None:
     entity = _entity("events", name)
     for move in trace.moves:
         plan = move.plan
@@ -342,7 +326,8 @@ def _log_events(rec, name: str, trace: AxisTrace, time: np.ndarray) -> None:
                         level="INFO",
                     ),
                 )
-        t_arr = arrival_time(time, trace, move)
+        rel = move_metrics(result, trace, move).arrival_time
+        t_arr = None if rel is None else move.t_start + rel
         if t_arr is None:
             rec.set_time(TIMELINE, duration=move.t_end)
             rec.log(entity, rr.TextLog(f"{tag}: not arrived by t = {move.t_end:.6f} s", level="WARN"))

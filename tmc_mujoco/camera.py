@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import TmcError
@@ -22,7 +24,7 @@ def render_frames(result: RunResult, fps: float = 30.0, width: int = 480, height
     fps = min(float(fps), 30.0)
     m = load_model(result.model_path)
     d = mujoco.MjData(m)
-    step = max(1, round(1.0 / (fps * result.control_period)))
+    step = max(1, math.ceil(1.0 / (fps * result.control_period) - 1e-9))  # at most fps
     idx = np.arange(0, len(result.time), step)
     try:
         renderer = mujoco.Renderer(m, height=height, width=width)

@@ -68,7 +68,7 @@ class RunResult:
     """A finished run. ``time`` has shape (N,): the control ticks, plus the final time.
 
     ``qpos``/``qvel``/``ctrl``: (N, nq) / (N, nv) / (N, nu); ``body_pos``/``body_quat``: (N, nbody, 3/4), world
-    frame, quaternions w-x-y-z, for ``body_names``.
+    frame, quaternions w-x-y-z, for ``body_names``; ``body_parents`` gives the kinematic tree.
     """
 
     scenario: str
@@ -83,6 +83,7 @@ class RunResult:
     ctrl: np.ndarray
     axes: dict[str, AxisTrace]
     body_names: tuple[str, ...] = ()
+    body_parents: tuple[int, ...] = ()  # index into body_names of each body's parent (-1 for the root)
     body_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
     body_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
     geoms: tuple[GeomInfo, ...] = ()

@@ -316,6 +316,7 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
     body_names = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body_{b}")
                        for b in body_ids)
     body_pos, body_quat = _body_poses(m, qpos, body_ids)
+    body_parents = tuple(-1 if b == 0 else body_ids.index(int(m.body_parentid[b])) for b in body_ids)
 
     traces = {}
     for ax in axes:
@@ -332,8 +333,8 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
         traces[ax.name] = AxisTrace(ax.name, ax.ident.joint, ax.ident.model, ax.ident.hold, s["x"], s["v"], s["u"],
                                     s["dist"], s["ref"], s["s"], tuple(mv))
     return RunResult(scenario.name, str(scenario.model), scenario.controller, float(m.opt.timestep), period,
-                     float(n_ticks * period), time, qpos, qvel, ctrl, traces, body_names, body_pos, body_quat,
-                     _geoms(m))
+                     float(n_ticks * period), time, qpos, qvel, ctrl, traces, body_names, body_parents, body_pos,
+                     body_quat, _geoms(m))
 
 
 def _body_poses(m, qpos, body_ids):

@@ -151,17 +151,48 @@ def test_paper_law_chatters_and_that_is_measured_not_hidden():
     assert mm.arrival_time is None  # it never settles within 1e-6 of the target
 
 
-def test_disturbance_and_mismatch_enter_as_specified():
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+@pytest.mark.parametrize("amplitude", [-2.0, 2.0])
+def test_disturbance_is_an_external_load_the_actuator_limits_do_not_clip(mode, amplitude):
+    """During a pulse the axis follows the closed-form arc under b*(u + d), even while u sits at a bound: a
+    same-sign pulse on a saturated actuator still acts (the paper's "torque disturbance", additive on u)."""
+    from tmc_mujoco.arcs import arc
+
     sc = scen.load(scenarios_dir() / "paper.toml")
     sc = scen.from_dict({"model": str(sc.model), "duration": 1.0, "controller": "exact",
-                         "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 0.0]]}},
-                         "disturbances": [{"axis": "x", "start": 0.2, "stop": 0.3, "amplitude": 2.0}]})
-    r = run(sc)
+                         "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.5]]}},
+                         "disturbances": [{"axis": "x", "start": 0.2, "stop": 0.3, "amplitude": amplitude}]})
+    r = run(sc, mode=mode)
     ax = r.axes["x"]
-    assert np.all(ax.disturbance[200:300] == 2.0) and np.all(ax.disturbance[:200] == 0) and ax.disturbance[300] == 0
-    assert r.ctrl[250][0] == pytest.approx(ax.control[250] + 2.0, abs=1e-12)
-    check_exact_after = run_metrics(r)["x"][0]
-    assert check_exact_after.arrival_time is not None  # rejected: back at the target after the pulse
+    assert np.all(ax.disturbance[200:300] == amplitude) and not ax.disturbance[:200].any()
+    assert not ax.disturbance[300:].any()
+    assert np.all(np.abs(ax.control[200:300]) == 3.0)  # the actuator is saturated during the pulse
+    assert np.all(r.ctrl[200:300, 0] == ax.control[200:300])  # the actuator's input excludes the load
+    for k in range(200, 300):
+        x, v = arc(ax.model.a, ax.model.b * (ax.control[k] + amplitude), ax.position[k], ax.velocity[k], 1e-3)
+        assert x == pytest.approx(ax.position[k + 1], abs=1e-12)
+        assert v == pytest.approx(ax.velocity[k + 1], abs=1e-12)
+
+
+def test_mismatch_scales_the_controllers_model_only():
+    """+20% on a and b inside the controller: the plant (and the recorded model) is unchanged, the controller's
+    first switch moves, and the exact law still reaches the target by re-planning."""
+    sc = scen.load(scenarios_dir() / "paper.toml")
+    base = {"model": str(sc.model), "duration": 8.0, "axes": {"x": {"initial": [-3.0, 5.0], "reference": [[0.0, 2.0]]}}}
+    nominal = run(scen.from_dict(base))
+    mism = run(scen.from_dict({**base, "mismatch": {"a": 1.2, "b": 1.2}}))
+    assert mism.axes["x"].model == nominal.axes["x"].model == scen_model_paper()
+    u_n, u_m = nominal.axes["x"].control, mism.axes["x"].control
+    first_switch = [int(np.flatnonzero(np.sign(u) != np.sign(u[0]))[0]) for u in (u_n, u_m)]
+    assert first_switch[0] != first_switch[1]
+    mm = run_metrics(mism)["x"][0]
+    assert mm.arrival_time is not None and abs(mm.final_error[0]) <= 1e-6  # within the arrival tolerance
+
+
+def scen_model_paper():
+    from tmc_mujoco import AxisModel
+
+    return AxisModel(1.0, 2.0, 3.0, -3.0)  # models/paper_axis.xml, by its README's hand computation
 
 
 # --- the command line ------------------------------------------------------------------------------------------------

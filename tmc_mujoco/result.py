@@ -34,7 +34,8 @@ class AxisTrace:
     """Per-axis signals, one sample per control tick (arrays of shape (N,)).
 
     ``control`` is the controller's input u (ctrl units above the hold value); the actuator received
-    ``control + u_hold`` (plus any disturbance, which is in ``disturbance``).
+    ``control + u_hold``. ``disturbance`` is the external load in units of u: the joint also felt the force
+    ``gear * disturbance`` (MuJoCo's ``qfrc_applied``), which the actuator's limits do not clip.
     """
 
     name: str

@@ -167,6 +167,8 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(m, spec))
+    input_spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED  # held input and load
+    inputs = np.empty(mujoco.mj_stateSize(m, input_spec))
     scratch = mujoco.MjData(m)
     nq, nv = m.nq, m.nv
     next_event = iter(events + [n_ticks])
@@ -182,8 +184,9 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
             k += 1
             continue
         mujoco.mj_getState(m, d, state, spec)
-        controls = np.broadcast_to(d.ctrl, (horizon * n_sub, m.nu))
-        states, _ = rollout.rollout(m, scratch, state, controls)
+        mujoco.mj_getState(m, d, inputs, input_spec)
+        states, _ = rollout.rollout(m, scratch, state, np.broadcast_to(inputs, (horizon * n_sub, inputs.size)),
+                                    control_spec=input_spec)
         ticks = states[0, n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
         tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
         accepted = horizon  # ticks k+1 .. k+accepted-1 keep the input; the run resumes at k+accepted
@@ -291,7 +294,10 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
             x1 = float(d.qpos[ident.qpos_index])
             x2 = float(d.qvel[ident.dof_index])
             u = ax.controller(x1, x2)
-            d.ctrl[ident.actuator_index] = u + ident.hold + ax.dist[k]
+            d.ctrl[ident.actuator_index] = u + ident.hold
+            # The disturbance is an external force on the joint, not part of the actuator's input: the motor's
+            # limits bound the controller, not the load.
+            d.qfrc_applied[ident.dof_index] = ident.gear * ax.dist[k]
             s = sig[ax.name]
             s["x"][k], s["v"][k], s["u"][k], s["ref"][k] = x1, x2, u, ax.controller.target
         qpos[k] = d.qpos

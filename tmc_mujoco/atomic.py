@@ -5,27 +5,49 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
+import uuid
 from pathlib import Path
 
 
 @contextlib.contextmanager
 def atomic_path(path: Path | str, suffix: str = ".tmp"):
-    """Yield a temporary path in the target's folder; rename it onto ``path`` only if the block succeeds."""
+    """Yield a temporary path in the target's folder; rename it onto ``path`` only if the block succeeds.
+
+    The temporary file is created up front, so an output that cannot be written fails before any work is done.
+    Errors name ``path``, not the temporary file.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    # mkstemp makes the file private (0600); the output should have the permissions of any new file.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}"
     try:
-        yield Path(tmp)
-        os.replace(tmp, path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_dir():
+            raise IsADirectoryError(21, "Is a directory", str(path))
+        # O_EXCL never clobbers anything; mode 0o666 lets the umask apply as for any new file.
+        os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
+    try:
+        yield tmp
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def staged(*paths: Path | str | None):
+    """Temporary paths for several outputs (None entries stay None), all created before the block runs and all
+    renamed into place only if it succeeds: a run that fails anywhere, or cannot write one of its outputs, leaves
+    none of them behind."""
+    with contextlib.ExitStack() as stack:
+        yield [None if p is None else stack.enter_context(atomic_path(p)) for p in paths]
+
+
+def json_text(data) -> str:
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
 def write_text(path: Path | str, text: str) -> Path:
@@ -35,4 +57,4 @@ def write_text(path: Path | str, text: str) -> Path:
 
 
 def write_json(path: Path | str, data) -> Path:
-    return write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+    return write_text(path, json_text(data))

@@ -43,7 +43,7 @@ def _simulate(args) -> int:
     if args.camera:  # MuJoCo picks its GL backend when first imported
         os.environ.setdefault("MUJOCO_GL", "egl")
     from . import scenario as scen
-    from .atomic import write_json
+    from .atomic import json_text, staged
     from .metrics import run_metrics
     from .sim import run
     from .summary import summary, table
@@ -56,23 +56,25 @@ def _simulate(args) -> int:
         scenario = scenario.with_controller(args.controller)
     if args.decimate < 1:
         raise TmcError(f"--decimate must be >= 1, got {args.decimate}")
-    result = run(scenario, mode=args.mode)
-    metrics = run_metrics(result)
-    print(table(result, metrics))
     out_dir = Path("out")
     rrd = None if args.no_rrd else Path(args.rrd or out_dir / f"{scenario.name}.rrd")
     summary_path = Path(args.summary or out_dir / f"{scenario.name}_summary.json")
+    with staged(rrd, summary_path) as (rrd_tmp, summary_tmp):
+        result = run(scenario, mode=args.mode)
+        metrics = run_metrics(result)
+        print(table(result, metrics))
+        if rrd_tmp is not None:
+            from .recording import write_rrd
+
+            frames = None
+            if args.camera:
+                from .camera import render_frames
+
+                frames = render_frames(result)
+            write_rrd(result, rrd_tmp, decimate=args.decimate, camera_frames=frames)
+        summary_tmp.write_text(json_text(summary(result, metrics)))
     if rrd is not None:
-        from .recording import write_rrd
-
-        frames = None
-        if args.camera:
-            from .camera import render_frames
-
-            frames = render_frames(result)
-        write_rrd(result, rrd, decimate=args.decimate, camera_frames=frames)
         print(f"recording  {rrd}  ({rrd.stat().st_size / 1e6:.1f} MB)")
-    write_json(summary_path, summary(result, metrics))
     print(f"summary    {summary_path}")
     return 0
 
@@ -94,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm = sub.add_parser("simulate", help="run a scenario headless in MuJoCo, write a .rrd and a JSON summary")
     sm.add_argument("scenario", nargs="?", help="scenario TOML file (default: the bundled gantry demo)")
     sm.add_argument("--scenario", dest="scenario_name", help="a bundled scenario by name (gantry, paper, ...)")
-    sm.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr")
+    sm.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr | "
+                                         "paper-band | paper-sat | ptos | lut")
     sm.add_argument("--rrd", help="recording path (default out/SCENARIO.rrd)")
     sm.add_argument("--no-rrd", action="store_true", help="do not write a recording")
     sm.add_argument("--summary", help="JSON summary path (default out/SCENARIO_summary.json)")
@@ -111,19 +114,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extensions():
-    """Sub-commands defined next to their code (each module has ``register(subparsers)``)."""
-    import importlib
+    """Sub-commands defined next to their code (each module has ``register(subparsers)``); their heavy and optional
+    imports happen when they run, not here."""
+    from . import bench, reproduce, sweep, sync
 
-    out = []
-    for mod in ("reproduce", "bench", "sweep", "sync"):
-        try:
-            module = importlib.import_module(f"{__package__}.{mod}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}.{mod}":
-                raise
-            continue
-        out.append(module.register)
-    return out
+    return [module.register for module in (reproduce, bench, sweep, sync)]
 
 
 def main(argv=None) -> int:

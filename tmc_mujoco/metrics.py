@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,9 +41,6 @@ class MoveMetrics:
     peak_output: float
     peak_control: float
     final_error: tuple[float, float]
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 def sign_changes(u: np.ndarray) -> int:

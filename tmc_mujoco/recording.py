@@ -257,20 +257,17 @@ def _log_phase(rec, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarr
         indexes=[_time_col(time[idx])],
         columns=rr.Points2D.columns(positions=np.stack([x1[idx], x2[idx]], axis=-1)),
     )
-    kept = np.zeros(time.size, dtype=bool)
-    kept[idx] = True
+    rec.log(f"{root}/trajectory", rr.Points2D.from_fields(radii=-1.5, colors=[(31, 119, 180)]), static=True)
+    rec.send_columns(
+        f"{root}/trajectory",
+        indexes=[_time_col(time[idx])],
+        columns=rr.Points2D.columns(positions=np.stack([x1[idx], x2[idx]], axis=-1)),
+    )
     for k, move in enumerate(trace.moves):
         mi = move_indices(time, move)
         if mi.size == 0:
             continue
-        sel = kept[mi]
-        sel[[0, -1]] = True
-        path_idx = mi[sel]
         rec.set_time(TIMELINE, duration=move.t_start)
-        rec.log(
-            f"{root}/trajectory",
-            rr.LineStrips2D([np.stack([x1[path_idx], x2[path_idx]], axis=-1)], colors=[(31, 119, 180)], radii=-1.5),
-        )
         if move.plan is None:
             continue
         move_name = f"move_{move.index}"
@@ -346,8 +343,62 @@ def _quat_xyzw(wxyz) -> np.ndarray:
     return q[..., [1, 2, 3, 0]]
 
 
+def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton product ``p q`` of w-x-y-z quaternions, broadcast over leading axes; (..., 4)."""
+    pw, px, py, pz = np.moveaxis(np.asarray(p, dtype=float), -1, 0)
+    qw, qx, qy, qz = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
+    return np.stack(
+        [
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        ],
+        axis=-1,
+    )
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` (..., 3) by unit w-x-y-z quaternions ``q`` (..., 4): ``q v q*``; (..., 3)."""
+    q = np.asarray(q, dtype=float)
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def local_poses(
+    parent_pos: np.ndarray, parent_quat: np.ndarray, pos: np.ndarray, quat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pose of a child in its parent's frame from both world poses: ``inverse(parent_world) * child_world``.
+
+    Args:
+        parent_pos, pos: world positions [m], (..., 3).
+        parent_quat, quat: world orientations, w-x-y-z, (..., 4); normalized here.
+
+    Returns:
+        ``(translation [m] (..., 3), quaternion w-x-y-z (..., 4))`` with ``child_world = parent_world * local``.
+    """
+    qp = np.asarray(parent_quat, dtype=float)
+    qp = qp / np.linalg.norm(qp, axis=-1, keepdims=True)
+    qc = np.asarray(quat, dtype=float)
+    qc = qc / np.linalg.norm(qc, axis=-1, keepdims=True)
+    inv = qp * np.array([1.0, -1.0, -1.0, -1.0])
+    trans = quat_rotate(inv, np.asarray(pos, dtype=float) - np.asarray(parent_pos, dtype=float))
+    return trans, quat_mul(inv, qc)
+
+
+def _validate_geom(g: GeomInfo) -> None:
+    for field, n in (("size", 3), ("pos", 3), ("quat", 4), ("rgba", 4)):
+        value = np.asarray(getattr(g, field), dtype=float)
+        if value.shape != (n,) or not np.all(np.isfinite(value)):
+            raise ValueError(
+                f"geom {g.name!r} of body {g.body!r}: {field} must be {n} finite numbers, got {getattr(g, field)!r}"
+            )
+
+
 def _geom_archetype(g: GeomInfo):
     """A Rerun archetype for one MuJoCo geom in its body frame (MuJoCo ``size`` semantics per type)."""
+    _validate_geom(g)
     color = [tuple(g.rgba)]
     quat = [rr.Quaternion(xyzw=_quat_xyzw(g.quat))]
     sx, sy, sz = (float(s) for s in g.size)
@@ -366,26 +417,128 @@ def _geom_archetype(g: GeomInfo):
     return rr.Boxes3D(half_sizes=[(sx, sy, sz)], centers=[g.pos], quaternions=quat, colors=color, fill_mode="solid")
 
 
-def _log_world(rec, result: RunResult, tool_path: bool = False) -> None:
-    root = "world/gantry"
-    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+WORLD_ROOT = "world/gantry"
+# Children of ``world/gantry`` that the recording itself uses (world coordinates); a root body of that name is
+# renamed ``{name}_body``.
+_RESERVED = ("target", "tool_path")
+
+
+def body_parents(result: RunResult) -> tuple[int, ...]:
+    """``result.body_parents``, checked to be a tree (indices into ``body_names``, -1 for a root); all roots if empty.
+
+    Raises:
+        ValueError: wrong length, an index out of range, or a cycle.
+    """
+    n = len(result.body_names)
+    parents = tuple(int(p) for p in result.body_parents) if len(result.body_parents) else (-1,) * n
+    if len(parents) != n:
+        raise ValueError(f"body_parents has {len(parents)} entries for {n} bodies ({', '.join(result.body_names)})")
+    for b, p in enumerate(parents):
+        if not -1 <= p < n or p == b:
+            raise ValueError(f"body {result.body_names[b]!r}: parent index {p} is not -1 or another body in 0..{n - 1}")
+    for b in range(n):
+        seen, p = {b}, parents[b]
+        while p >= 0:
+            if p in seen:
+                raise ValueError(f"body_parents has a cycle through body {result.body_names[b]!r}")
+            seen.add(p)
+            p = parents[p]
+    return parents
+
+
+def _is_world_body(result: RunResult, b: int, parents: Sequence[int]) -> bool:
+    """The MuJoCo world body: a root named ``world`` that stays at the identity pose; it *is* ``world/gantry``."""
+    if parents[b] != -1 or result.body_names[b] != "world":
+        return False
+    pos = np.asarray(result.body_pos, dtype=float)
+    quat = np.asarray(result.body_quat, dtype=float)
+    if pos.ndim != 3 or pos.shape[1] <= b:
+        return True  # no poses at all: nothing would be logged for it anyway
+    return bool(np.all(pos[:, b] == 0.0) and np.all(quat[:, b] == (1.0, 0.0, 0.0, 0.0)))
+
+
+def body_entities(result: RunResult) -> tuple[str, ...]:
+    """Entity path of each body of ``result.body_names``: the kinematic tree under ``world/gantry``.
+
+    The world body (a root named ``world`` at the identity pose) is ``world/gantry`` itself; every other body is
+    ``{parent's entity}/{name}`` (roots directly under ``world/gantry``).
+    """
+    parents = body_parents(result)
+    out: list[str | None] = [None] * len(parents)
+
+    def path(b: int) -> str:
+        if out[b] is None:
+            if _is_world_body(result, b, parents):
+                out[b] = WORLD_ROOT
+            else:
+                name = result.body_names[b]
+                if parents[b] == -1:
+                    base = WORLD_ROOT
+                    name = f"{name}_body" if name in _RESERVED else name
+                else:
+                    base = path(parents[b])
+                out[b] = _entity(base, name)
+        return out[b]
+
+    return tuple(path(b) for b in range(len(parents)))
+
+
+def geom_entities(result: RunResult) -> tuple[str, ...]:
+    """Entity path of each geom of ``result.geoms``: ``{body entity}/{geom name}`` (``geom_{i}`` if unnamed).
+
+    A geom whose name equals a child entity of its body (a child body, ``target``/``tool_path`` at the root, or
+    an earlier geom) is ``geom_{i}`` instead, so that no geom inherits another body's transform. A geom of a body
+    not in ``body_names`` goes to ``world/gantry/{body}`` (``world/gantry`` for ``world``), without a transform.
+    """
+    bodies = dict(zip(result.body_names, body_entities(result), strict=True))
+    taken = set(bodies.values()) | {f"{WORLD_ROOT}/{r}" for r in _RESERVED}
+    out = []
     for i, g in enumerate(result.geoms):
-        rec.log(_entity(root, g.body, g.name or f"geom_{i}"), _geom_archetype(g), static=True)
+        base = bodies.get(g.body) or (WORLD_ROOT if g.body == "world" else _entity(WORLD_ROOT, g.body))
+        path = _entity(base, g.name) if g.name else None
+        if path is None or path in taken:
+            path = _entity(base, f"geom_{i}")
+        taken.add(path)
+        out.append(path)
+    return tuple(out)
+
+
+def _log_world(rec, result: RunResult, tool_path: bool = False) -> None:
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    for entity, g in zip(geom_entities(result), result.geoms, strict=True):
+        rec.log(entity, _geom_archetype(g), static=True)
 
     time = np.asarray(result.time, dtype=float)
     pos = np.asarray(result.body_pos, dtype=float)
     quat = np.asarray(result.body_quat, dtype=float)
     names = tuple(result.body_names)
-    if not names or pos.ndim != 3 or pos.shape[0] != time.size or pos.shape[1] != len(names):
+    if not names or time.size == 0 or pos.ndim != 3 or pos.shape[0] != time.size or pos.shape[1] != len(names):
         return
+    parents = body_parents(result)
+    entities = body_entities(result)
     stride = max(1, round(1.0 / (WORLD_RATE_HZ * result.control_period))) if result.control_period > 0 else 1
     idx = decimated_indices(time.size, stride)
-    for b, body in enumerate(names):
-        rec.send_columns(
-            _entity(root, body),
-            indexes=[_time_col(time[idx])],
-            columns=rr.Transform3D.columns(translation=pos[idx, b], quaternion=_quat_xyzw(quat[idx, b])),
-        )
+    for b, entity in enumerate(entities):
+        if entity == WORLD_ROOT:
+            continue  # the world body: identity
+        p = parents[b]
+        if p == -1:
+            trans, rot = pos[idx, b], quat[idx, b] / np.linalg.norm(quat[idx, b], axis=-1, keepdims=True)
+        else:
+            trans, rot = local_poses(pos[idx, p], quat[idx, p], pos[idx, b], quat[idx, b])
+        if np.all(trans == trans[:1]) and np.all(rot == rot[:1]):
+            # Fixed in its parent (the frame, a tool flange): one static transform instead of a column.
+            rec.log(
+                entity,
+                rr.Transform3D(translation=trans[0], quaternion=rr.Quaternion(xyzw=_quat_xyzw(rot[0]))),
+                static=True,
+            )
+        else:
+            rec.send_columns(
+                entity,
+                indexes=[_time_col(time[idx])],
+                columns=rr.Transform3D.columns(translation=trans, quaternion=_quat_xyzw(rot)),
+            )
     _log_target(rec, result, time, pos, names)
     if tool_path:
         strip = pos[idx, _tool_index(names)]

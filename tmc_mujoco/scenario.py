@@ -26,13 +26,6 @@ class AxisSpec:
     initial: tuple[float, float]
     reference: tuple[tuple[float, float], ...]
 
-    def reference_at(self, t: float) -> float:
-        value = self.reference[0][1]
-        for t_k, sp in self.reference:
-            if t_k <= t:
-                value = sp
-        return value
-
 
 @dataclass(frozen=True)
 class Disturbance:
@@ -66,6 +59,8 @@ class Scenario:
             raise ScenarioError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLERS)}")
         return replace(self, controller=name)
 
+
+MAX_TICKS = 1e8  # a run stores every tick: 1e8 ticks of a 3-axis gantry are ~10 GB
 
 _TOP_KEYS = {"name", "model", "duration", "control_period", "controller", "axes", "disturbances", "mismatch",
              "synchronized", "options"}
@@ -127,6 +122,11 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         rd.fail("model", f"file not found: {model}")
     duration = rd.number(data["duration"], "duration", positive=True)
     period = rd.number(data.get("control_period", 0.001), "control_period", positive=True)
+    if period > duration:
+        rd.fail("control_period", f"{period!r} s is longer than duration = {duration!r} s")
+    if duration / period > MAX_TICKS:
+        rd.fail("duration", f"{duration!r} s at control_period = {period!r} s is {duration / period:.3g} ticks; "
+                            f"at most {MAX_TICKS:.0e} (every tick is stored)")
     controller = rd.string(data.get("controller", "exact"), "controller")
     if controller not in CONTROLLERS:
         rd.fail("controller", f"unknown controller {controller!r}; controllers: {', '.join(CONTROLLERS)}")
@@ -181,9 +181,7 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
     mism = data.get("mismatch", {})
     rd.keys(mism, _MISMATCH_KEYS, "mismatch")
     ma = rd.number(mism.get("a", 1.0), "mismatch.a")
-    mb = rd.number(mism.get("b", 1.0), "mismatch.b")
-    if mb == 0.0:
-        rd.fail("mismatch.b", "expected a nonzero scale factor, got 0.0")
+    mb = rd.number(mism.get("b", 1.0), "mismatch.b", positive=True)  # a sign flip is a wiring error, not a model
 
     opts_t = data.get("options", {})
     rd.keys(opts_t, set(_OPTION_KEYS), "options")
@@ -208,9 +206,11 @@ def load(path: Path | str) -> Scenario:
     """Read a scenario TOML file (stdlib tomllib); every error is a one-line :class:`ScenarioError`."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"cannot read scenario {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}): TOML files are UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

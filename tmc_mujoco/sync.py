@@ -353,7 +353,7 @@ def move_summary(result, metrics, sync: SyncPlan) -> dict:
 
 
 def _move(args) -> int:
-    from .atomic import write_json
+    from .atomic import json_text, staged
     from .metrics import run_metrics
     from .model import identify_axes, load_model
     from .resources import models_dir
@@ -367,18 +367,19 @@ def _move(args) -> int:
     sync = plan_synchronized([ids[n].model for n in GANTRY_AXES], [(s, 0.0) for s in start], targets,
                              names=GANTRY_AXES)
     scenario = move_scenario(start, targets, sync.t_sync)
-    result = run(scenario)
-    metrics = run_metrics(result)
-    print(move_table(result, metrics, sync, start, targets))
-
     rrd = None if args.no_rrd else Path(args.rrd or Path("out") / "move.rrd")
     summary_path = Path(args.summary or Path("out") / "move_summary.json")
-    if rrd is not None:
-        from .recording import write_rrd
+    with staged(rrd, summary_path) as (rrd_tmp, summary_tmp):
+        result = run(scenario)
+        metrics = run_metrics(result)
+        print(move_table(result, metrics, sync, start, targets))
+        if rrd_tmp is not None:
+            from .recording import write_rrd
 
-        write_rrd(result, rrd, tool_path=True)
+            write_rrd(result, rrd_tmp, tool_path=True)
+        summary_tmp.write_text(json_text(move_summary(result, metrics, sync)))
+    if rrd is not None:
         print(f"recording  {rrd}  ({rrd.stat().st_size / 1e6:.1f} MB)")
-    write_json(summary_path, move_summary(result, metrics, sync))
     print(f"summary    {summary_path}")
     return 0
 

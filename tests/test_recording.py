@@ -1,6 +1,8 @@
-"""recording.write_rrd: entity layout, exact round trip, switching curves on s = 0, atomic writes.
+"""recording.write_rrd: entity layout, exact round trip, switching curves on s = 0, the frame tree, atomic writes.
 
-The recording is read back through a local Rerun server (``rerun.dataframe`` is gone in 0.41).
+The recording is read back through a local Rerun server (``rerun.dataframe`` is gone in 0.41; the server needs
+datafusion from ``rerun-sdk[catalog]``, in the test extra). Body poses are checked against scipy's rotations, not
+the recording's own quaternion code.
 """
 
 from __future__ import annotations
@@ -12,21 +14,30 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
+import rerun.blueprint as rrb
+from scipy.spatial.transform import Rotation
 
-from tmc_mujoco import recording
+from tmc_mujoco import recording, scenario, sim
 from tmc_mujoco.axis import AxisModel
 from tmc_mujoco.metrics import move_metrics
+from tmc_mujoco.resources import scenarios_dir
 from tmc_mujoco.result import AxisTrace, GeomInfo, Move, RunResult
-
-rr = pytest.importorskip("rerun")
-pytest.importorskip("datafusion")
 
 DT = 1e-3  # control period [s]
 T_END = 2.0  # run length [s]
 DECIMATE = 3
 # MuJoCo w-x-y-z: 90 deg about z, to check the conversion to Rerun's x-y-z-w.
 QUAT_Z90 = (np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4))
+# A fixed frame tilted 30 deg about x (w-x-y-z), so that local poses need the rotation, not just a subtraction.
+QUAT_X30 = (np.cos(np.pi / 12), np.sin(np.pi / 12), 0.0, 0.0)
+FRAME_POS = np.array([0.0, 0.0, 0.2])
 HOME = np.array([0.1, 0.0, 0.5])  # tool position [m] at zero joint positions
+# Bodies: world (root) -> frame (fixed) -> x_carriage -> z_tool; entity paths follow the tree.
+BODIES = ("world", "frame", "x_carriage", "z_tool")
+PARENTS = (-1, 0, 1, 2)
+ENTITIES = ("/world/gantry", "/world/gantry/frame", "/world/gantry/frame/x_carriage",
+            "/world/gantry/frame/x_carriage/z_tool")
 
 
 def _trace(name: str, model: AxisModel, targets: list[float], time: np.ndarray) -> AxisTrace:
@@ -58,12 +69,14 @@ def make_result() -> RunResult:
     }
     n = time.size
     x, z = axes["x"].position, axes["z"].position
-    body_pos = np.zeros((n, 2, 3))
-    body_pos[:, 0] = np.stack([x, np.zeros(n), np.full(n, 0.5)], axis=-1)
-    body_pos[:, 1] = HOME + np.stack([x, np.zeros(n), z], axis=-1)
-    body_quat = np.zeros((n, 2, 4))
-    body_quat[:, 0] = (1.0, 0.0, 0.0, 0.0)
-    body_quat[:, 1] = QUAT_Z90
+    body_pos = np.zeros((n, 4, 3))
+    body_pos[:, 1] = FRAME_POS
+    body_pos[:, 2] = np.stack([x, np.zeros(n), np.full(n, 0.5)], axis=-1)
+    body_pos[:, 3] = HOME + np.stack([x, np.zeros(n), z], axis=-1)
+    body_quat = np.zeros((n, 4, 4))
+    body_quat[:, 0] = body_quat[:, 2] = (1.0, 0.0, 0.0, 0.0)
+    body_quat[:, 1] = QUAT_X30
+    body_quat[:, 3] = QUAT_Z90
     geoms = (
         GeomInfo("world", "base", "box", (1.0, 0.1, 0.02), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.5, 0.5, 0.5, 1.0)),
         GeomInfo(
@@ -83,7 +96,8 @@ def make_result() -> RunResult:
         qvel=np.stack([axes["x"].velocity, axes["z"].velocity], axis=-1),
         ctrl=np.stack([axes["x"].control, axes["z"].control], axis=-1),
         axes=axes,
-        body_names=("x_carriage", "z_tool"),
+        body_names=BODIES,
+        body_parents=PARENTS,
         body_pos=body_pos,
         body_quat=body_quat,
         geoms=geoms,

@@ -577,6 +577,15 @@ def _log_camera(rec, times: np.ndarray, images: np.ndarray) -> None:
 
 
 # --- blueprint -------------------------------------------------------------------------------------------------
+def trajectory_time_range() -> rrb.VisibleTimeRanges:
+    """Visible time range of ``phase/{axis}/trajectory`` in the default blueprint: ``(-inf, cursor]`` on sim_time."""
+    return rrb.VisibleTimeRanges(
+        timeline=TIMELINE,
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0),
+    )
+
+
 def _blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
     rows = []
     for name in result.axes:
@@ -589,7 +598,14 @@ def _blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
             rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
         )
-        phase = rrb.Spatial2DView(origin=_entity("phase", name), name=f"{name}: phase plane (x1 [m], x2 [m/s])")
+        phase_root = _entity("phase", name)
+        phase = rrb.Spatial2DView(
+            origin=phase_root,
+            name=f"{name}: phase plane (x1 [m], x2 [m/s])",
+            # The trajectory shows every point from the start of the run up to the time cursor; everything else
+            # (state, curves, points) stays latest-at.
+            overrides={f"/{phase_root}/trajectory": trajectory_time_range()},
+        )
         rows.append(rrb.Horizontal(series, phase, column_shares=[3, 2]))
     left = [rrb.Spatial3DView(origin="world", contents=["+ $origin/**", "- /world/camera"], name="gantry")]
     if with_camera:

@@ -10,6 +10,11 @@ first move (target 2).
 
 Outputs in ``--out`` (default ``out/reproduce/``): ``report.md``, ``report.json`` (schema in :func:`reproduce`) and
 ``runs/<run>.rrd``, one recording per MuJoCo run.
+
+Needs the ``control`` extra (scipy for the root finding and the unbounded ODE, python-control for the LQR design):
+without it, ``reproduce`` stops before writing anything with a one-line error (exit 2). ``--horizon`` is the
+simulated time of every run, finite, in (0, :data:`MAX_HORIZON`] s; reference steps at or after it are dropped, and
+a row whose event falls after it says "never".
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from .axis import AxisModel
 from .control import PAPER_EQ27_GAINS
 from .control.lut import CurveTable, call_cost
 from .control.ptos import PTOS
+from .errors import InvalidParameter, TmcError
 from .resources import models_dir
 from .scenario import from_dict
 
@@ -51,8 +57,9 @@ A, B, U_MAX = 1.0, 2.0, 3.0
 X0 = (-3.0, 5.0)
 REFERENCE = ((0.0, 2.0), (8.0, 3.0), (12.0, 0.0))  # eq. (25)
 HORIZON = 20.0  # [s]
+MAX_HORIZON = 1000.0  # [s] longest --horizon: 10^6 ticks per run at 1 ms, about 50 runs
 WINDOW = (0.0, 8.0)  # the tables' interval 0 < t < 8 [s]
-DISTURBANCE = {"start": 4.0, "stop": 5.0, "amplitude": 2.0}  # torque disturbance, additive on u
+DISTURBANCE = {"start": 4.0, "stop": 5.0, "amplitude": 2.0}  # torque disturbance: an external force, in units of u
 MISMATCH = 1.2  # +20 % on a and b inside the controller
 
 # Choices of this reproduction (stated in the report).
@@ -70,6 +77,30 @@ LUT_SIZES = (17, 65, 257, 1025)  # points per branch in the error study
 LUT_RUNS = ((257, True), (257, False), (17, False))  # (size, cubic) simulated
 STEADY_WINDOW = 1.0  # [s] steady-state error: max |x1 - target| over the last second of the move
 SIGNIFICANT_U = 1e-3  # sign changes of u with |u| <= this fraction of u_max are not counted as significant
+
+
+class MissingExtraError(TmcError):
+    """An optional dependency of a sub-command is not installed."""
+
+
+def require_control_extra() -> None:
+    """Raise :class:`MissingExtraError` (one line, naming the extra) unless scipy and python-control import."""
+    try:
+        import control  # noqa: F401
+        import scipy.integrate  # noqa: F401
+        import scipy.optimize  # noqa: F401
+    except ImportError:
+        raise MissingExtraError("reproduce needs scipy and python-control: pip install 'tmc_mujoco[control]'") from None
+
+
+def check_horizon(horizon) -> float:
+    """``horizon`` as a float, or :class:`InvalidParameter` unless it is finite and in (0, MAX_HORIZON] s."""
+    if isinstance(horizon, bool) or not isinstance(horizon, int | float):
+        raise InvalidParameter(f"horizon must be a number of seconds, got {horizon!r}")
+    h = float(horizon)
+    if not (math.isfinite(h) and 0.0 < h <= MAX_HORIZON):
+        raise InvalidParameter(f"horizon must be finite and in (0, {MAX_HORIZON:g}] s, got {h!r}")
+    return h
 
 
 # --- scenarios and rows --------------------------------------------------------------------------------------------
@@ -107,8 +138,7 @@ def run_row(result, method: str, rrd: str | None = None, **extra) -> dict:
     trace, move = _move0(result)
     mm = metrics.move_metrics(result, trace, move, band=BAND, window=WINDOW)
     sl = metrics.move_slice(result, move)
-    u_cmd = trace.control[sl][:-1]
-    u_applied = u_cmd + trace.disturbance[sl][:-1]
+    u_cmd = trace.control[sl][:-1]  # the disturbance is a separate force on the joint: the actuator clips only u
     row = {
         "method": method,
         "settling_time": _f(mm.settling_time),
@@ -120,7 +150,7 @@ def run_row(result, method: str, rrd: str | None = None, **extra) -> dict:
         "peak_control": float(mm.peak_control),
         "switches": int(mm.switches + mm.switches_after),
         "final_error": [float(mm.final_error[0]), float(mm.final_error[1])],
-        "clamped_ticks": int(np.count_nonzero(np.abs(u_applied) > U_MAX * (1 + 1e-12))),
+        "clamped_ticks": int(np.count_nonzero(np.abs(u_cmd) > U_MAX * (1 + 1e-12))),
         "control_period": result.control_period,
         "rrd": rrd,
     }
@@ -199,6 +229,8 @@ class _Runner:
     runs: int = 0
     sim_seconds: float = 0.0
 
+    keep: dict | None = None  # if a dict: run name -> RunResult of every run
+
     def __call__(self, name: str, controller: str, **kw):
         from .sim import run
 
@@ -207,6 +239,8 @@ class _Runner:
         result = run(scen)
         self.sim_seconds += time.perf_counter() - t0
         self.runs += 1
+        if self.keep is not None:
+            self.keep[name] = result
         rel = None
         if self.rrd:
             from .recording import write_rrd
@@ -370,8 +404,12 @@ def hypotheses(plan) -> dict:
 
 # --- the whole reproduction -----------------------------------------------------------------------------------------
 def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rrd: bool = True,
-              chatter: bool = True) -> dict:
+              chatter: bool = True, runs: dict | None = None) -> dict:
     """Run everything, write ``report.json``, ``report.md`` and the recordings; return the report dict.
+
+    ``runs``: if a dict, it receives every MuJoCo run, ``{run name: RunResult}`` (a row's run name is the stem of
+    its ``rrd``). Raises :class:`MissingExtraError` without scipy/python-control and :class:`InvalidParameter` for
+    a bad ``horizon``, both before anything is written.
 
     ``report.json``::
 
@@ -385,9 +423,12 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
     "peak_control", "switches", "final_error", "clamped_ticks", "control_period", "rrd"}`` (times [s] from the
     move's start, None if never).
     """
+    require_control_extra()
+    horizon = check_horizon(horizon)
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)  # an output folder that cannot exist fails here, before any run
     t_start = time.perf_counter()
-    runner = _Runner(out, float(horizon), rrd)
+    runner = _Runner(out, horizon, rrd, keep=runs)
     plan = AxisModel(A, B, U_MAX).plan(X0, REFERENCE[0][1])
     t1 = table1(runner, plan)
     t2, t2b = table2(runner, t1)
@@ -413,7 +454,8 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
                      "integrator": "RK4", "window": list(WINDOW), "settling_band": BAND,
                      "arrival_tolerances": {"position": metrics.TOL_POS, "velocity": metrics.TOL_VEL},
                      "agree_relative": AGREE_REL, "disturbance": {**DISTURBANCE, "interpretation":
-                     "additive on the actuator input u (ctrl), i.e. a force of 2 N on the cart"},
+                     "an external force on the joint (MuJoCo qfrc_applied) of 2 N on the cart, in units of u "
+                     "(gear 1); the actuator's ctrlrange does not clip it"},
                      "mismatch": MISMATCH, "lqr_designed": {"Q": list(LQR_Q), "R": LQR_R,
                                                             "gains": list(designed_lqr_gains())},
                      "lqr_designed_aggressive": {"Q": list(LQR_AGGRESSIVE_Q), "R": LQR_AGGRESSIVE_R, "gains": list(
@@ -466,7 +508,7 @@ def comparisons(report: dict) -> list[dict]:
         arr = r["arrival_time"]
         why_set = why_T if arr is not None else (
             "the sampled law of eq. (26) chatters around the target and never stays within 1e-6 (it never "
-            "'arrives'); its 2 % settling time is " + f"{r['settling_time']:.4f} s")
+            "'arrives'); its 2 % settling time is " + f"{_n(r['settling_time'])} s")
         add("1", "settling time [s] (paper's = its T*; ours: arrival)", m, arr, p1["settling_time"], why_set)
         add("1", "peak output [m]", m, r["peak_output"], p1["peak_output"], why_peak)
         add("1", "peak |u|", m, r["peak_control"], p1["peak_control"], not_expl)
@@ -519,7 +561,8 @@ def findings(rep: dict) -> list[str]:
            + (", ".join(f"{c['quantity']} of {c['method']}" for c in ok) or "none") + "."]
     out.append(f"- The minimum time does not agree: exact T* = {ex['T_star']:.4f} s, the paper says "
                f"{pr['T_star']} s ({(pr['T_star'] - ex['T_star']) * 1e3:+.1f} ms). The exact sampled law in MuJoCo "
-               f"arrives at {t1['exact-sampled']['arrival_time']:.4f} s, the first 1 ms tick after T* or the next.")
+               f"arrives at {_n(t1['exact-sampled']['arrival_time'])} s (the first 1 ms tick after T* or the next; "
+               "'never' if the horizon ends first).")
     dp = pr["table1"]["proposed"]["peak_output"] - ex["peak_output"]
     dl = pr["table1"]["lqr"]["peak_output"] - t1["lqr-eq27-saturated"]["peak_output"]
     out.append(f"- Peak outputs: the paper's are {dp * 1e3:+.2f} mm (proposed) and {dl * 1e3:+.2f} mm (LQR, vs the "
@@ -534,14 +577,15 @@ def findings(rep: dict) -> list[str]:
                f"{abs(t1['exact-sampled']['final_error'][0]):.1e} m from the target.")
     lo = t1["lqr-eq27-unbounded-ode"]
     out.append(f"- LQR eq. (27): its peak |u| is {lo['peak_control']:.3f} unbounded (|u(0)| = 2.5 from the equation "
-               f"itself), not 0.5019; its settling time is {t1['lqr-eq27-saturated']['settling_time']:.3f} s "
-               f"saturated / {lo['settling_time']:.3f} s unbounded, not 5.628 s; its peak output agrees only "
+               f"itself), not 0.5019; its settling time is {_n(t1['lqr-eq27-saturated']['settling_time'], '.3f')} s "
+               f"saturated / {_n(lo['settling_time'], '.3f')} s unbounded, not 5.628 s; its peak output agrees only "
                f"roughly, and only with the input saturated ({t1['lqr-eq27-saturated']['peak_output']:.4f} m vs "
                "3.1055 m; unbounded: " + f"{lo['peak_output']:.4f} m).")
     t2 = {(r["method"], r["case"]): r for r in rep["table2"]}
     eu = t2[("exact-sampled", "uncertain")]
-    out.append(f"- Table 2's uncertain case is not reproduced under our interpretation (disturbance additive on u, "
-               f"+20 % a and b in the controller): 2 % settling {eu['settling_time']:.3f} s (paper 2.878), peak "
+    out.append(f"- Table 2's uncertain case is not reproduced under our interpretation (the disturbance an "
+               f"external force of 2 N, +20 % a and b in the controller): 2 % settling "
+               f"{_n(eu['settling_time'], '.3f')} s (paper 2.878), peak "
                f"{eu['peak_output']:.4f} m (paper 3.1111) for the exact law; the breakdown rows show the peak comes "
                "from the mismatch alone (the disturbance acts after arrival). Both laws stay robust in the sense "
                "the paper means: the output returns to the set-point.")
@@ -603,9 +647,10 @@ def render_markdown(rep: dict) -> str:
 
     L += ["## Table 2 (0 < t < 8)", "",
           f"Uncertain case: a torque disturbance of amplitude {DISTURBANCE['amplitude']:g} during "
-          f"{DISTURBANCE['start']:g} < t < {DISTURBANCE['stop']:g}, interpreted as **additive on u** (a 2 N force on "
-          f"the cart, 4 m/s²), together with a and b multiplied by {MISMATCH:g} inside the controller (the plant is "
-          "unchanged). Nominal = the Table 1 runs. The breakdown separates the two effects.", ""]
+          f"{DISTURBANCE['start']:g} < t < {DISTURBANCE['stop']:g}, interpreted as an **external force** on the cart "
+          "(2 N, 4 m/s², MuJoCo `qfrc_applied`: the actuator's ctrlrange does not clip it, so it adds to u even "
+          f"while u is saturated), together with a and b multiplied by {MISMATCH:g} inside the controller (the plant "
+          "is unchanged). Nominal = the Table 1 runs. The breakdown separates the two effects.", ""]
     p2 = pr["table2"]
     head = ["method", "case", "settling 2 % [s]", "arrival [s]", "paper settling", "peak output [m]", "paper peak",
             "final error [m]"]
@@ -674,10 +719,11 @@ def render_markdown(rep: dict) -> str:
 
 # --- CLI --------------------------------------------------------------------------------------------------------------
 def _cli(args) -> int:
-    from .errors import TmcError
-
-    if not args.horizon > 0:
-        raise TmcError(f"--horizon must be > 0 s, got {args.horizon!r}")
+    require_control_extra()
+    try:
+        check_horizon(args.horizon)
+    except InvalidParameter as exc:
+        raise InvalidParameter(f"--{exc}") from None
     rep = reproduce(args.out, horizon=args.horizon, rrd=not args.no_rrd, chatter=not args.no_chatter)
     out = Path(args.out)
     ex = rep["exact"]
@@ -695,7 +741,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="the paper's Section IV (Tables 1-2), chattering and lookup-table "
                                                 "studies in MuJoCo; writes report.md, report.json and .rrd files")
     p.add_argument("--out", default="out/reproduce", help="output folder (default out/reproduce/)")
-    p.add_argument("--horizon", type=float, default=HORIZON, help="simulated time [s] (default 20, the paper's)")
+    p.add_argument("--horizon", type=float, default=HORIZON,
+                   help=f"simulated time [s], in (0, {MAX_HORIZON:g}] (default 20, the paper's)")
     p.add_argument("--no-rrd", action="store_true", help="do not write recordings")
     p.add_argument("--no-chatter", action="store_true", help="skip the chattering study")
     p.set_defaults(func=_cli)

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
-import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
 from tmc_mujoco import recording, scenario, sim
@@ -36,8 +35,12 @@ HOME = np.array([0.1, 0.0, 0.5])  # tool position [m] at zero joint positions
 # Bodies: world (root) -> frame (fixed) -> x_carriage -> z_tool; entity paths follow the tree.
 BODIES = ("world", "frame", "x_carriage", "z_tool")
 PARENTS = (-1, 0, 1, 2)
-ENTITIES = ("/world/gantry", "/world/gantry/frame", "/world/gantry/frame/x_carriage",
-            "/world/gantry/frame/x_carriage/z_tool")
+ENTITIES = (
+    "/world/gantry",
+    "/world/gantry/frame",
+    "/world/gantry/frame/x_carriage",
+    "/world/gantry/frame/x_carriage/z_tool",
+)
 
 
 def _trace(name: str, model: AxisModel, targets: list[float], time: np.ndarray) -> AxisTrace:
@@ -143,6 +146,64 @@ def read(dataset, entity: str, component: str):
     return t, list(df[col])
 
 
+def schema_paths(dataset) -> set[str]:
+    return {str(col.entity_path) for col in dataset.schema() if getattr(col, "entity_path", None) is not None}
+
+
+def read_transforms(dataset, entity: str):
+    """(times [s] or None if static, translations (K, 3), quaternions x-y-z-w (K, 4)) of a Transform3D entity."""
+    t, trans = read(dataset, entity, "Transform3D:translation")
+    if t.size:
+        _, quats = read(dataset, entity, "Transform3D:quaternion")
+        times = t
+    else:  # a fixed body: one static transform
+        df = dataset.filter_contents([entity]).reader(index=None).to_pandas()
+        trans = [v for v in df[f"{entity}:Transform3D:translation"] if v is not None]
+        quats = [v for v in df[f"{entity}:Transform3D:quaternion"] if v is not None]
+        assert len(trans) == len(quats) == 1
+        times = None
+    return times, np.array([v[0] for v in trans], dtype=float), np.array([v[0] for v in quats], dtype=float)
+
+
+def compose_world_poses(dataset, result: RunResult, entities, t_query):
+    """World poses ((M, nbody, 3), Rotation per body) at ``t_query`` from the logged LOCAL transforms (latest-at).
+
+    The root entity ``/world/gantry`` must carry no transform; each body's pose is its parent's pose times its own.
+    """
+    pos = np.zeros((len(t_query), len(entities), 3))
+    rot = [Rotation.identity(len(t_query))] * len(entities)
+    for b, entity in enumerate(entities):
+        p = result.body_parents[b]
+        if entity == "/world/gantry":
+            assert p == -1
+            for root in ("/world", "/world/gantry"):
+                for index in ("sim_time", None):
+                    df = dataset.filter_contents([root]).reader(index=index).to_pandas()
+                    assert not [c for c in df.columns if "Transform3D" in c], df.columns
+            continue
+        times, trans, quats = read_transforms(dataset, entity)
+        k = np.zeros(len(t_query), dtype=int) if times is None else np.searchsorted(times, t_query + 1e-9) - 1
+        assert np.all(k >= 0)
+        local_r = Rotation.from_quat(quats[k])  # scipy: x-y-z-w, like Rerun
+        if p == -1:
+            pos[:, b], rot[b] = trans[k], local_r
+        else:
+            pos[:, b] = pos[:, p] + rot[p].apply(trans[k])
+            rot[b] = rot[p] * local_r
+    return pos, rot
+
+
+def assert_poses_match(result, t_query, pos, rot, *, atol=2e-6):
+    ticks = np.round(np.asarray(t_query) / result.control_period).astype(int)
+    np.testing.assert_allclose(result.time[ticks], t_query, atol=1e-9)
+    for b in range(len(result.body_names)):
+        np.testing.assert_allclose(
+            pos[:, b], result.body_pos[ticks, b], rtol=0, atol=atol, err_msg=result.body_names[b]
+        )
+        want = Rotation.from_quat(np.asarray(result.body_quat)[ticks, b][:, [1, 2, 3, 0]])
+        assert np.all((rot[b].inv() * want).magnitude() <= 1e-6), result.body_names[b]
+
+
 def ulp32(x):
     x = np.abs(np.asarray(x, dtype=np.float32))
     return np.spacing(x).astype(float)
@@ -168,13 +229,14 @@ def test_rrd_verify_accepts_file(rrd):
 
 
 def test_entities_exist(dataset, result):
-    paths = set()
-    for col in dataset.schema():
-        name = getattr(col, "entity_path", None)
-        if name is not None:
-            paths.add(str(name))
-    expected = {"/world/gantry/target", "/world/gantry/x_carriage", "/world/gantry/z_tool", "/world/camera"}
-    expected |= {"/world/gantry/world/base", "/world/gantry/x_carriage/x_box", "/world/gantry/z_tool/geom_2"}
+    paths = schema_paths(dataset)
+    expected = {"/world/gantry/target", "/world/camera", *ENTITIES[1:]}
+    # Geoms under their body's entity; the world body is world/gantry itself.
+    expected |= {
+        "/world/gantry/base",
+        "/world/gantry/frame/x_carriage/x_box",
+        "/world/gantry/frame/x_carriage/z_tool/geom_2",
+    }
     for name, trace in result.axes.items():
         for signal in ("position", "reference", "velocity", "control", "switching_function"):
             expected.add(f"/plots/{name}/{signal}")
@@ -183,6 +245,8 @@ def test_entities_exist(dataset, result):
             for what in ("switching_curve", "switch_point", "target"):
                 expected.add(f"/phase/{name}/{what}/move_{move.index}")
     assert expected <= paths, sorted(expected - paths)
+    # No flat world-pose bodies any more, and the world body is not an entity of its own.
+    assert not {"/world/gantry/x_carriage", "/world/gantry/z_tool", "/world/gantry/world"} & paths
 
 
 @pytest.mark.parametrize("axis", ["x", "z"])
@@ -198,20 +262,36 @@ def test_series_round_trip_exactly(dataset, result, axis):
 
 
 @pytest.mark.parametrize("axis", ["x", "z"])
-def test_trajectory_is_the_measured_path(dataset, result, axis):
+def test_trajectory_grows_on_sim_time(dataset, result, axis):
+    """phase/{axis}/trajectory: one (x1, x2) point per decimated tick, at that tick's sim_time (the path so far)."""
     trace = result.axes[axis]
-    t, strips = read(dataset, f"/phase/{axis}/trajectory", "LineStrips2D:strips")
-    np.testing.assert_allclose(t, [m.t_start for m in trace.moves], atol=1e-9)
-    kept = set(recording.decimated_indices(result.time.size, DECIMATE).tolist())
-    for move, strip in zip(trace.moves, strips, strict=True):
-        pts = np.array([np.asarray(p) for p in strip[0]], dtype=np.float32)
-        mi = recording.move_indices(result.time, move)
-        sel = [i for j, i in enumerate(mi) if i in kept or j in (0, mi.size - 1)]
-        expect = np.stack([trace.position[sel], trace.velocity[sel]], axis=-1).astype(np.float32)
-        np.testing.assert_array_equal(pts, expect)
-    # The per-tick state points follow the decimated ticks.
-    t, _ = read(dataset, f"/phase/{axis}/state", "Points2D:positions")
-    assert t.size == len(kept)
+    idx = recording.decimated_indices(result.time.size, DECIMATE)
+    expect = np.stack([trace.position[idx], trace.velocity[idx]], axis=-1).astype(np.float32)
+    for entity in ("trajectory", "state"):
+        t, rows = read(dataset, f"/phase/{axis}/{entity}", "Points2D:positions")
+        np.testing.assert_allclose(t, result.time[idx], rtol=0, atol=1e-9)
+        assert all(len(r) == 1 for r in rows)  # one point per row: the state at that tick
+        np.testing.assert_array_equal(np.array([np.asarray(r[0]) for r in rows], dtype=np.float32), expect)
+    # Only points: no strip of the move's future path.
+    df = dataset.filter_contents([f"/phase/{axis}/trajectory"]).reader(index=None).to_pandas()
+    assert not [c for c in df.columns if "LineStrips2D" in c]
+
+
+def test_blueprint_shows_trajectory_from_start_to_cursor(rrd, result):
+    """The default blueprint gives each phase view's trajectory the visible time range (-inf, cursor] on sim_time."""
+    ranges = recording.trajectory_time_range().ranges.as_arrow_array()
+    assert ranges.to_pylist()[0]["timeline"] == "sim_time"
+    bounds = ranges.field("range")
+    start, end = bounds.field("start"), bounds.field("end")
+    # Union type codes: 1 CursorRelative, 3 Infinite; the end is the cursor itself (offset 0 ns).
+    assert start.type.field(start.type_codes[0].as_py()).name == "Infinite"
+    assert end.type.field(end.type_codes[0].as_py()).name == "CursorRelative" and end[0].as_py() == 0
+    rerun_bin = Path(sys.executable).parent / "rerun"
+    out = subprocess.run([str(rerun_bin), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=60).stdout
+    for axis in result.axes:
+        lines = [ln for ln in out.splitlines() if f"/ViewContents/overrides/phase/{axis}/trajectory/" in ln]
+        assert len(lines) == 1 and "VisibleTimeRanges:ranges" in lines[0], lines
+    assert "overrides/phase/x/state" not in out  # the state stays latest-at
 
 
 @pytest.mark.parametrize("axis", ["x", "z"])
@@ -257,17 +337,85 @@ def test_curve_stays_inside_feasible_band():
         assert np.all(np.abs(s) <= 4 * np.spacing(np.abs(pts[:, 0]) + 1.0))
 
 
-def test_world_transforms_and_target(dataset, result):
-    t, quats = read(dataset, "/world/gantry/z_tool", "Transform3D:quaternion")
+def test_world_transforms_follow_the_tree(dataset, result):
+    """Local transforms composed along body_parents give back the world poses of the RunResult."""
+    t, quats = read(dataset, ENTITIES[3], "Transform3D:quaternion")
     assert 0.009 <= np.min(np.diff(t)) and np.max(np.diff(t)) <= 0.0101  # about 100 Hz
-    np.testing.assert_allclose(np.asarray(quats[0][0]), np.array(QUAT_Z90)[[1, 2, 3, 0]], rtol=1e-7)
-    t, trans = read(dataset, "/world/gantry/z_tool", "Transform3D:translation")
-    i = int(round(t[5] / DT))
-    np.testing.assert_allclose(np.asarray(trans[5][0]), result.body_pos[i, 1], rtol=1e-6, atol=1e-7)
+    # z_tool in x_carriage: rotated 90 deg about z; x_carriage in the tilted frame: the inverse tilt.
+    np.testing.assert_allclose(quats[0][0], np.array(QUAT_Z90)[[1, 2, 3, 0]], rtol=1e-7)
+    times, trans, quats = read_transforms(dataset, ENTITIES[1])
+    assert times is None  # the frame is fixed: one static transform
+    np.testing.assert_allclose(trans[0], FRAME_POS, atol=1e-7)
+    np.testing.assert_allclose(quats[0], np.array(QUAT_X30)[[1, 2, 3, 0]], atol=1e-7)
+    _, quats = read(dataset, ENTITIES[2], "Transform3D:quaternion")
+    np.testing.assert_allclose(np.abs(quats[0][0]), np.abs(np.array(QUAT_X30)[[1, 2, 3, 0]]), atol=1e-7)
+    t_query = t[::17]
+    pos, rot = compose_world_poses(dataset, result, ENTITIES, t_query)
+    assert_poses_match(result, t_query, pos, rot)
+
+
+def test_target_in_world_coordinates(dataset, result):
     t, targets = read(dataset, "/world/gantry/target", "Points3D:positions")
     np.testing.assert_allclose(t, [0.0, 1.0], atol=1e-9)
     np.testing.assert_allclose(np.asarray(targets[0][0]), HOME + [0.3, 0.0, 0.2], rtol=1e-6)
     np.testing.assert_allclose(np.asarray(targets[1][0]), HOME + [-0.1, 0.0, 0.05], rtol=1e-6)
+
+
+def test_local_poses_invert_composition():
+    rng = np.random.default_rng(0)
+    qp, qc = rng.normal(size=(50, 4)), rng.normal(size=(50, 4))
+    pp, pc = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    trans, quat = recording.local_poses(pp, qp, pc, qc)
+    rp = Rotation.from_quat(qp[:, [1, 2, 3, 0]])
+    np.testing.assert_allclose(pp + rp.apply(trans), pc, atol=1e-12)
+    got = rp * Rotation.from_quat(quat[:, [1, 2, 3, 0]])
+    assert np.all((got.inv() * Rotation.from_quat(qc[:, [1, 2, 3, 0]])).magnitude() < 1e-12)
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=-1), 1.0, atol=1e-12)
+
+
+def test_entity_paths_of_bodies_and_geoms(result):
+    assert recording.body_entities(result) == tuple(e.lstrip("/") for e in ENTITIES)
+    # Flat results (no body_parents) keep every body a root under world/gantry; a root named like one of the
+    # recording's own entities is renamed; a geom named like a child body does not inherit its transform.
+    flat = dataclasses.replace(
+        result,
+        body_names=("world", "target", "x"),
+        body_parents=(),
+        body_pos=result.body_pos[:, :3],
+        body_quat=result.body_quat[:, :3],
+    )
+    assert recording.body_entities(flat) == ("world/gantry", "world/gantry/target_body", "world/gantry/x")
+    box = ("box", (0.1, 0.1, 0.1), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0))
+    clash = dataclasses.replace(
+        result,
+        geoms=(
+            GeomInfo("frame", "x_carriage", *box),
+            GeomInfo("world", "tool_path", *box),
+            GeomInfo("frame", "post", *box),
+            GeomInfo("frame", "post", *box),
+        ),
+    )
+    assert recording.geom_entities(clash) == (
+        "world/gantry/frame/geom_0",
+        "world/gantry/geom_1",
+        "world/gantry/frame/post",
+        "world/gantry/frame/geom_3",
+    )
+
+
+@pytest.mark.parametrize(
+    ("parents", "match"),
+    [
+        ((-1, 0), "body_parents has 2 entries for 4 bodies"),
+        ((-1, 0, 7, 2), "parent index 7"),
+        ((-1, 0, 2, 2), "body .x_carriage.: parent index 2 is not"),
+        ((-1, 2, 1, 0), "cycle"),
+    ],
+)
+def test_bad_body_parents_are_errors(result, tmp_path, parents, match):
+    with pytest.raises(ValueError, match=match):
+        recording.write_rrd(dataclasses.replace(result, body_parents=parents), tmp_path / "t.rrd", decimate=500)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_events(dataset, result):
@@ -298,6 +446,82 @@ def test_blueprint_is_shipped(rrd):
     proc = subprocess.run([str(rerun_bin), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "ViewportBlueprint" in proc.stdout and "ContainerBlueprint" in proc.stdout
+
+
+# --- a real run -------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def gantry(tmp_path_factory):
+    """The bundled demo scenario (all its moves: x 3, y 3, z 4), simulated in MuJoCo, recorded and served."""
+    sc = dataclasses.replace(scenario.load(scenarios_dir() / "gantry.toml"), duration=10.0)
+    result = sim.run(sc)
+    path = recording.write_rrd(result, tmp_path_factory.mktemp("gantry") / "gantry.rrd")
+    server = rr.server.Server(host="127.0.0.1", datasets={"gantry": [path]})
+    try:
+        yield result, server.client().get_dataset("gantry")
+    finally:
+        server.shutdown()
+
+
+def test_real_run_has_every_documented_entity(gantry):
+    result, dataset = gantry
+    paths = schema_paths(dataset)
+    assert [len(result.axes[a].moves) for a in "xyz"] == [3, 3, 4]
+    expected = {
+        "/world/gantry/target",
+        "/world/gantry/frame",
+        "/world/gantry/frame/x_carriage",
+        "/world/gantry/frame/x_carriage/y_carriage",
+        "/world/gantry/frame/x_carriage/y_carriage/z_carriage",
+        "/world/gantry/frame/rail_p",
+        "/world/gantry/frame/x_carriage/y_carriage/z_carriage/tool",
+    }
+    expected |= {"/" + e for e in recording.geom_entities(result)}
+    n_switch = 0
+    for name, trace in result.axes.items():
+        expected |= {
+            f"/plots/{name}/{s}" for s in ("position", "reference", "velocity", "control", "switching_function")
+        }
+        expected |= {f"/phase/{name}/state", f"/phase/{name}/trajectory", f"/events/{name}"}
+        for move in trace.moves:
+            assert move.plan is not None
+            expected |= {f"/phase/{name}/{w}/move_{move.index}" for w in ("switching_curve", "switch_point", "target")}
+            if 0.0 < move.plan.switch_time < move.plan.duration:
+                n_switch += 1
+                _, sw = read(dataset, f"/phase/{name}/switch_point/move_{move.index}", "Points2D:positions")
+                np.testing.assert_array_equal(np.asarray(sw[0][0]), np.float32(move.plan.switch_state))
+    assert n_switch >= 8  # every real move but the zero-length first z move switches
+    assert expected <= paths, sorted(expected - paths)
+    assert not any(p.startswith("/world/gantry/world") for p in paths)
+    # Each axis's events name every move.
+    for name, trace in result.axes.items():
+        _, texts = read(dataset, f"/events/{name}", "TextLog:text")
+        for move in trace.moves:
+            # The dataframe reader keeps one row per time: z move 0 (already at its target) starts and arrives at
+            # t = 0 and only the arrival is read back.
+            what = "start" if move.plan.duration > 0 else "arrived"
+            assert any(str(m).startswith(f"{name} move {move.index} {what}") for row in texts for m in row)
+
+
+def test_real_run_signals_and_poses_match_the_result(gantry):
+    result, dataset = gantry
+    every = recording.decimated_indices(result.time.size, 1)
+    sampled = every[::997]
+    for name, trace in result.axes.items():
+        t, values = read(dataset, f"/plots/{name}/position", "Scalars:scalars")
+        np.testing.assert_allclose(t, result.time, atol=1e-9)
+        np.testing.assert_array_equal(np.array([v[0] for v in values])[sampled], trace.position[sampled])
+        t, pts = read(dataset, f"/phase/{name}/trajectory", "Points2D:positions")
+        np.testing.assert_allclose(t, result.time, atol=1e-9)
+        got = np.array([np.asarray(pts[i][0]) for i in sampled], dtype=np.float32)
+        want = np.stack([trace.position[sampled], trace.velocity[sampled]], axis=-1).astype(np.float32)
+        np.testing.assert_array_equal(got, want)
+    entities = tuple("/" + e for e in recording.body_entities(result))
+    t, _ = read(dataset, entities[-1], "Transform3D:translation")
+    t_query = t[::53]
+    pos, rot = compose_world_poses(dataset, result, entities, t_query)
+    assert_poses_match(result, t_query, pos, rot)
+    # The carriages move in the recording, not only in the result.
+    assert np.ptp(pos[:, -1], axis=0).min() > 0.1
 
 
 # --- atomic writes -----------------------------------------------------------------------------------------------
@@ -338,7 +562,7 @@ def test_every_geom_kind_is_logged(result, tmp_path, kind):
 
 def test_bad_input_is_an_error_not_a_partial_file(result, tmp_path):
     geom = GeomInfo("z_tool", "g", "box", (0.1, 0.2, 0.3), (0.0, 0.1), QUAT_Z90, (1.0, 0.0, 0.0, 0.5))
-    with pytest.raises(Exception, match="PoseTranslation3D|Expected"):
+    with pytest.raises(ValueError, match=r"geom 'g' of body 'z_tool': pos must be 3 finite numbers, got \(0.0, 0.1\)"):
         recording.write_rrd(dataclasses.replace(result, geoms=(geom,)), tmp_path / "g.rrd", decimate=500)
     assert list(tmp_path.iterdir()) == []
 

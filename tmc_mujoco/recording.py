@@ -7,11 +7,12 @@ a duration in seconds):
     ``rr.Scalars``, one sample per (decimated) control tick, sent as columns; ``rr.SeriesLines`` style static.
     Units: [m], [m], [m/s], [ctrl units above the hold value], [m].
 ``phase/{axis}/state``
-    ``rr.Points2D`` with one point, the current state ``(x1 [m], x2 [m/s])``, per decimated tick (columns).
+    ``rr.Points2D`` with one point, the current state ``(x1 [m], x2 [m/s])``, per decimated tick (columns); shown
+    latest-at.
 ``phase/{axis}/trajectory``
-    ``rr.LineStrips2D``, logged at each move's ``t_start``: one strip, the decimated measured ``(x1, x2)`` path of
-    that whole move (ticks in ``[t_start, t_end]``, first and last always kept). Latest-at semantics show the path
-    of the current move; storage is linear in the run length (a growing per-tick strip would be quadratic).
+    ``rr.Points2D``, the same one point per decimated tick (columns): the ``(x1, x2)`` path on ``sim_time``. The
+    default blueprint gives this entity the visible time range ``(-inf, cursor]`` (:func:`trajectory_time_range`),
+    so the phase view draws the path travelled so far, growing with the time cursor; storage is linear in the run.
 ``phase/{axis}/switching_curve/move_{k}``
     ``rr.LineStrips2D`` at ``t_start``: two strips, the branches ``v <= 0`` and ``v >= 0`` of the switching curve
     through ``(target, 0)`` of the true axis model, over the velocities the move visits (+20 % margin, always a
@@ -20,21 +21,29 @@ a duration in seconds):
     ``rr.Points2D`` at ``t_start``: the plan's switch state and ``(target, 0)``.
     Moves without a plan (infeasible start) have no curve, switch point or target entity. The move entities are
     cleared at ``t_end`` (except for the last move) so the phase view shows the current move only.
-``world/gantry/{body}``
-    ``rr.Transform3D`` per tick decimated to about 100 Hz: the body pose in the world frame (MuJoCo w-x-y-z
-    quaternions converted to Rerun's x-y-z-w). Bodies are flat children of ``world/gantry`` because the poses are
-    world poses.
-``world/gantry/{body}/{geom}``
+``world/gantry/{body}/{child body}/...``
+    The kinematic tree of ``RunResult.body_parents`` (:func:`body_entities`): the world body (a root named
+    ``world`` at the identity pose) is ``world/gantry`` itself, its children are ``world/gantry/{body}``, and each
+    further body is an entity under its parent's, e.g. ``world/gantry/frame/x_carriage/y_carriage/z_carriage``.
+    Each body carries an ``rr.Transform3D`` LOCAL to its parent, ``inverse(parent_world) * body_world``
+    (translation [m] and quaternion, MuJoCo w-x-y-z converted to Rerun's x-y-z-w), per tick decimated to about
+    100 Hz, or once as static if it never changes (a fixed frame). Composing the transforms down the entity path
+    gives the body's world pose. Without ``body_parents`` every body is a root with its world pose.
+``world/gantry/{...body}/{geom}``
     static ``rr.Boxes3D`` (``box``; other MuJoCo geom types as ``Ellipsoids3D``/``Cylinders3D``/``Capsules3D``)
-    in the body frame; ``{geom}`` is the geom name, or ``geom_{i}`` if it has none.
+    in the body frame, under its body's entity (:func:`geom_entities`); ``{geom}`` is the geom name, or
+    ``geom_{i}`` if it has none or the name is taken by a child body or an earlier geom.
 ``world/gantry/target``
-    ``rr.Points3D``, the Cartesian set-point, logged whenever a reference changes. Convention: the axes named
-    ``x``, ``y``, ``z`` move the tool along the world axes of the same name with positive sign, so the target is
-    ``tool_home + (reference - position(t=0))`` per named axis and ``tool_home`` along the others; the tool is the
-    body whose name contains ``tool`` (else the last body). Skipped without a named axis or without body poses.
+    ``rr.Points3D`` in world coordinates (``world/gantry`` has no transform), the Cartesian set-point, logged
+    whenever a reference changes. Convention: the axes named ``x``, ``y``, ``z`` move the tool along the world axes
+    of the same name with positive sign, so the target is ``tool_home + (reference - position(t=0))`` per named axis
+    and ``tool_home`` along the others; the tool is the body whose name contains ``tool`` (else the last body).
+    Skipped without a named axis or without body poses. A root body named ``target`` or ``tool_path`` is
+    ``world/gantry/{name}_body``.
 ``world/gantry/tool_path``
-    static ``rr.LineStrips3D``, only with ``write_rrd(..., tool_path=True)``: one strip, the world positions of the
-    tool body (the same body and point as ``world/gantry/target``) at the ~100 Hz ticks of the body poses.
+    static ``rr.LineStrips3D`` in world coordinates, only with ``write_rrd(..., tool_path=True)``: one strip, the
+    world positions of the tool body (the same body and point as ``world/gantry/target``) at the ~100 Hz ticks of
+    the body poses.
 ``world/camera``
     ``rr.Image`` per camera frame, if frames are given.
 ``events/{axis}``
@@ -63,7 +72,6 @@ from .metrics import move_metrics
 from .result import AxisTrace, GeomInfo, Move, RunResult
 
 TIMELINE = "sim_time"
-# Arrival tolerances [m], [m/s]: the state counts as arrived once both errors stay below these to the end of the move.
 # Body poses are sent at about this rate [Hz]: enough for smooth playback, far less data than 1 kHz.
 WORLD_RATE_HZ = 100.0
 # Samples per branch of a drawn switching curve.

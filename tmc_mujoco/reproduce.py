@@ -141,6 +141,7 @@ def run_row(result, method: str, rrd: str | None = None, **extra) -> dict:
     u_cmd = trace.control[sl][:-1]  # the disturbance is a separate force on the joint: the actuator clips only u
     row = {
         "method": method,
+        "run": result.scenario,
         "settling_time": _f(mm.settling_time),
         "arrival_time": _f(mm.arrival_time),
         "T_star": _f(mm.analytic_time),
@@ -190,7 +191,7 @@ def exact_plan_row(plan) -> dict:
     return {"method": "exact-plan", "settling_time": float(settling), "arrival_time": float(plan.duration),
             "T_star": float(plan.duration), "arrival_minus_T_star": 0.0, "peak_output": x_at(t_peak),
             "peak_time": float(t_peak), "peak_control": float(max(abs(u) for u in plan.controls)), "switches": 1,
-            "final_error": [0.0, 0.0], "clamped_ticks": 0, "control_period": None, "rrd": None}
+            "final_error": [0.0, 0.0], "clamped_ticks": 0, "control_period": None, "rrd": None, "run": None}
 
 
 def chatter_row(result, variant: str, law: str, rrd: str | None) -> dict:
@@ -301,7 +302,7 @@ def lqr_ode_row(target: float, horizon: float) -> dict:
     return {"method": "lqr-eq27-unbounded-ode", "settling_time": settle, "arrival_time": arrive, "T_star": None,
             "arrival_minus_T_star": None, "peak_output": float(np.max(x)), "peak_control": float(np.max(np.abs(u))),
             "switches": metrics.sign_changes(u), "final_error": [float(x[-1] - target), float(v[-1])],
-            "clamped_ticks": 0, "control_period": None, "rrd": None,
+            "clamped_ticks": 0, "control_period": None, "rrd": None, "run": None,
             "note": "scipy solve_ivp, no input bound; not a MuJoCo run"}
 
 
@@ -419,9 +420,10 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
          "chattering": [row + chattering figures], "lut": {...}, "ptos": {...}, "comparisons": [...],
          "hypotheses": {...}, "settings": {...}}
 
-    A row: ``{"method", "settling_time", "arrival_time", "T_star", "arrival_minus_T_star", "peak_output",
+    A row: ``{"method", "run", "settling_time", "arrival_time", "T_star", "arrival_minus_T_star", "peak_output",
     "peak_control", "switches", "final_error", "clamped_ticks", "control_period", "rrd"}`` (times [s] from the
-    move's start, None if never).
+    move's start, None if never; ``run`` is the MuJoCo run's name, None for a row computed without MuJoCo;
+    ``clamped_ticks`` counts the ticks where the commanded |u| exceeded u_max, so the actuator clipped it).
     """
     require_control_extra()
     horizon = check_horizon(horizon)

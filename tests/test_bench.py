@@ -1,43 +1,131 @@
-"""The benchmark (tmc_mujoco.bench) in --quick mode: every row printed, the JSON schema; no timing assertions."""
+"""The benchmark (tmc_mujoco.bench) in --quick mode: every row printed, the JSON schema, the CasADi check of our T*
+against an independent OCP solve, and bad input failing before any timing. No timing assertions."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+
+import casadi  # noqa: F401 - in the test extra: the CasADi rows must run, not be skipped
+import pytest
 
 from tmc_mujoco import bench, cli
 from tmc_mujoco.control import CONTROLLERS
+from tmc_mujoco.errors import TmcError
+
+# The rows the module docstring promises in --quick mode, typed here (not taken from bench.py), besides one
+# "controller NAME per tick" row per controller.
+EXPECTED_ROWS = [
+    "plan() median latency, 1000 calls",
+    "min_time, paper axis, 1e+05 states",
+    "min_time, gantry z (asymmetric), 1e+05 states",
+    "gantry demo sim.run (mode callback), 12000 steps",  # scenarios/gantry.toml: 12 s at the 1 ms timestep
+    "gantry demo sim.run (mode batched), 12000 steps",
+    "  per step: bare mj_step",
+    "  per step: mj_step + no-op Python mjcb_control",
+    "  per step: mj_step + exact controllers from the loop",
+    "  per step: prepare (compile + identify), per step of the run",
+    "CasADi OCP N=200 RK4, worst T gap (theirs - ours), 3 cases",
+    "CasADi OCP solve vs plan()",
+]
 
 
-def test_quick_bench_prints_every_row_and_writes_the_json(tmp_path, capsys):
-    out = tmp_path / "bench.json"
-    assert cli.main(["bench", "--quick", "--json", str(out)]) == 0
-    text = capsys.readouterr().out
-    for label in ("plan() median latency", "min_time, paper axis", "gantry demo sim.run", "per step: bare mj_step",
-                  "per step: mj_step + no-op Python mjcb_control", "CasADi OCP"):
-        assert label in text, label
-    for name in CONTROLLERS:
-        assert f"controller {name} per tick" in text, name
-    assert text.startswith("machine: ")
-    data = json.loads(out.read_text())
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """One `bench --quick --json` through the CLI; the rows run_bench returned are kept to check the printout."""
+    out = tmp_path_factory.mktemp("bench") / "sub" / "bench.json"  # a missing parent is created
+    seen = {}
+    real = bench.run_bench
+
+    def spy(**kw):
+        seen["figures"], seen["rows"] = real(**kw)
+        return seen["figures"], seen["rows"]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(bench, "run_bench", spy)
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            assert cli.main(["bench", "--quick", "--json", str(out)]) == 0
+    return buf.getvalue(), seen["rows"], json.loads(out.read_text()), out
+
+
+def test_every_row_is_printed_by_name(quick):
+    text, rows, _, out = quick
+    lines = text.splitlines()
+    assert lines[0].startswith("machine: ") and lines[-1] == f"json       {out}"
+    table_lines = [line for line in lines if line.startswith("| ")]
+    assert len(table_lines) == 1 + len(rows)  # the header, then one line per row, in order
+    for line, row in zip(table_lines[1:], rows, strict=True):
+        assert line.startswith(f"| {row.figure} | "), row.figure
+    figures = [r.figure for r in rows]
+    expected = EXPECTED_ROWS + [f"controller {name} per tick" for name in CONTROLLERS]
+    assert sorted(figures) == sorted(expected)  # no row missing, none unaccounted for
+
+
+def test_json_schema_and_the_casadi_check(quick):
+    _, _, data, _ = quick
     for key, kind in (("plan_latency_us", float), ("min_time_states_per_s", float), ("min_time_vs_log1p", float),
                       ("controller_us", dict), ("sim_overhead_ratio", float)):
         assert isinstance(data[key], kind), key
-    assert set(data["controller_us"]) <= set(CONTROLLERS) and "exact" in data["controller_us"]
+    assert set(data["controller_us"]) == set(CONTROLLERS)  # every controller timed, none failed
+    assert set(data["sim_overhead_by_mode"]) == {"callback", "batched"}
+    assert data["sim_overhead_ratio"] == min(data["sim_overhead_by_mode"].values())
     assert data["sweep_scaling_2v1"] is None  # not measured in --quick mode
     cas = data["casadi"]
-    assert cas is None or {"cases", "worst_gap", "speed_ratio"} <= set(cas)
-    if cas is not None and cas["cases"]:
-        assert cas["worst_gap"] >= -1e-6  # ours <= theirs + 1e-6: correctness, not timing
+    # Quick mode solves 3 OCPs; all must converge, and IPOPT's free-final-time T can never beat the exact T* (RK4,
+    # N = 200, tol 1e-10): ours <= theirs + 1e-6 is correctness, not timing.
+    assert cas["cases"] == 3 and cas["failed"] == 0
+    assert cas["worst_gap"] >= -1e-6 and cas["ours_le_theirs"] is True
+    assert cas["worst_gap"] <= cas["mean_gap"] <= cas["max_gap"] < 0.05  # and the OCP is near-optimal too
     assert data["quick"] is True and data["machine"]["nproc"] >= 1
-
-
-def test_sim_modes_default_without_a_mode_keyword():
-    modes = bench.sim_modes()
-    assert modes and all(m is None or isinstance(m, str) for m in modes)
 
 
 def test_goal_check_of_a_row():
     assert bench.Row("x", 10.0, "µs", 0.5, "", "<= 20µs").met() == "yes"
+    assert bench.Row("x", 30.0, "µs", 1.5, "", "<= 20µs").met() == "NO"
     assert bench.Row("x", 1.0, "s", 2.0, "", "<= 1.2x").met() == "NO"
     assert bench.Row("x", 3.0, "cases/s", 1.9, "", ">= 1.8x").met() == "yes"
     assert bench.Row("x", None, "").met() == ""
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    """bench.run_bench replaced by a failure: an error must come before the benchmark would start."""
+    def run_bench(**_kw):
+        raise AssertionError("the benchmark ran")
+
+    monkeypatch.setattr(bench, "run_bench", run_bench)
+
+
+@pytest.mark.parametrize("seed", ["-1", "x", "1.5"])
+def test_bad_seed_is_one_line_exit_2(capsys, no_run, seed):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["bench", "--quick", "--seed", seed])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--seed: expected an integer >= 0" in err
+
+
+@pytest.mark.parametrize("where", ["dir", "proc", "under-a-file"])
+def test_unwritable_json_fails_before_the_benchmark(tmp_path, capsys, no_run, where):
+    (tmp_path / "a_file").write_text("x")
+    path = {"dir": tmp_path, "proc": "/proc/x.json", "under-a-file": tmp_path / "a_file" / "sub" / "b.json"}[where]
+    before = sorted(tmp_path.rglob("*"))
+    assert cli.main(["bench", "--quick", "--json", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # no table: nothing ran
+    assert captured.err.count("\n") == 1 and captured.err.startswith("tmc-mujoco: error: ")
+    assert str(path) in captured.err and ".tmp" not in captured.err
+    assert sorted(tmp_path.rglob("*")) == before
+
+
+def test_a_failing_run_leaves_no_json(tmp_path, capsys, monkeypatch):
+    def run_bench(**_kw):
+        assert [p.name for p in tmp_path.iterdir()][0].startswith(".out.json.")  # the output is open meanwhile
+        raise TmcError("boom")
+
+    monkeypatch.setattr(bench, "run_bench", run_bench)
+    assert cli.main(["bench", "--quick", "--json", str(tmp_path / "out.json")]) == 2
+    assert capsys.readouterr().err == "tmc-mujoco: error: boom\n"
+    assert list(tmp_path.iterdir()) == []

@@ -11,11 +11,11 @@ Rows (each with its ratio and, where the project has one, its goal):
   along the optimal trajectory of the paper's move (x0 = (-3, 5) -> 2), sampled at the 1 ms ticks, median of
   repeats; ratio to the exact controller.
 * the closed-loop gantry demo (``sim.run``, exact controller) against the same model stepped the same number of
-  times with constant controls and no callback, in the same process: the wall-time ratio (goal <= 1.2x). If
-  ``sim.run`` takes a ``mode`` keyword, every mode (``sim.MODES``, or the ``Literal`` of its annotation) is timed and
-  ``sim_overhead_ratio`` is the fastest. Breakdown rows show where the time goes, per physics step: the bare step,
-  the step with a no-op Python ``mjcb_control`` (MuJoCo calls it at all four RK4 stages), the controllers computed
-  in a Python loop with the ctrl set from the loop (no callback), and ``prepare`` (MJCF compile + identification).
+  times with constant controls and no callback, in the same process: the wall-time ratio (goal <= 1.2x). Every
+  mode of :data:`tmc_mujoco.sim.MODES` is timed and ``sim_overhead_ratio`` is the fastest. Breakdown rows show where
+  the time goes, per physics step: the bare step, the step with a no-op Python ``mjcb_control`` (MuJoCo calls it at
+  all four RK4 stages), the controllers computed in a Python loop with the ctrl set from the loop (no callback), and
+  ``prepare`` (MJCF compile + identification).
 * optional, with casadi: a free-final-time OCP (time-scaled, RK4 multiple shooting, N = 200, IPOPT) on >= 20 random
   feasible cases: its T against ours (``ours <= theirs + 1e-6``; the worst gap ``min(theirs - ours)`` is reported)
   and the speed ratio (their total solve time over our total ``plan()`` time).
@@ -23,18 +23,20 @@ Rows (each with its ratio and, where the project has one, its goal):
   3 alternating runs each (goal >= 1.8x).
 
 ``--quick`` shrinks every size (10^5 states, 10^3 plan calls, 3 OCP cases, one repeat, no scaling) to run in seconds.
-``--json`` writes the figures (schema in :func:`run_bench`) atomically.
+``--json`` writes the figures (schema in :func:`run_bench`) atomically; the file is opened before the benchmark runs,
+so a path that cannot be written is a one-line error (exit 2) without minutes of benchmarking first. ``--seed``
+must be an integer >= 0 (exit 2 otherwise).
 """
 
 from __future__ import annotations
 
-import inspect
+import argparse
+import contextlib
 import math
 import os
 import platform
 import statistics
 import time
-import typing
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,25 +168,6 @@ def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, float | s
 
 
 # --- simulation overhead --------------------------------------------------------------------------------------------
-def sim_modes() -> list[str | None]:
-    """The execution modes of ``sim.run``: None (the default) unless it takes a ``mode`` keyword."""
-    from . import sim
-
-    params = inspect.signature(sim.run).parameters
-    if "mode" not in params:
-        return [None]
-    modes = getattr(sim, "MODES", None)
-    if modes is None:
-        try:
-            hint = typing.get_type_hints(sim.run).get("mode")
-            modes = [m for m in typing.get_args(hint) if isinstance(m, str)]
-        except Exception:  # noqa: BLE001 - an unresolvable annotation: only the default mode
-            modes = []
-    default = params["mode"].default
-    modes = list(modes) or [default if default is not inspect.Parameter.empty else None]
-    return modes
-
-
 def bench_sim(repeats: int) -> dict:
     """Wall time of the gantry demo per mode vs a plain constant-control ``mj_step`` loop, plus a breakdown."""
     import mujoco
@@ -206,22 +189,11 @@ def bench_sim(repeats: int) -> dict:
         mujoco.mj_forward(m, d)
         return d
 
-    def bare():
+    def stepping(callback=None):
+        """``n_steps`` plain ``mj_step`` calls with constant controls; ``callback`` as MuJoCo's ``mjcb_control``."""
         d = fresh()
         previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(None)
-        try:
-            t0 = time.perf_counter()
-            for _ in range(n_steps):
-                mujoco.mj_step(m, d)
-            return time.perf_counter() - t0
-        finally:
-            mujoco.set_mjcb_control(previous)
-
-    def noop_callback():
-        d = fresh()
-        previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(lambda _m, _d: None)
+        mujoco.set_mjcb_control(callback)
         try:
             t0 = time.perf_counter()
             for _ in range(n_steps):
@@ -258,17 +230,16 @@ def bench_sim(repeats: int) -> dict:
         fn()  # warm-up
         return statistics.median(fn() for _ in range(repeats))
 
-    t_bare = timed(bare)
+    t_bare = timed(stepping)
     modes = {}
-    for mode in sim_modes():
-        kw = {} if mode is None else {"mode": mode}
+    for mode in sim.MODES:
 
-        def one(kw=kw):
+        def one(mode=mode):
             t0 = time.perf_counter()
-            sim.run(scenario, **kw)
+            sim.run(scenario, mode=mode)
             return time.perf_counter() - t0
 
-        modes["default" if mode is None else str(mode)] = timed(one)
+        modes[mode] = timed(one)
 
     def prep():
         t0 = time.perf_counter()
@@ -277,7 +248,7 @@ def bench_sim(repeats: int) -> dict:
 
     per_step = {
         "bare mj_step": t_bare / n_steps * 1e6,
-        "mj_step + no-op Python mjcb_control": timed(noop_callback) / n_steps * 1e6,
+        "mj_step + no-op Python mjcb_control": timed(lambda: stepping(lambda _m, _d: None)) / n_steps * 1e6,
         "mj_step + exact controllers from the loop": timed(loop_control) / n_steps * 1e6,
         "prepare (compile + identify), per step of the run": timed(prep) / n_steps * 1e6,
     }
@@ -502,18 +473,34 @@ def table(rows: list[Row], mach: dict) -> str:
 def _cmd(args) -> int:
     import sys
 
+    from .atomic import atomic_path, json_text
+
     def log(msg):
         print(f"bench: {msg} ...", file=sys.stderr, flush=True)
 
-    figures, rows = run_bench(quick=args.quick, seed=args.seed, casadi=not args.no_casadi,
-                              scaling=False if args.no_scaling else None, log=log)
-    print(table(rows, figures["machine"]))
+    with contextlib.ExitStack() as stack:
+        # The output exists (as a temporary file beside it) before the benchmark starts: a path that cannot be
+        # written fails now, not after minutes of timing; it is renamed into place only when the figures are in.
+        tmp = stack.enter_context(atomic_path(args.json)) if args.json else None
+        figures, rows = run_bench(quick=args.quick, seed=args.seed, casadi=not args.no_casadi,
+                                  scaling=False if args.no_scaling else None, log=log)
+        print(table(rows, figures["machine"]))
+        if tmp is not None:
+            tmp.write_text(json_text(_finite_json(figures)))
     if args.json:
-        from .atomic import write_json
-
-        write_json(args.json, _finite_json(figures))
         print(f"json       {args.json}")
     return 0
+
+
+def _seed(text: str) -> int:
+    """argparse type of ``--seed``: an integer >= 0 (numpy's ``default_rng`` refuses negative seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
 
 
 def _finite_json(x):
@@ -532,7 +519,7 @@ def register(subparsers) -> None:
                               description=__doc__.split("\n\n")[0])
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="small sizes, one repeat, no scaling (seconds)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the random states, an integer >= 0 (default 0)")
     p.add_argument("--no-casadi", action="store_true", help="skip the CasADi OCP comparison")
     p.add_argument("--no-scaling", action="store_true", help="skip the 2-vs-1 worker sweep scaling")
     p.set_defaults(func=_cmd)

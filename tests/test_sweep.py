@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import math
 
+import distributed
+import numpy as np
+import pandas as pd
+import pyarrow  # noqa: F401 - Parquet output; in the sweep extra
 import pytest
 
-from tmc_mujoco import cli, sweep
+from tmc_mujoco import cli, scenario, sweep
 from tmc_mujoco.errors import ScenarioError
 
 # Short single-axis cases: the gantry x axis (T* < 0.5 s for these ranges), 0.6 s simulated each.
@@ -40,22 +44,43 @@ def _key(rows):
     return [tuple((k, r[k]) for k in sweep.COLUMNS) for r in rows]
 
 
-def test_case_seed_depends_only_on_seed_and_index(tmp_path):
+def test_case_seed_is_the_documented_seed_sequence_draw():
+    # The contract in the module docstring: SeedSequence([seed, k]).generate_state(1, uint64)[0] >> 1.
+    for seed, k in ((11, 0), (11, 3), (0, 0), (20240611, 199), (2**40, 7)):
+        expected = int(np.random.SeedSequence([seed, k]).generate_state(1, np.uint64)[0]) >> 1
+        assert sweep.case_seed(seed, k) == expected
+    seeds = [sweep.case_seed(11, k) for k in range(1000)]
+    assert len(set(seeds)) == 1000 and all(0 <= x < 2**63 for x in seeds)
+    assert sweep.case_seed(11, 3) != sweep.case_seed(12, 3)
+
+
+def test_case_parameters_are_the_documented_draws(tmp_path):
+    """Draw order: per swept axis position, velocity, target; then mismatch a, b; then amplitude, start, duration."""
     spec = sweep.load_spec(_spec_file(tmp_path))
-    assert sweep.case_seed(11, 3) == sweep.case_seed(11, 3)
-    assert len({sweep.case_seed(11, k) for k in range(100)}) == 100
-    assert 0 <= sweep.case_seed(11, 0) < 2**63
-    p3 = sweep.case_parameters(spec, 3)
-    assert p3 == sweep.case_parameters(spec, 3)
-    assert p3 != sweep.case_parameters(spec, 2)
-    q = p3["axes"]["x"]
-    assert -0.05 <= q["x0"] <= 0.05 and -0.1 <= q["target"] <= 0.1
-    d = p3["disturbances"]["x"]
-    assert 0.01 <= d["stop"] - d["start"] <= 0.02
+    for k in (0, 3):
+        rng = np.random.default_rng(sweep.case_seed(11, k))
+        x0, v0, tgt = rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.1, 0.1)
+        ma, mb = rng.uniform(0.9, 1.1), rng.uniform(0.98, 1.02)
+        amp, start, dur = rng.uniform(-2.0, 2.0), rng.uniform(0.05, 0.2), rng.uniform(0.01, 0.02)
+        assert sweep.case_parameters(spec, k) == {
+            "axes": {"x": {"x0": x0, "v0": v0, "target": tgt}}, "mismatch_a": ma, "mismatch_b": mb,
+            "disturbances": {"x": {"amplitude": amp, "start": start, "stop": start + dur}}}
+
+
+def test_rows_do_not_depend_on_order_or_worker_count(tmp_path):
+    spec = sweep.load_spec(_spec_file(tmp_path))
+    serial = [r for k in range(spec.n_cases) for r in sweep.run_case(spec, k)]
+    with sweep.process_pool(2) as pool:
+        backwards = sweep.run_sweep(spec, executor=pool, workers=2, progress=False, cases=[3, 2, 1, 0])
+        alone = sweep.run_sweep(spec, executor=pool, workers=2, progress=False, cases=[2])
+    one = sweep.run_sweep(spec, workers=1, progress=False)
+    assert _key(backwards.rows) == _key(serial)  # submitted in reverse, sorted back: the same rows, bit for bit
+    assert _key(one.rows) == _key(serial)
+    assert _key(alone.rows) == _key(serial[2:3])  # case 2 alone is case 2 of the whole sweep
+    assert len({r["arrival"] for r in serial}) == 4  # the cases do differ
 
 
 def test_in_process_pool_and_dask_give_the_same_rows(tmp_path):
-    distributed = pytest.importorskip("distributed")
     spec = sweep.load_spec(_spec_file(tmp_path))
     serial = [r for k in range(spec.n_cases) for r in sweep.run_case(spec, k)]
     assert [r["status"] for r in serial] == ["ok"] * 4
@@ -72,8 +97,6 @@ def test_in_process_pool_and_dask_give_the_same_rows(tmp_path):
         assert dask.executor.startswith("dask")
         assert _key(dask.rows) == _key(serial)
         # The CLI path, Parquet output, read back.
-        pd = pytest.importorskip("pandas")
-        pytest.importorskip("pyarrow")
         out = tmp_path / "cases.parquet"
         assert cli.main(["sweep", str(tmp_path / "small.toml"), "--scheduler", cluster.scheduler_address,
                          "--out", str(out), "--no-progress"]) == 0
@@ -105,6 +128,12 @@ def test_cli_summary_csv_and_reproduction(tmp_path, capsys):
 @pytest.mark.parametrize(("edit", "key"), [
     ("n_casez = 3", "n_casez: unknown key"),
     ("n_cases = 0", "n_cases: expected an integer >= 1"),
+    ("n_cases = 1000001", "n_cases: expected an integer <= 1000000, got 1000001"),
+    ("n_cases = 1000000000000", "n_cases: expected an integer <= 1000000, got 1000000000000"),
+    # 1e300 s and 1e6 s at the gantry's 1 ms period: 1e303 and 1e9 ticks, beyond scenario.MAX_TICKS (1e8)
+    ("duration = 1e300", "duration: 1e+300 s"),
+    ("duration = 1e6", "duration: 1000000.0 s"),
+    ("duration = 0.0", "duration: expected a number > 0"),
     ("seed = 1.5", "seed: expected an integer"),
     ("controller = 'nope'", "controller: unknown controller 'nope'"),
     ("base = 'nowhere'", "base: no scenario file"),
@@ -133,6 +162,84 @@ def test_bad_spec_is_one_line_naming_the_key_exit_2(tmp_path, capsys, edit, key)
     assert key in err
 
 
+def test_duration_bound_is_the_scenario_limit(tmp_path, capsys):
+    """Just under / just over scenario.MAX_TICKS ticks of the gantry's 1 ms period (the bound is not re-typed here)."""
+    period = 0.001
+    ok = f"base = 'gantry'\nn_cases = 1\nseed = 0\nduration = {scenario.MAX_TICKS * period * 0.999!r}\n"
+    ok += "[axes.x]\nposition = 0.0\ntarget = 0.0\n"
+    assert sweep.load_spec(_spec_file(tmp_path, ok, "ok.toml")).duration == scenario.MAX_TICKS * period * 0.999
+    bad = ok.replace(repr(scenario.MAX_TICKS * period * 0.999), repr(scenario.MAX_TICKS * period * 1.001))
+    with pytest.raises(ScenarioError, match=r"bad.toml: duration: "):
+        sweep.load_spec(_spec_file(tmp_path, bad, "bad.toml"))
+
+
+def test_not_utf8_spec_is_one_line(tmp_path, capsys):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(b"base = '\xff\xfe'\n")
+    assert cli.main(["sweep", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{p}: not a UTF-8 text file" in err
+
+
+ALL_SHORT = """
+base = "gantry"
+n_cases = 3
+seed = 5
+duration = 0.05
+[axes.x]
+position = [-0.3, -0.2]
+target = [0.2, 0.3]
+"""  # at least 0.4 m from rest on the gantry x axis in 0.05 s: no case can arrive (see below)
+
+
+def test_every_case_failing_exits_1_after_writing_the_results(tmp_path, capsys):
+    out = tmp_path / "res.csv"
+    assert cli.main(["sweep", str(_spec_file(tmp_path, ALL_SHORT, "short.toml")), "--workers", "1", "--out",
+                     str(out), "--no-progress"]) == 1
+    captured = capsys.readouterr()
+    assert "rows: ok 0, not_arrived 3" in captured.out and f"results: {out}" in captured.out
+    assert captured.err == f"tmc-mujoco: error: every one of the 3 cases failed (not_arrived); results in {out}\n"
+    df = pd.read_csv(out)
+    assert df["case"].tolist() == [0, 1, 2] and set(df["status"]) == {"not_arrived"}
+    # The x axis accelerates at most b u_max = 0.0475 x 60 = 2.85 m/s^2 (and its drag only slows it): 0.4 m from rest
+    # to rest takes at least 2 sqrt(0.4 / 2.85) = 0.749 s, 15 times the simulated 0.05 s.
+    assert (df["T_star"] >= 2 * math.sqrt(0.4 / 2.85)).all()
+
+
+@pytest.fixture
+def no_sweep(monkeypatch):
+    """Running any case is a test failure: output errors must come first."""
+    def fail(*_a, **_kw):
+        raise AssertionError("a case ran")
+
+    monkeypatch.setattr(sweep, "run_sweep", fail)
+    monkeypatch.setattr("tmc_mujoco.sim.run", fail)
+
+
+@pytest.mark.parametrize(("out", "message"), [
+    ("DIR", "--out must end in .csv or .parquet, got 'DIR'"),
+    ("res.txt", "--out must end in .csv or .parquet, got 'res.txt'"),
+    ("adir.csv", "cannot write 'adir.csv': Is a directory"),
+    ("afile/sub/res.csv", "cannot write 'afile/sub/res.csv': Not a directory"),
+    ("/proc/x.csv", "cannot write '/proc/x.csv'"),
+])
+def test_bad_out_fails_before_any_case(tmp_path, capsys, monkeypatch, no_sweep, out, message):
+    spec = _spec_file(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "adir.csv").mkdir()
+    (tmp_path / "afile").write_text("x")
+    before = sorted(tmp_path.rglob("*"))
+    assert cli.main(["sweep", str(spec), "--out", out, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"tmc-mujoco: error: {message}")
+    assert sorted(tmp_path.rglob("*")) == before
+
+
+def test_bad_case_rrd_fails_before_the_case_runs(tmp_path, capsys, no_sweep):
+    assert cli.main(["sweep", str(_spec_file(tmp_path)), "--case", "0", "--rrd", "/proc/x.rrd"]) == 2
+    assert capsys.readouterr().err.startswith("tmc-mujoco: error: cannot write '/proc/x.rrd'")
+
+
 def test_missing_spec_and_malformed_toml(tmp_path, capsys):
     assert cli.main(["sweep", str(tmp_path / "none.toml")]) == 2
     assert "cannot read sweep spec" in capsys.readouterr().err
@@ -143,7 +250,7 @@ def test_missing_spec_and_malformed_toml(tmp_path, capsys):
 
 def test_failing_cases_report_their_seed_and_keep_the_others(tmp_path):
     # The paper axis (a = 1) reaches its target only from |x2| < 6 m/s: the cases drawn above fail in the run.
-    spec = sweep.load_spec(_spec_file(tmp_path, """
+    spec_path = _spec_file(tmp_path, """
 base = "paper"
 n_cases = 6
 seed = 2
@@ -152,7 +259,8 @@ duration = 1.5
 position = [-0.5, 0.5]
 velocity = [-1.0, 9.0]
 target = [-0.5, 0.5]
-""", "paper_sweep.toml"))
+""", "paper_sweep.toml")
+    spec = sweep.load_spec(spec_path)
     expected_bad = {k for k in range(6) if sweep.case_parameters(spec, k)["axes"]["x"]["v0"] >= 6.0}
     assert 0 < len(expected_bad) < 6  # the seed gives a mix
     res = sweep.run_sweep(spec, workers=2, progress=False)
@@ -167,6 +275,10 @@ target = [-0.5, 0.5]
     first = min(expected_bad)
     assert f"case {first} seed {sweep.case_seed(2, first)} axis -: error" in text
     assert f"reproduce first failure: tmc-mujoco sweep paper_sweep.toml --case {first}" in text
+    # A mix of ok and failed cases is a result: exit 0 (only "every case failed" is exit 1).
+    assert cli.main(["sweep", str(spec_path), "--workers", "1", "--out", str(tmp_path / "mix.csv"),
+                     "--no-progress"]) == 0
+    assert len(pd.read_csv(tmp_path / "mix.csv")) == 6
 
 
 def test_worker_crash_reports_the_case_and_keeps_the_others(tmp_path, monkeypatch):

@@ -16,10 +16,11 @@ N workers or a Dask cluster, and ``--case k`` re-runs it alone.
 SPEC schema (TOML; every value marked RANGE is a number, or ``[lo, hi]`` drawn uniformly, ``lo <= hi``)::
 
     base = "gantry"         # bundled scenario name or scenario TOML path (relative to this file); required
-    n_cases = 200           # number of cases, >= 1; required
+    n_cases = 200           # number of cases, in [1, MAX_CASES = 10**6]; required
     seed = 20240611         # integer >= 0; required
     controller = "exact"    # optional; default: the base scenario's controller
-    duration = 3.0          # [s] simulated per case; optional, default: the base scenario's duration
+    duration = 3.0          # [s] simulated per case; optional, default: the base scenario's duration (bounded as in
+                            #   a scenario: at most scenario.MAX_TICKS control periods)
     tol_pos = 1e-6          # [m] arrival tolerance on the position error; optional
     tol_vel = 1e-6          # [m/s] arrival tolerance on the velocity; optional
 
@@ -52,6 +53,15 @@ switches_after, peak_control``. ``status`` is ``ok`` (arrived), ``not_arrived``,
 initial state), ``error`` (an exception in the case, message in ``error``) or ``crashed`` (the worker process died
 or the executor lost the task). Written to CSV or Parquet (by the suffix of ``--out``), atomically, sorted by case.
 
+Before any case runs, the SPEC is validated and case 0's scenario is built (:func:`tmc_mujoco.scenario.from_dict`):
+a mistake that would make every case fail (a duration beyond the scenario limits, say) is a one-line error.
+
+Exit codes of ``tmc-mujoco sweep``: 0 when the results are written and at least one case has an ``ok`` row (a mix of
+ok and failed cases is a result, listed in the summary); 1 when the results are written but no case has an ``ok``
+row (every case failed: the summary is printed, then a one-line error); 2 for bad input (SPEC, options, an output
+path that cannot be written), with a one-line error and nothing written. ``--out`` must end in ``.csv`` or
+``.parquet``; the output file is created (as a temporary file beside it) before the first case runs.
+
 Threads: :func:`tmc_mujoco.sim.run` installs MuJoCo's process-global control callback, so two runs must not overlap
 in one process. Cases in one process are serialized by a lock; run Dask workers with one thread each
 (``dask worker ADDRESS --nthreads 1 --nworkers N``) to use N cores.
@@ -62,6 +72,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
+import sys
 import threading
 import time
 import tomllib
@@ -72,6 +83,11 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError, TmcError
+from .scenario import _Reader as _ScenarioReader
+
+#: Most cases a SPEC may ask for: every row is held in memory until the results are written (about 1.3 kB a row,
+#: measured; one row per case and swept axis, so 10**6 three-axis cases hold about 4 GB).
+MAX_CASES = 10**6
 
 #: Environment variable naming a case index whose worker process exits abruptly (tests the crash guard).
 CRASH_ENV = "TMC_SWEEP_CRASH_CASE"
@@ -126,37 +142,16 @@ class SweepSpec:
         return tuple(a.name for a in self.axes)
 
 
-class _Reader:
-    def __init__(self, source: str):
-        self.source = source
+class _Reader(_ScenarioReader):
+    """The scenario reader (``fail``, ``keys``, ``number``) plus bounded integers and ``[lo, hi]`` ranges."""
 
-    def fail(self, key: str, msg: str):
-        raise ScenarioError(f"{self.source}: {key}: {msg}")
-
-    def keys(self, table, allowed, where):
-        if not isinstance(table, dict):
-            self.fail(where, f"expected a table, got {table!r}")
-        for k in table:
-            if k not in allowed:
-                self.fail(f"{where}.{k}" if where else k, f"unknown key; allowed: {', '.join(sorted(allowed))}")
-
-    def number(self, value, key, *, positive=False, nonneg=False):
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(key, f"expected a number, got {value!r}")
-        x = float(value)
-        if not math.isfinite(x):
-            self.fail(key, f"expected a finite number, got {x!r}")
-        if positive and x <= 0:
-            self.fail(key, f"expected a number > 0, got {x!r}")
-        if nonneg and x < 0:
-            self.fail(key, f"expected a number >= 0, got {x!r}")
-        return x
-
-    def integer(self, value, key, minimum):
+    def integer(self, value, key, minimum, maximum=None):
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(key, f"expected an integer, got {value!r}")
         if value < minimum:
             self.fail(key, f"expected an integer >= {minimum}, got {value!r}")
+        if maximum is not None and value > maximum:
+            self.fail(key, f"expected an integer <= {maximum}, got {value!r}")
         return value
 
     def range(self, value, key, *, positive=False, nonneg=False):
@@ -198,9 +193,11 @@ def load_spec(path: Path | str) -> SweepSpec:
     """Read and validate a SPEC file; every error is a one-line :class:`ScenarioError` naming the key."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"cannot read sweep spec {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}): TOML files are UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -234,7 +231,7 @@ def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>
         _, ids = prepare(base)
     except TmcError as exc:
         rd.fail("base", str(exc))
-    n_cases = rd.integer(data["n_cases"], "n_cases", 1)
+    n_cases = rd.integer(data["n_cases"], "n_cases", 1, MAX_CASES)
     seed = rd.integer(data["seed"], "seed", 0)
     controller = data.get("controller", base.controller)
     if not isinstance(controller, str) or controller not in CONTROLLERS:
@@ -300,8 +297,12 @@ def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>
         "initial": {n: list(s.initial) for n, s in base.axes.items()},
         "options": {k: _plain(v) for k, v in base.options.items()},
     }
-    return SweepSpec(source, name, str(base_path), n_cases, seed, controller, duration, tol_pos, tol_vel,
+    spec = SweepSpec(source, name, str(base_path), n_cases, seed, controller, duration, tol_pos, tol_vel,
                      tuple(axes), ma, mb, d_axes, d_amp, d_start, d_dur, base_data)
+    # Every case is built by scenario.from_dict: what it refuses for case 0 (e.g. a duration of more ticks than a
+    # scenario may have) it would refuse for every case, so it is an error in the SPEC, named by its key.
+    case_scenario(spec, 0, source=source)
+    return spec
 
 
 # --- one case -------------------------------------------------------------------------------------------------------
@@ -328,8 +329,9 @@ def case_parameters(spec: SweepSpec, case: int) -> dict:
     return {"axes": axes, "mismatch_a": ma, "mismatch_b": mb, "disturbances": dists}
 
 
-def case_scenario(spec: SweepSpec, case: int):
-    """``(Scenario, parameters)`` of one case, built by :func:`tmc_mujoco.scenario.from_dict`."""
+def case_scenario(spec: SweepSpec, case: int, source: str | None = None):
+    """``(Scenario, parameters)`` of one case, built by :func:`tmc_mujoco.scenario.from_dict` (errors name
+    ``source``, by default the SPEC's source and the case)."""
     from .scenario import from_dict
 
     p = case_parameters(spec, case)
@@ -353,7 +355,8 @@ def case_scenario(spec: SweepSpec, case: int):
         "mismatch": {"a": p["mismatch_a"], "b": p["mismatch_b"]},
         "options": bd["options"],
     }
-    return from_dict(data, "/", source=f"{spec.source}#case{case}", name=data["name"]), p
+    source = f"{spec.source}#case{case}" if source is None else source
+    return from_dict(data, "/", source=source, name=data["name"]), p
 
 
 def _row(case: int, seed: int, **kw) -> dict:
@@ -556,36 +559,50 @@ def _schedule(spec, cases, executor, n_workers, own_pool, chunk, rows, bar):
 
 
 # --- output and summary ---------------------------------------------------------------------------------------------
-def write_rows(rows: list[dict], path: Path | str) -> Path:
-    """Per-case rows to ``.csv`` or ``.parquet`` (by suffix), atomically."""
+_PARQUET_NEEDS = "writing Parquet needs pandas and pyarrow: pip install 'tmc_mujoco[sweep]'"
+
+
+def output_format(path: Path | str) -> str:
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a one-line :class:`TmcError` otherwise."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".csv":
+        return "csv"
+    if suffix in (".parquet", ".pq"):
+        return "parquet"
+    raise TmcError(f"--out must end in .csv or .parquet, got {str(path)!r}")
+
+
+def write_rows(rows: list[dict], path: Path | str, fmt: str | None = None) -> Path:
+    """Per-case rows to ``.csv`` or ``.parquet`` (by suffix, or ``fmt``), atomically."""
     from .atomic import atomic_path
 
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in (".csv", ".parquet", ".pq"):
-        raise TmcError(f"--out: unknown format {path.suffix!r}; use .csv or .parquet")
+    fmt = fmt or output_format(path)
+    with atomic_path(path) as tmp:
+        _write_rows_to(rows, tmp, fmt)
+    return Path(path)
+
+
+def _write_rows_to(rows: list[dict], tmp: Path, fmt: str) -> None:
     try:
         import pandas as pd
     except ImportError:
         pd = None
-    with atomic_path(path) as tmp:
-        if pd is not None:
-            df = pd.DataFrame(rows, columns=list(COLUMNS))
-            if suffix == ".csv":
-                df.to_csv(tmp, index=False, float_format="%.17g")
-            else:
-                df.to_parquet(tmp, index=False)
-        elif suffix == ".csv":
-            import csv
-
-            with open(tmp, "w", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=list(COLUMNS))
-                w.writeheader()
-                w.writerows({k: ("" if v is None else repr(v) if isinstance(v, float) else v)
-                             for k, v in r.items()} for r in rows)
+    if pd is not None:
+        df = pd.DataFrame(rows, columns=list(COLUMNS))
+        if fmt == "csv":
+            df.to_csv(tmp, index=False, float_format="%.17g")
         else:
-            raise TmcError("writing Parquet needs pandas and pyarrow: pip install 'tmc_mujoco[sweep]' pyarrow")
-    return path
+            df.to_parquet(tmp, index=False)
+    elif fmt == "csv":
+        import csv
+
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(COLUMNS))
+            w.writeheader()
+            w.writerows({k: ("" if v is None else repr(v) if isinstance(v, float) else v)
+                         for k, v in r.items()} for r in rows)
+    else:
+        raise TmcError(_PARQUET_NEEDS)
 
 
 def _quantiles(x: np.ndarray) -> str:
@@ -658,6 +675,8 @@ def scaling(spec: SweepSpec, workers=(1, 2), cases=None, trials: int = 3) -> dic
 
 # --- CLI ------------------------------------------------------------------------------------------------------------
 def _cmd(args) -> int:
+    from .atomic import atomic_path
+
     spec_path = resolve_spec(args.spec)
     spec = load_spec(spec_path)
     if args.workers is not None and args.workers < 1:
@@ -666,10 +685,23 @@ def _cmd(args) -> int:
         return _one_case(spec, args)
     if args.rrd:
         raise TmcError("--rrd writes the recording of one case: give --case K too")
-    res = run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
     out = Path(args.out) if args.out else Path("out") / f"{spec.name}_cases.csv"
-    write_rows(res.rows, out)
+    fmt = output_format(out)
+    if fmt == "parquet":
+        try:
+            import pandas  # noqa: F401
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise TmcError(_PARQUET_NEEDS) from None
+    with atomic_path(out) as tmp:  # created now: an output that cannot be written fails before the first case
+        res = run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
+        _write_rows_to(res.rows, tmp, fmt)
     print(summary_text(res, args.spec, out))
+    if not any(r["status"] == "ok" for r in res.rows):
+        statuses = sorted({r["status"] for r in res.rows})
+        print(f"tmc-mujoco: error: every one of the {spec.n_cases} cases failed ({', '.join(statuses)}); "
+              f"results in {out}", file=sys.stderr)
+        return 1
     if args.scaling:
         rate = scaling(spec, cases=range(min(spec.n_cases, 32)))
         print(f"scaling: 1 worker {rate[1]:.2f} cases/s, 2 workers {rate[2]:.2f} cases/s, "
@@ -678,6 +710,7 @@ def _cmd(args) -> int:
 
 
 def _one_case(spec: SweepSpec, args) -> int:
+    from .atomic import staged
     from .metrics import run_metrics
     from .sim import run
     from .summary import table
@@ -686,19 +719,22 @@ def _one_case(spec: SweepSpec, args) -> int:
     if not 0 <= k < spec.n_cases:
         raise TmcError(f"--case must be in [0, {spec.n_cases - 1}], got {k}")
     scenario, p = case_scenario(spec, k)
-    print(f"case {k} seed {case_seed(spec.seed, k)}: mismatch a x{p['mismatch_a']:.6g}, b x{p['mismatch_b']:.6g}")
-    for name, q in p["axes"].items():
-        d = p["disturbances"].get(name)
-        dist = "" if d is None else (f", disturbance {d['amplitude']:.6g} on [{d['start']:.6g}, "
-                                     f"{d['stop']:.6g}) s")
-        print(f"  {name}: x0 = ({q['x0']:.9g} m, {q['v0']:.9g} m/s) -> {q['target']:.9g} m{dist}")
-    result = run(scenario)
-    metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
+    with staged(args.rrd) as (rrd_tmp,):  # an --rrd that cannot be written fails before the case runs
+        print(f"case {k} seed {case_seed(spec.seed, k)}: mismatch a x{p['mismatch_a']:.6g}, "
+              f"b x{p['mismatch_b']:.6g}")
+        for name, q in p["axes"].items():
+            d = p["disturbances"].get(name)
+            dist = "" if d is None else (f", disturbance {d['amplitude']:.6g} on [{d['start']:.6g}, "
+                                         f"{d['stop']:.6g}) s")
+            print(f"  {name}: x0 = ({q['x0']:.9g} m, {q['v0']:.9g} m/s) -> {q['target']:.9g} m{dist}")
+        result = run(scenario)
+        metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
+        if rrd_tmp is not None:
+            from .recording import write_rrd
+
+            write_rrd(result, rrd_tmp)
     print(table(result, metrics))
     if args.rrd:
-        from .recording import write_rrd
-
-        write_rrd(result, Path(args.rrd))
         print(f"recording  {args.rrd}")
     return 0
 

@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 REPO = Path(__file__).resolve().parents[1]
 
 SCRIPT = r"""
@@ -34,8 +32,6 @@ print(len(t))
 def test_camera_frames_render_headless():
     env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)}
     proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=300)
-    if proc.returncode != 0 and "unavailable" in proc.stderr:
-        pytest.fail(f"offscreen rendering failed on this machine: {proc.stderr.strip().splitlines()[-1]}")
     assert proc.returncode == 0, proc.stderr
     assert int(proc.stdout.strip()) == 15  # ticks 0, 34, ..., 476 of 0.5 s: every 34 ms, the first <= 30 Hz
 

@@ -72,3 +72,9 @@ def test_installed_script_finds_bundled_files_from_any_directory(tmp_path):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "s.json").read_text())
     assert Path(summary["model"]).is_file()
+
+
+def test_plan_refuses_states_too_large_for_double_precision(capsys):
+    assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1e300", "1e300"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "too large to plan in double precision" in err

@@ -741,7 +741,7 @@ def test_min_time_vectorized_matches_plan(prob, seed):
     rng = np.random.default_rng(seed)
     lo, hi = axis.velocity_bounds
     x1 = rng.uniform(-50.0, 50.0, 40) + target
-    if np.isfinite(lo):
+    if hi - lo < 1e6:  # (a tiny but positive: a band far wider than the states of the spec)
         v = rng.uniform(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo), 40)  # some infeasible
     else:
         v = rng.uniform(-30.0, 30.0, 40)

@@ -144,7 +144,13 @@ class AxisModel:
                 f"of an unstable axis (a = {self.a!r} > 0)"
             )
         t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, x1 - target, x2)
-        return MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
+        plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
+        if not (math.isfinite(plan.duration) and all(map(math.isfinite, plan.switch_state))):
+            raise InvalidParameter(
+                f"x0 = ({x1!r}, {x2!r}) with target {target!r} is too large to plan in double precision "
+                "(squares of the state overflow)"
+            )
+        return plan
 
 
 @dataclass(frozen=True)
@@ -187,7 +193,8 @@ class MinTimePlan:
     @property
     def switch_state(self) -> tuple[float, float]:
         """State at the switch ([m], [m/s]): on the switching curve, ``final_time`` from the target."""
-        xi, v = arcs.arc_to_origin(self.axis.a, self.acc2, self.final_time)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported by plan(), not as a warning
+            xi, v = arcs.arc_to_origin(self.axis.a, self.acc2, self.final_time)
         return (float(xi) + self.target, float(v))
 
     def state_at(self, t):

@@ -19,3 +19,7 @@ class ModelError(TmcError, ValueError):
 
 class ScenarioError(TmcError, ValueError):
     """A scenario file is malformed or names something that does not exist."""
+
+
+class MissingExtraError(TmcError):
+    """A feature needs an optional dependency that is not installed; the message names the extra to install."""

@@ -32,7 +32,7 @@ from .axis import AxisModel
 from .control import PAPER_EQ27_GAINS
 from .control.lut import CurveTable, call_cost
 from .control.ptos import PTOS
-from .errors import InvalidParameter, TmcError
+from .errors import InvalidParameter, MissingExtraError
 from .resources import models_dir
 from .scenario import from_dict
 
@@ -77,10 +77,6 @@ LUT_SIZES = (17, 65, 257, 1025)  # points per branch in the error study
 LUT_RUNS = ((257, True), (257, False), (17, False))  # (size, cubic) simulated
 STEADY_WINDOW = 1.0  # [s] steady-state error: max |x1 - target| over the last second of the move
 SIGNIFICANT_U = 1e-3  # sign changes of u with |u| <= this fraction of u_max are not counted as significant
-
-
-class MissingExtraError(TmcError):
-    """An optional dependency of a sub-command is not installed."""
 
 
 def require_control_extra() -> None:

@@ -16,7 +16,6 @@ import mujoco
 import numpy as np
 
 from . import planner
-from .axis import AxisModel
 from .control import AxisController, make_controller
 from .errors import InfeasibleStateError, ScenarioError
 from .model import identify_axes, load_model
@@ -374,4 +373,4 @@ def _body_poses(m, qpos, body_ids):
     return pos, quat
 
 
-__all__ = ["AxisModel", "prepare", "run"]
+__all__ = ["MODES", "prepare", "run"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, MissingExtraError
 from .base import AxisController
 
 PAPER_EQ27_GAINS = (1.0, 1.5)  # u = -(x1 - y_ref) - 1.5*x2, the paper's eq. (27) as written
@@ -18,7 +18,7 @@ def lqr_gains(a: float, b: float, q: tuple[float, float], r: float) -> tuple[flo
     try:
         from scipy.linalg import solve_continuous_are
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
-        raise InvalidParameter("the lqr controller needs scipy: pip install 'tmc_mujoco[control]'") from exc
+        raise MissingExtraError("the lqr controller needs scipy: pip install 'tmc_mujoco[control]'") from exc
     if not (q[0] > 0 and q[1] >= 0 and r > 0):
         raise InvalidParameter(f"LQR weights must be q1 > 0, q2 >= 0, r > 0; got q={q}, r={r}")
     A = np.array([[0.0, 1.0], [0.0, a]])

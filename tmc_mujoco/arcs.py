@@ -153,3 +153,9 @@ def arc_f(a: float, acc: float, x1: float, x2: float, t: float) -> tuple[float, 
     z = a * t
     p1 = phi1_f(z)
     return x1 + x2 * t * p1 + acc * t * t * phi2_f(z), x2 * math.exp(z) + acc * t * p1
+
+
+def arc_to_origin_f(a: float, acc: float, tau: float) -> tuple[float, float]:
+    """Scalar :func:`arc_to_origin`."""
+    z = -a * tau
+    return acc * tau * tau * phi2_f(z), -acc * tau * phi1_f(z)

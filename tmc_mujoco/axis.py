@@ -193,9 +193,8 @@ class MinTimePlan:
     @property
     def switch_state(self) -> tuple[float, float]:
         """State at the switch ([m], [m/s]): on the switching curve, ``final_time`` from the target."""
-        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported by plan(), not as a warning
-            xi, v = arcs.arc_to_origin(self.axis.a, self.acc2, self.final_time)
-        return (float(xi) + self.target, float(v))
+        xi, v = arcs.arc_to_origin_f(self.axis.a, self.acc2, self.final_time)
+        return (xi + self.target, v)
 
     def state_at(self, t):
         """State at time(s) ``t`` [s] from the plan's start; shape ``t.shape + (2,)``; the target after ``duration``."""

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .. import arcs, planner
+from .. import arcs
 from ..errors import InfeasibleStateError
 from ..planner import switching_function_f
 from .base import AxisController
@@ -22,9 +22,9 @@ _BOUND_SLACK = 1e-9
 _REST_TOL = 1e-9
 # How closely the measured states must follow the model's arc for a promise on the final arc to stand.
 _FOLLOW_TOL = 1e-12
-# The last ticks before landing are left to the per-tick rule: there several sequences of the same length may land,
-# and the search may prefer another one than the promise assumed.
-_ARC_MARGIN = 10
+# The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the
+# rounding accumulated along the arc.
+_ARC_MARGIN = 1
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
 # How many ticks beyond ceil(T*/h) the tick planner searches before it falls back.
@@ -63,11 +63,14 @@ class ExactSampled(AxisController):
         a, b, h = model.a, model.b, self.period
         self._gp, self._gv = arcs.arc_f(a, b, 0.0, 0.0, h)  # Gamma: one tick of unit input from rest
         self._scale_x = self._scale_v = 1.0
-        self._hold = (None, 1, 0.0)  # (kind of the last output, ticks it holds, the output)
+        # A promise: (kind, ticks from the promise for which it holds, the output), and ticks since it was made.
+        self._hold = (None, 1, 0.0)
+        self._since = 0
 
     def set_target(self, target, bound_scale=1.0):
         super().set_target(target, bound_scale)
         self._scale_x = self._scale_v = 1.0
+        self._hold, self._since = (None, 1, 0.0), 0
 
     def _tick_end(self, xi, v, u):
         return arcs.arc_f(self.model.a, self.model.b * u, xi, v, self.period)
@@ -77,10 +80,18 @@ class ExactSampled(AxisController):
         xi = x1 - self.target
         self._scale_x = max(self._scale_x, abs(xi))
         self._scale_v = max(self._scale_v, abs(x2))
-        self._hold = (None, 1, 0.0)
+        kind, horizon, u_held = self._hold
+        self._since += 1
+        self._hold, since = (None, 1, 0.0), self._since
+        self._since = 0
         if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
             self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
+        if kind == "follow" and since < horizon and self._follows(xi, x2, since, u_held):
+            # The state is where the plan said: its tail is still the optimum from here (Bellman), so the plan
+            # is kept rather than searched again, which could pick another sequence of the same length.
+            self._hold, self._since = (kind, horizon, u_held), since
+            return u_held
         try:
             plan = m.plan((xi, x2))
         except InfeasibleStateError:
@@ -89,22 +100,28 @@ class ExactSampled(AxisController):
         u1, u2 = plan.controls
         h = self.period
         if plan.switch_time >= 2.0 * h:
-            # Promised only while the switch stays a tick clear of the 2h threshold, so rounding differences
-            # between this scalar rule and the vectorized check in holds() cannot change a decision.
-            self._hold = ("bang", max(1, int((plan.switch_time - 3.0 * h) / h) + 1), u1)
+            # u1 until the switch is two ticks away, if the state follows the model's arc (then each tick's plan is
+            # the tail of this one); promised a tick short of that, so rounding cannot move the decision.
+            self._hold = ("follow", max(1, int((plan.switch_time - 3.0 * h) / h) + 1), u1)
+            self._arc_start = (xi, x2)
             return u1
         found = self._tick_plan(xi, x2, plan)
         if found is not None:
             u, n1, n2 = found
             if n1 == 0 and u == u2 and n2 > _ARC_MARGIN:
                 # Riding the final arc: u2 for n2 more ticks if the state follows the model.
-                self._hold = ("arc", n2 - _ARC_MARGIN, u2)
+                self._hold = ("follow", n2 - _ARC_MARGIN, u2)
                 self._arc_start = (xi, x2)
             return u
         return self._onto_curve(xi, x2, u1, u2) if plan.switch_time < h else u1
 
+    def _follows(self, xi, v, ticks, u):
+        """Whether (xi, v) is, to rounding, the model's state ``ticks`` ticks after the promise under input u."""
+        xp, vp = arcs.arc_f(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], ticks * self.period)
+        return abs(xi - xp) <= _FOLLOW_TOL * self._scale_x and abs(v - vp) <= _FOLLOW_TOL * self._scale_v
+
     def hold_ticks(self):
-        return self._hold[1]
+        return self._hold[1] - self._since
 
     def holds(self, x1, x2):
         kind, _, u = self._hold
@@ -113,21 +130,17 @@ class ExactSampled(AxisController):
         rest = (np.abs(xi) <= _REST_TOL * self._scale_x) & (np.abs(v) <= _REST_TOL * self._scale_v)
         if kind == "rest":
             return rest
-        if kind == "arc":
-            # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of
-            # this one and gives u again.
-            j = np.arange(1, xi.size + 1) * self.period
-            xp, vp = arcs.arc(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], j)
-            close = (np.abs(xi - xp) <= _FOLLOW_TOL * self._scale_x) & (np.abs(v - vp) <= _FOLLOW_TOL * self._scale_v)
-            return ~rest & close
-        if kind != "bang":
+        if kind != "follow":
             return np.zeros(xi.shape, dtype=bool)
-        m = self.model
-        sol = planner.solve(m.a, m.acc_pos, m.acc_neg, xi, v)
-        same_bang = np.where(sol.acc1 == m.acc_pos, m.u_pos, m.u_neg) == u
-        return ~rest & sol.feasible & (sol.t1 >= 3.0 * self.period) & same_bang
+        # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of the one
+        # that made the promise and gives u again.
+        j = (self._since + np.arange(1, xi.size + 1)) * self.period
+        xp, vp = arcs.arc(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], j)
+        close = (np.abs(xi - xp) <= _FOLLOW_TOL * self._scale_x) & (np.abs(v - vp) <= _FOLLOW_TOL * self._scale_v)
+        return ~rest & close
 
     def observe(self, x1, x2):
+        self._since += len(x1)
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
             self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))

@@ -20,7 +20,7 @@ _BOUND_SLACK = 1e-9
 # target: one ulp of position, amplified by the dead-beat gain (~1/(b h^2)), is ~1e-13 m/s. On an unstable axis (a > 0)
 # that drift grows like e^(a t) and is corrected (one dead-beat pair) only once it leaves the band: ~8/a seconds later.
 _REST_TOL = 1e-9
-# How closely the measured states must follow the model's arc for a promise on the final arc to stand.
+# How closely (relative to the move's scales) the measured state must follow the plan for it to be kept.
 _FOLLOW_TOL = 1e-12
 # The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the
 # rounding accumulated along the arc.
@@ -40,16 +40,19 @@ class ExactSampled(AxisController):
     plans in whole ticks instead. At every tick, from the measured state:
 
     1. At the target (within rounding): the hold input 0. Nothing flips sign at rest.
-    2. Re-plan exactly in continuous time (:meth:`AxisModel.plan`): T*, the switch time t1, the bangs u1, u2. While
-       the switch is at least two ticks away the input is u1.
-    3. Otherwise the input sequence is planned in ticks, with the structure of a discrete-time minimum-time
+    2. If the state is where the last plan put it (to rounding, 1e-12 of the move's scale), that plan's tail is
+       still optimal from here (Bellman), and its input is applied: a bang until the switch is two ticks away, the
+       second bang along the final arc until its last tick. Any departure (a disturbance, model error) ends this.
+    3. Otherwise re-plan exactly in continuous time (:meth:`AxisModel.plan`): T*, the switch time t1, the bangs
+       u1, u2. While the switch is at least two ticks away the input is u1 (and a new plan to follow).
+    4. Otherwise the input sequence is planned in ticks, with the structure of a discrete-time minimum-time
        solution: ``n1`` ticks of u1, one tick of a free input ``u_a``, ``n2`` ticks of u2, one tick of a free input
        ``u_b``, ending exactly on the target after ``N = n1 + n2 + 2`` ticks. Blocks of constant input are exact arcs,
        so for given ``(n1, n2)`` the final state is affine in ``(u_a, u_b)``: a 2x2 linear solve. The smallest
        ``N >= T*/h`` (and ``n1`` next to ``t1/h``) whose ``(u_a, u_b)`` lies within the bounds is taken and its first
        input applied. ``u_a`` is the switching tick's input, ``u_b`` the landing tick's; with ``n2 = 0`` this is the
        two-tick dead-beat pair.
-    4. If no such sequence is found within a few ticks of T* (not seen in tests; it would take a state far off the
+    5. If no such sequence is found within a few ticks of T* (not seen in tests; it would take a state far off the
        plan), the law falls back to the tick that ends on the switching curve, then rides it with u2.
 
     The result arrives within two ticks of T*, the sign of u changes at most twice (the switch, and possibly the

@@ -104,6 +104,8 @@ _MISMATCH_KEYS = {"a", "b"}
 _DIST_KEYS = {"axes", "amplitude", "start", "duration"}
 
 _RUN_LOCK = threading.Lock()
+# Cases run in the batched mode: the same result as the callback run, bitwise (tested in test_sim), 2-3x faster.
+SIM_MODE = "batched"
 
 
 # --- the SPEC ------------------------------------------------------------------------------------------------------
@@ -379,8 +381,8 @@ def run_case(spec: SweepSpec, case: int, crash: str | None = None) -> list[dict]
         from .sim import run
 
         scenario, p = case_scenario(spec, case)
-        with _RUN_LOCK:  # the MuJoCo control callback is process-global
-            result = run(scenario)
+        with _RUN_LOCK:  # kept for a callback-mode run, whose MuJoCo control callback is process-global
+            result = run(scenario, mode=SIM_MODE)
         metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
         rows = []
         for name, q in p["axes"].items():
@@ -727,7 +729,7 @@ def _one_case(spec: SweepSpec, args) -> int:
             dist = "" if d is None else (f", disturbance {d['amplitude']:.6g} on [{d['start']:.6g}, "
                                          f"{d['stop']:.6g}) s")
             print(f"  {name}: x0 = ({q['x0']:.9g} m, {q['v0']:.9g} m/s) -> {q['target']:.9g} m{dist}")
-        result = run(scenario)
+        result = run(scenario, mode=SIM_MODE)
         metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
         if rrd_tmp is not None:
             from .recording import write_rrd

@@ -313,7 +313,8 @@ def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
 
 # --- scalar path ---------------------------------------------------------------------------------------------------
 # The same solution as :func:`solve` for one state, on plain floats (the per-tick controller and ``plan()`` call it
-# once per state, where numpy's per-call overhead dominates). Tested elementwise against :func:`solve`.
+# once per state, where numpy's per-call overhead dominates). Tested elementwise against :func:`solve`; a change to
+# one of the two paths must be made to the other.
 
 
 def _curve_position_f(a, a_pos, a_neg, v):

@@ -78,3 +78,11 @@ def test_plan_refuses_states_too_large_for_double_precision(capsys):
     assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1e300", "1e300"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "too large to plan in double precision" in err
+
+
+def test_a_run_that_cannot_write_its_summary_leaves_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "adir").mkdir()
+    assert main(["simulate", "--scenario", "paper", "--summary", "adir"]) == 2  # the .rrd would go to out/
+    assert "Is a directory" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"] and not any((tmp_path / "adir").iterdir())

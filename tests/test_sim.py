@@ -255,7 +255,7 @@ def test_bad_scenarios_fail_with_one_line_and_write_nothing(tmp_path, case):
 
     assert re.search(pattern, lines[0]), lines[0]
     assert "Traceback" not in proc.stderr
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists()  # not even the folder the outputs would have gone to
 
 
 def test_unstable_axis_initial_velocity_outside_band_is_refused(tmp_path):
@@ -287,23 +287,37 @@ def test_batched_mode_reproduces_the_callback_run(name):
         np.testing.assert_array_equal(a.axes[ax].switching, b.axes[ax].switching)
 
 
-def test_batched_mode_with_disturbance_and_mismatch_matches_to_rounding():
-    """Where the plant leaves the controller's prediction the promise is refused and the tick is computed."""
+def test_batched_mode_with_load_mismatch_and_joint_limit_is_bitwise_the_callback_run():
+    """Where the plant leaves the controllers' prediction (model error, a load pushing a carriage into its joint
+    limit, where the constraint solver's warm start matters) promises are refused and ticks computed: same run."""
     sc = scen.load(scenarios_dir() / "gantry.toml")
     spec = {"model": str(sc.model), "duration": 3.0, "mismatch": {"a": 1.2, "b": 0.9},
-            "disturbances": [{"axis": "x", "start": 0.3, "stop": 0.4, "amplitude": 5.0}],
+            "disturbances": [{"axis": "x", "start": 0.3, "stop": 0.4, "amplitude": 5.0},
+                             {"axis": "y", "start": 1.6, "stop": 2.6, "amplitude": -400.0}],
             "axes": {n: {"initial": list(s.initial), "reference": [[0.0, s.reference[0][1]], [1.5, 0.05]]}
                      for n, s in sc.axes.items()}}
     s2 = scen.from_dict(spec)
     a, b = run(s2, mode="callback"), run(s2, mode="batched")
-    assert np.abs(a.qpos - b.qpos).max() <= 1e-12
-    ma, mb = run_metrics(a), run_metrics(b)
-    for ax in ma:
-        for x, y in zip(ma[ax], mb[ax], strict=True):
-            assert x.switches == y.switches and x.switches_after == y.switches_after
-            assert (x.arrival_time is None) == (y.arrival_time is None)
-            if x.arrival_time is not None:
-                assert abs(x.arrival_time - y.arrival_time) <= sc.control_period + 1e-12
+    assert a.qpos[:, 1].min() <= -0.4 + 1e-3  # y reached its joint limit
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    np.testing.assert_array_equal(a.qvel, b.qvel)
+    np.testing.assert_array_equal(a.ctrl, b.ctrl)
+
+
+def test_batched_mode_does_not_call_a_foreign_callback_and_restores_it():
+    calls = []
+
+    def foreign(m, d):
+        calls.append(1)
+
+    mujoco.set_mjcb_control(foreign)
+    try:
+        sc = scen.load(scenarios_dir() / "paper.toml")
+        run(scen.from_dict({"model": str(sc.model), "duration": 0.5,
+                            "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}), mode="batched")
+        assert calls == [] and mujoco.get_mjcb_control() is foreign
+    finally:
+        mujoco.set_mjcb_control(None)
 
 
 def test_unknown_mode_is_refused():

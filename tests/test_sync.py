@@ -117,9 +117,12 @@ def test_all_at_target_and_single_axis_and_ties():
 
 
 def test_tiny_move_gets_tiny_scale():
-    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 0.0)], [0.4, 1e-12])
-    assert 0.0 < sp.scales[1] < 1e-10
+    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 0.0)], [0.4, 1e-8])
+    assert 0.0 < sp.scales[1] < 1e-5
     assert abs(sp.plans[1].duration - sp.t_sync) <= REL_TOL * sp.t_sync
+    # a move far below the hold fraction of T_sync (1e-15 m: own T* ~ 3e-8 s) holds instead
+    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 0.0)], [0.4, 1e-15])
+    assert sp.scales[1] == 1.0 and sp.own_times[1] < sync.HOLD_FRACTION * sp.t_sync
 
 
 def test_unstable_axis_scale_keeps_start_feasible():
@@ -317,3 +320,32 @@ def test_cli_move_recording_has_tool_path(tmp_path, capsys):
     finally:
         server.shutdown()
     assert "/world/gantry/target" in paths and "/world/gantry/tool_path" not in paths
+
+
+def test_axis_at_rest_to_rounding_holds_with_full_bounds():
+    """A velocity of 1e-18 m/s left by the integrator is not a move to stretch: the axis keeps scale 1, so it can
+    still resist a load while the others move (by hand: its own T* is ~1e-9 s, far below T_sync)."""
+    sp = plan_synchronized([X, Z], [(0.0, 0.0), (0.0, 1e-18)], [0.3, 0.0])
+    assert sp.scales[1] == 1.0 and sp.own_times[1] < 1e-6 * sp.t_sync
+    assert sp.arrival_times[1] == sp.own_times[1]
+
+
+def test_synchronized_hold_rejects_a_load(tmp_path):
+    """sync_demo with a 20 N push while x holds: x returns to its set-point with its full force."""
+    from dataclasses import replace
+
+    from tmc_mujoco import scenario as scen
+    from tmc_mujoco.resources import scenarios_dir
+
+    base = scen.load(scenarios_dir() / "sync_demo.toml")
+    ref = base.axes["x"].reference
+    hold_steps = [i for i in range(1, len(ref)) if ref[i][1] == ref[i - 1][1]]
+    assert hold_steps, "sync_demo has a step where x keeps its set-point"
+    t0 = base.axes["x"].reference[hold_steps[0]][0]
+    sc = replace(base, disturbances=(scen.Disturbance("x", t0 + 0.5, t0 + 0.55, 20.0),))
+    r = run(sc)
+    x = r.axes["x"]
+    mm = run_metrics(r)["x"][hold_steps[0]]
+    assert mm.arrival_time is not None and abs(mm.final_error[0]) <= 1e-6
+    k = int(round((t0 + 0.55) / r.control_period))
+    assert np.abs(x.control[k : k + 100]).max() > 1.0  # it pushes back with real force

@@ -18,6 +18,8 @@ def atomic_path(path: Path | str, suffix: str = ".tmp"):
     """
     path = Path(path)
     tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}"
+    created = [p for p in (path.parent, *path.parent.parents) if not p.exists()]  # removed again on failure
+    ok = False
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.is_dir():
@@ -25,6 +27,7 @@ def atomic_path(path: Path | str, suffix: str = ".tmp"):
         # O_EXCL never clobbers anything; mode 0o666 lets the umask apply as for any new file.
         os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     except OSError as exc:
+        _remove_empty(created)
         raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
         yield tmp
@@ -32,9 +35,19 @@ def atomic_path(path: Path | str, suffix: str = ".tmp"):
             os.replace(tmp, path)
         except OSError as exc:
             raise OSError(exc.errno, exc.strerror, str(path)) from None
+        ok = True
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if not ok:
+            _remove_empty(created)
+
+
+def _remove_empty(folders) -> None:
+    """Remove the folders an output created, deepest first, where nothing else has appeared in them."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 @contextlib.contextmanager

@@ -127,6 +127,10 @@ def _geoms(m: mujoco.MjModel) -> tuple[GeomInfo, ...]:
 
 
 MODES = ("callback", "batched")
+# Batched mode: the first rollout after a refusal is this many ticks; whole acceptances double it up to the maximum.
+_FIRST_ROLLOUT = 16
+_MAX_ROLLOUT = 1 << 16
+_MAX_BACKOFF = 1024  # ticks without rollouts after repeated refusals at the first tick
 
 
 def _run_callback(m, d, n_ticks, n_sub, compute):
@@ -161,6 +165,11 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
     with the input held, and each controller then checks, on the states actually reached, that it would have
     given the same output at every one of them; the run resumes at the first tick where one would not. The result
     is the callback run's, without a Python call per RK4 stage or per tick.
+
+    Where the plant does not follow the controllers' models (model error, a load) promises fail at once; the
+    rollout length then starts small and doubles only while rollouts are accepted whole, and after a refusal at the
+    first tick rollouts pause for a backoff that doubles with each such refusal, so such runs cost about what the
+    callback run costs.
     """
     from mujoco import rollout
 
@@ -172,25 +181,29 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
     nq, nv = m.nq, m.nv
     next_event = iter(events + [n_ticks])
     event = next(next_event)
+    cap, backoff, resume_at = _FIRST_ROLLOUT, 1, 0
     k = 0
     while k < n_ticks:
         compute(k)
         while event <= k:
             event = next(next_event)
-        horizon = min([ax.controller.hold_ticks() for ax in axes] + [event - k, n_ticks - k])
-        if horizon <= 1:
+        horizon = min([ax.controller.hold_ticks() for ax in axes] + [event - k, n_ticks - k, cap])
+        if horizon <= 1 or k < resume_at:
             mujoco.mj_step(m, d, n_sub)
             k += 1
             continue
         mujoco.mj_getState(m, d, state, spec)
         mujoco.mj_getState(m, d, inputs, input_spec)
+        # The constraint solver's warm start is not part of the physics state; carried so that a joint at its
+        # limit steps exactly as in the callback run.
         states, _ = rollout.rollout(m, scratch, state, np.broadcast_to(inputs, (horizon * n_sub, inputs.size)),
-                                    control_spec=input_spec)
+                                    control_spec=input_spec, initial_warmstart=d.qacc_warmstart.copy())
         ticks = states[0, n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
         tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
         accepted = horizon  # ticks k+1 .. k+accepted-1 keep the input; the run resumes at k+accepted
         for ax in axes:
-            ok = ax.controller.holds(tq[: horizon - 1, ax.ident.qpos_index], tv[: horizon - 1, ax.ident.dof_index])
+            ok = ax.controller.holds(tq[: horizon - 1, ax.ident.qpos_index],
+                                     tv[: horizon - 1, ax.ident.dof_index])
             bad = np.flatnonzero(~ok)
             if bad.size:
                 accepted = min(accepted, int(bad[0]) + 1)
@@ -205,7 +218,16 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
             sg = sig[ax.name]
             sg["x"][span], sg["v"][span] = x, v
             sg["u"][span], sg["ref"][span] = sg["u"][k], sg["ref"][k]
-        mujoco.mj_setState(m, d, ticks[accepted - 1], spec)
+        if accepted == horizon:
+            mujoco.mj_setState(m, d, ticks[accepted - 1], spec)
+            d.qacc_warmstart[:] = scratch.qacc_warmstart
+            cap, backoff = min(2 * cap, _MAX_ROLLOUT), 1
+        else:  # rollout returns no warm start for an inner tick: step there (in C, no callback)
+            mujoco.mj_step(m, d, accepted * n_sub)
+            cap = _FIRST_ROLLOUT
+            if accepted == 1:
+                backoff = min(2 * backoff, _MAX_BACKOFF)
+                resume_at = k + backoff
         k += accepted
     compute(n_ticks)
 
@@ -227,6 +249,17 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
         raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
     if controller is not None:
         scenario = scenario.with_controller(controller)
+    # MuJoCo's control callback is global to the process: whatever was installed is set aside for the whole run
+    # (set-up included, which calls mj_forward) and restored afterwards, also when the run fails.
+    previous = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    try:
+        return _run(scenario, mode)
+    finally:
+        mujoco.set_mjcb_control(previous)
+
+
+def _run(scenario: Scenario, mode: str) -> RunResult:
     m, ids = prepare(scenario)
     period = scenario.control_period
     n_sub = round(period / m.opt.timestep)

@@ -18,9 +18,11 @@ end or does not shrink, to full double precision; every evaluated pair is checke
 
 Choices, stated:
 
-* An axis already at its target at rest keeps scale 1 and a plan of duration 0: it holds (input 0) for the whole
-  move. It is the one exception to ``plan.duration == t_sync``; nothing else is meaningful (``T*(lambda) = 0`` for
-  every lambda). An axis at its target but moving is an ordinary move.
+* An axis already at its target at rest keeps scale 1 and its own plan (duration 0): it holds for the whole move.
+  So does an axis within rounding of it (own T* below ``HOLD_FRACTION`` of T_sync, e.g. a velocity of 1e-18 m/s
+  left by the integrator): stretching that move to T_sync would scale its bounds to ~1e-15 and leave it no force
+  against a load. These are the only exceptions to ``plan.duration == t_sync``. An axis at its target but moving
+  measurably is an ordinary move.
 * Axes whose own T* equals ``T_sync`` (the slowest, and exact ties) keep scale 1 and their own plan.
 * "Not reachable with one switch" does not occur with bound scaling: by the argument above every ``T_sync >= T*_i``
   is met by a one-switch plan. What can fail is representability: on an unstable axis far slower than the slowest
@@ -86,7 +88,7 @@ class SyncPlan:
 
     @property
     def arrival_times(self) -> tuple[float, ...]:
-        """Planned arrival of each axis [s]: ``t_sync``, or 0 for an axis that holds at its target."""
+        """Planned arrival of each axis [s]: ``t_sync``, or its own (zero or negligible) T* for an axis that holds."""
         return tuple(p.duration for p in self.plans)
 
 
@@ -262,8 +264,10 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
 
     scales, plans = [], []
     for i, (axis, x0, t) in enumerate(zip(axes, states, tgts, strict=True)):
-        if own[i] >= t_sync or own[i] == 0.0:
-            # The slowest axis (and ties) run their own plan; an axis at its target at rest holds.
+        if own[i] >= t_sync or own[i] <= HOLD_FRACTION * t_sync:
+            # The slowest axis (and ties) run their own plan. An axis at its target at rest, or within rounding of
+            # it, holds with its full bounds: stretching a move of ~1e-16 m to T_sync would scale its bounds to
+            # ~1e-15 and leave it no force to resist a load with.
             scales.append(1.0)
             plans.append(own_plans[i])
             continue
@@ -278,6 +282,9 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
         scales.append(lam)
         plans.append(plan)
     return SyncPlan(t_sync, own, tuple(scales), tuple(plans), slowest)
+
+
+HOLD_FRACTION = 1e-6  # an axis whose own T* is below this fraction of T_sync holds instead of being stretched
 
 
 # --- the ``move`` sub-command ------------------------------------------------------------------------------------
@@ -346,7 +353,8 @@ def move_summary(result, metrics, sync: SyncPlan) -> dict:
     out["slowest"] = GANTRY_AXES[sync.slowest]
     for i, name in enumerate(GANTRY_AXES):
         mv = out["axes"][name]["moves"][0]
-        mv["analytic_time"] = sync.t_sync if sync.plans[i].duration > 0.0 else 0.0
+        holds = sync.own_times[i] <= HOLD_FRACTION * sync.t_sync
+        mv["analytic_time"] = sync.own_times[i] if holds else sync.t_sync
         mv["own_time"] = sync.own_times[i]
         mv["scale"] = sync.scales[i]
     return out

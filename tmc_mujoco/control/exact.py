@@ -139,7 +139,10 @@ class ExactSampled(AxisController):
         # that made the promise and gives u again.
         j = (self._since + np.arange(1, xi.size + 1)) * self.period
         xp, vp = arcs.arc(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], j)
-        close = (np.abs(xi - xp) <= _FOLLOW_TOL * self._scale_x) & (np.abs(v - vp) <= _FOLLOW_TOL * self._scale_v)
+        # Half the scalar rule's tolerance: numpy's and libm's exp differ in the last bit, and a tick refused here is
+        # simply computed by the scalar rule, while one accepted here must be accepted there too.
+        tol = 0.5 * _FOLLOW_TOL
+        close = (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
         return ~rest & close
 
     def observe(self, x1, x2):

@@ -104,7 +104,8 @@ _MISMATCH_KEYS = {"a", "b"}
 _DIST_KEYS = {"axes", "amplitude", "start", "duration"}
 
 _RUN_LOCK = threading.Lock()
-# Cases run in the batched mode: the same result as the callback run, bitwise (tested in test_sim), 2-3x faster.
+# Cases run in the batched mode: the same result as the callback run, bitwise (tested in test_sim); faster where
+# the plant follows the controllers' models, about as fast where it does not.
 SIM_MODE = "batched"
 
 

@@ -127,7 +127,8 @@ def _geoms(m: mujoco.MjModel) -> tuple[GeomInfo, ...]:
 
 
 MODES = ("callback", "batched")
-# Batched mode: the first rollout after a refusal is this many ticks; whole acceptances double it up to the maximum.
+# Batched mode: rollouts start at the maximum; after a refused promise they restart at the first length and double
+# with each whole acceptance.
 _FIRST_ROLLOUT = 16
 _MAX_ROLLOUT = 1 << 16
 _MAX_BACKOFF = 1024  # ticks without rollouts after repeated refusals at the first tick
@@ -181,7 +182,7 @@ def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, 
     nq, nv = m.nq, m.nv
     next_event = iter(events + [n_ticks])
     event = next(next_event)
-    cap, backoff, resume_at = _FIRST_ROLLOUT, 1, 0
+    cap, backoff, resume_at = _MAX_ROLLOUT, 1, 0  # optimistic until a promise is refused
     k = 0
     while k < n_ticks:
         compute(k)

@@ -202,21 +202,26 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
                     synchronized, options, source)
 
 
-def load(path: Path | str) -> Scenario:
-    """Read a scenario TOML file (stdlib tomllib); every error is a one-line :class:`ScenarioError`."""
-    path = Path(path)
+def read_toml(path: Path, what: str = "scenario") -> dict:
+    """Parse a TOML file (stdlib tomllib); unreadable, non-UTF-8 or malformed files are one-line errors."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {str(path)!r}: {exc.strerror}") from None
+        raise ScenarioError(f"cannot read {what} {str(path)!r}: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}): TOML files are UTF-8") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
-    return from_dict(data, path.parent, source=str(path), name=data.get("name", path.stem) if isinstance(
-        data.get("name", path.stem), str) else None)
+
+
+def load(path: Path | str) -> Scenario:
+    """Read a scenario TOML file; every error is a one-line :class:`ScenarioError`."""
+    path = Path(path)
+    data = read_toml(path)
+    name = data.get("name", path.stem)
+    return from_dict(data, path.parent, source=str(path), name=name if isinstance(name, str) else None)
 
 
 def resolve(path_or_name: str | None) -> Path:

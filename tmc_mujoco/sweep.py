@@ -75,14 +75,13 @@ import os
 import sys
 import threading
 import time
-import tomllib
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError, TmcError
+from .errors import TmcError
 from .scenario import _Reader as _ScenarioReader
 
 #: Most cases a SPEC may ask for: every row is held in memory until the results are written (about 1.3 kB a row,
@@ -194,18 +193,10 @@ def resolve_spec(path_or_name: str) -> Path:
 
 def load_spec(path: Path | str) -> SweepSpec:
     """Read and validate a SPEC file; every error is a one-line :class:`ScenarioError` naming the key."""
+    from .scenario import read_toml
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read sweep spec {str(path)!r}: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}): TOML files are UTF-8") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
-    return spec_from_dict(data, path.parent, source=str(path), name=path.stem)
+    return spec_from_dict(read_toml(path, "sweep spec"), path.parent, source=str(path), name=path.stem)
 
 
 def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str = "sweep") -> SweepSpec:

@@ -129,6 +129,8 @@ def main(argv=None) -> int:
     except TmcError as exc:
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): nothing to report to
+        return 141
     except OSError as exc:  # an output that cannot be written: the path and the reason, not a traceback
         where = f" {exc.filename!r}" if exc.filename else ""
         print(f"tmc-mujoco: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)

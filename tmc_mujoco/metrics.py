@@ -17,7 +17,9 @@ class MoveMetrics:
     """Figures of one move; times are measured from the move's start [s].
 
     Attributes:
-        analytic_time: T* from the state at the move's start (None if that state is infeasible).
+        analytic_time: the planned arrival: T* from the state at the move's start, or in a synchronized run the
+            common time T_sync (None if the state is infeasible).
+        own_time: T* of the axis alone from that state (None if infeasible).
         arrival_time: first time after which |x1 - target| <= tol_pos and |x2| <= tol_vel hold to the end of the
             move (None if never).
         settling_time: first time after which x1 stays within ``band`` (fraction of the step size) of the target.
@@ -34,6 +36,7 @@ class MoveMetrics:
     x0: tuple[float, float]
     target: float
     analytic_time: float | None
+    own_time: float | None
     arrival_time: float | None
     settling_time: float | None
     switches: int
@@ -91,6 +94,7 @@ def move_metrics(result: RunResult, axis: AxisTrace, move: Move, tol_pos=TOL_POS
     else:
         i_arr = int(np.searchsorted(t, arrival))
         before, after = sign_changes(u_move[: i_arr + 1]), sign_changes(u_move[i_arr:])
+    own = None if move.plan is None else move.plan.duration
     up = move.target >= move.x0[0]
     peak = float(np.max(x) if up else np.min(x))
     return MoveMetrics(
@@ -99,7 +103,8 @@ def move_metrics(result: RunResult, axis: AxisTrace, move: Move, tol_pos=TOL_POS
         t_start=move.t_start,
         x0=move.x0,
         target=move.target,
-        analytic_time=None if move.plan is None else move.plan.duration,
+        analytic_time=move.planned_time if move.planned_time is not None else own,
+        own_time=own,
         arrival_time=arrival,
         settling_time=settling,
         switches=before,

@@ -19,6 +19,8 @@ class Move:
         x0: measured state ([m], [m/s]) at ``t_start``.
         target: set-point [m].
         plan: the exact plan from ``x0`` under the true axis model (None if x0 is infeasible).
+        planned_time: in a synchronized run, the arrival the controllers planned for this move (T_sync, or the
+            axis's own negligible T* if it holds); None otherwise.
     """
 
     index: int
@@ -27,6 +29,7 @@ class Move:
     x0: tuple[float, float]
     target: float
     plan: MinTimePlan | None
+    planned_time: float | None = None
 
 
 @dataclass(frozen=True)

@@ -310,15 +310,16 @@ def _run(scenario: Scenario, mode: str) -> RunResult:
                 move_idx[ax.name] = j
                 x0 = (float(d.qpos[ax.ident.qpos_index]), float(d.qvel[ax.ident.dof_index]))
                 starting.append((ax, x0, ax.setpoints[j]))
-                moves[ax.name].append((k, x0, ax.setpoints[j]))
-        scales = [1.0] * len(starting)
+        scales, planned = [1.0] * len(starting), [None] * len(starting)
         if scenario.synchronized and starting:
             from .sync import plan_synchronized
 
-            scales = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
-                                       [x0 for _, x0, _ in starting], [t for _, _, t in starting]).scales
-        for (ax, _, target), scale in zip(starting, scales, strict=True):
+            sp = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
+                                   [x0 for _, x0, _ in starting], [t for _, _, t in starting])
+            scales, planned = sp.scales, sp.arrival_times
+        for (ax, x0, target), scale, when in zip(starting, scales, planned, strict=True):
             ax.controller.set_target(target, bound_scale=scale)
+            moves[ax.name].append((k, x0, target, when))
 
     def compute(k):
         start_moves(k)
@@ -362,13 +363,13 @@ def _run(scenario: Scenario, mode: str) -> RunResult:
         s = sig[ax.name]
         mv = []
         starts = moves[ax.name]
-        for i, (k0, x0, target) in enumerate(starts):
+        for i, (k0, x0, target, planned) in enumerate(starts):
             k1 = starts[i + 1][0] if i + 1 < len(starts) else n_ticks
             try:
                 plan = ax.ident.model.plan(x0, target)
             except InfeasibleStateError:
                 plan = None
-            mv.append(Move(i, float(time[k0]), float(time[k1]), x0, target, plan))
+            mv.append(Move(i, float(time[k0]), float(time[k1]), x0, target, plan, planned))
         traces[ax.name] = AxisTrace(ax.name, ax.ident.joint, ax.ident.model, ax.ident.hold, s["x"], s["v"], s["u"],
                                     s["dist"], s["ref"], s["s"], tuple(mv))
     return RunResult(scenario.name, str(scenario.model), scenario.controller, float(m.opt.timestep), period,

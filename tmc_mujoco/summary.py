@@ -22,6 +22,7 @@ def summary(result: RunResult, metrics=None) -> dict:
                 "x0": [float(mm.x0[0]), float(mm.x0[1])],
                 "target": mm.target,
                 "analytic_time": _f(mm.analytic_time),
+                "own_time": _f(mm.own_time),
                 "arrival_time": _f(mm.arrival_time),
                 "final_error": [mm.final_error[0], mm.final_error[1]],
                 "switches": mm.switches,

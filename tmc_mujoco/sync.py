@@ -89,7 +89,7 @@ class SyncPlan:
     @property
     def arrival_times(self) -> tuple[float, ...]:
         """Planned arrival of each axis [s]: ``t_sync``, or its own (zero or negligible) T* for an axis that holds."""
-        return tuple(p.duration for p in self.plans)
+        return tuple(own if own <= HOLD_FRACTION * self.t_sync else self.t_sync for own in self.own_times)
 
 
 def _pair(x0, i: int) -> tuple[float, float]:
@@ -344,8 +344,8 @@ def move_scenario(start, targets, t_sync: float):
 
 
 def move_summary(result, metrics, sync: SyncPlan) -> dict:
-    """The ``simulate`` summary plus ``t_sync`` and ``slowest``; per move ``analytic_time`` is the planned arrival
-    (T_sync; 0 for an axis that holds at its target), ``own_time`` the axis's own T* and ``scale`` its bound scale."""
+    """The ``simulate`` summary (where, for a synchronized run, ``analytic_time`` is the planned arrival T_sync and
+    ``own_time`` the axis's own T*) plus ``t_sync`` and ``slowest``, and per move the bound ``scale``."""
     from .summary import summary
 
     out = summary(result, metrics)
@@ -353,9 +353,6 @@ def move_summary(result, metrics, sync: SyncPlan) -> dict:
     out["slowest"] = GANTRY_AXES[sync.slowest]
     for i, name in enumerate(GANTRY_AXES):
         mv = out["axes"][name]["moves"][0]
-        holds = sync.own_times[i] <= HOLD_FRACTION * sync.t_sync
-        mv["analytic_time"] = sync.own_times[i] if holds else sync.t_sync
-        mv["own_time"] = sync.own_times[i]
         mv["scale"] = sync.scales[i]
     return out
 

@@ -349,3 +349,22 @@ def test_synchronized_hold_rejects_a_load(tmp_path):
     assert mm.arrival_time is not None and abs(mm.final_error[0]) <= 1e-6
     k = int(round((t0 + 0.55) / r.control_period))
     assert np.abs(x.control[k : k + 100]).max() > 1.0  # it pushes back with real force
+
+
+def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
+    """simulate on sync_demo: per move analytic_time is the common T_sync (independently: the max of the axes'
+    own T* from the same states), own_time each axis's own T*, and every moving axis arrives within 2 ticks."""
+    out = tmp_path / "s.json"
+    assert cli.main(["simulate", "--scenario", "sync_demo", "--no-rrd", "--summary", str(out)]) == 0
+    data = json.loads(out.read_text())
+    axes = data["axes"]
+    n_moves = len(axes["x"]["moves"])
+    for k in range(n_moves):
+        moves = [axes[n]["moves"][k] for n in sync.GANTRY_AXES]
+        t_sync = max(mv["own_time"] for mv in moves)
+        for mv in moves:
+            if mv["own_time"] <= sync.HOLD_FRACTION * t_sync:
+                assert mv["analytic_time"] == mv["own_time"]
+                continue
+            assert mv["analytic_time"] == pytest.approx(t_sync, rel=1e-12)
+            assert 0.0 <= mv["arrival_time"] - mv["analytic_time"] <= 2 * data["control_period"] + 1e-12

@@ -101,18 +101,20 @@ def test_random_gantries_arrive_at_the_analytic_times(tmp_path, seed):
     check_exact(run(scen.from_dict(spec, tmp_path, source="random")))
 
 
-def test_callback_is_restored_after_a_run_and_after_a_failing_run(monkeypatch):
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+def test_a_foreign_callback_is_set_aside_and_restored_after_a_run_and_a_failing_run(monkeypatch, mode):
+    """MuJoCo's control callback is process-global: a run neither calls one installed before it nor loses it."""
     calls = []
 
-    def sentinel(m, d):
+    def foreign(m, d):
         calls.append(1)
 
-    mujoco.set_mjcb_control(sentinel)
+    short = {"duration": 0.05, "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}
+    sc = scen.from_dict({"model": str(models_dir() / "paper_axis.xml"), **short})
+    mujoco.set_mjcb_control(foreign)
     try:
-        sc = scen.load(scenarios_dir() / "paper.toml")
-        run(scen.from_dict({"model": str(sc.model), "duration": 0.05,
-                            "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}))
-        assert mujoco.get_mjcb_control() is sentinel
+        run(sc, mode=mode)
+        assert calls == [] and mujoco.get_mjcb_control() is foreign
 
         from tmc_mujoco.control.exact import ExactSampled
 
@@ -121,9 +123,8 @@ def test_callback_is_restored_after_a_run_and_after_a_failing_run(monkeypatch):
 
         monkeypatch.setattr(ExactSampled, "__call__", boom)
         with pytest.raises(RuntimeError, match="controller failed"):
-            run(scen.from_dict({"model": str(sc.model), "duration": 0.05,
-                                "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}))
-        assert mujoco.get_mjcb_control() is sentinel
+            run(sc, mode=mode)
+        assert calls == [] and mujoco.get_mjcb_control() is foreign
     finally:
         mujoco.set_mjcb_control(None)
 
@@ -302,22 +303,6 @@ def test_batched_mode_with_load_mismatch_and_joint_limit_is_bitwise_the_callback
     np.testing.assert_array_equal(a.qpos, b.qpos)
     np.testing.assert_array_equal(a.qvel, b.qvel)
     np.testing.assert_array_equal(a.ctrl, b.ctrl)
-
-
-def test_batched_mode_does_not_call_a_foreign_callback_and_restores_it():
-    calls = []
-
-    def foreign(m, d):
-        calls.append(1)
-
-    mujoco.set_mjcb_control(foreign)
-    try:
-        sc = scen.load(scenarios_dir() / "paper.toml")
-        run(scen.from_dict({"model": str(sc.model), "duration": 0.5,
-                            "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.0]]}}}), mode="batched")
-        assert calls == [] and mujoco.get_mjcb_control() is foreign
-    finally:
-        mujoco.set_mjcb_control(None)
 
 
 def test_unknown_mode_is_refused():

@@ -1,6 +1,6 @@
 """Exact minimum-time control of Cartesian (gantry) robots, simulated in MuJoCo and recorded to Rerun."""
 
-from .axis import AxisModel, MinTimePlan
+from .core.axis import AxisModel, MinTimePlan
 from .errors import InfeasibleStateError, InvalidParameter, ModelError, ScenarioError, TmcError
 
 __all__ = [

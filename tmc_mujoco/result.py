@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .axis import AxisModel, MinTimePlan
+from .core.axis import AxisModel, MinTimePlan
 
 
 @dataclass(frozen=True)

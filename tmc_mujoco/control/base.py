@@ -6,8 +6,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..axis import AxisModel
-from ..planner import switching_function_f
+from ..core.axis import AxisModel
+from ..core.planner import switching_function_f
 
 
 class AxisController(ABC):

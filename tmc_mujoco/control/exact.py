@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from .. import arcs
+from ..core import arcs
+from ..core.planner import switching_function_f
 from ..errors import InfeasibleStateError
-from ..planner import switching_function_f
 from .base import AxisController
 
 # Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly

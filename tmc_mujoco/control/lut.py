@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from .. import arcs, planner
+from ..core import arcs, planner
 from ..errors import InvalidParameter
 from .base import AxisController
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 
-from .. import planner
+from ..core import planner
 from ..errors import InvalidParameter
 from .base import AxisController
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from tmc_mujoco.errors import ModelError
-from tmc_mujoco.model import AxisIdentification, identify_axes, load_model
 from tmc_mujoco.resources import models_dir
+from tmc_mujoco.sim.model import AxisIdentification, identify_axes, load_model
 
 MODELS = models_dir()
 CARTESIAN3 = MODELS / "cartesian3.xml"

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from . import planner
-from .control import AxisController, make_controller
-from .errors import InfeasibleStateError, ScenarioError
+from ..control import AxisController, make_controller
+from ..core import planner
+from ..errors import InfeasibleStateError, ScenarioError
+from ..result import AxisTrace, GeomInfo, Move, RunResult
+from ..scenario import Scenario
 from .model import identify_axes, load_model
-from .result import AxisTrace, GeomInfo, Move, RunResult
-from .scenario import Scenario
 
 
 @dataclass
@@ -312,7 +312,7 @@ def _run(scenario: Scenario, mode: str) -> RunResult:
                 starting.append((ax, x0, ax.setpoints[j]))
         scales, planned = [1.0] * len(starting), [None] * len(starting)
         if scenario.synchronized and starting:
-            from .sync import plan_synchronized
+            from ..core.sync import plan_synchronized
 
             sp = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
                                    [x0 for _, x0, _ in starting], [t for _, _, t in starting])

@@ -41,8 +41,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import InfeasibleStateError, InvalidParameter, TmcError
 from .axis import AxisModel, MinTimePlan
-from .errors import InfeasibleStateError, InvalidParameter, TmcError
 
 # The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
 REL_TOL = 1e-10
@@ -327,8 +327,8 @@ def _check_positions(ids, start, targets) -> None:
 
 def move_scenario(start, targets, t_sync: float):
     """The :class:`~tmc_mujoco.scenario.Scenario` of one synchronized gantry move (duration T_sync + margin)."""
-    from .resources import models_dir
-    from .scenario import from_dict
+    from ..resources import models_dir
+    from ..scenario import from_dict
 
     data = {
         "name": "move",
@@ -346,7 +346,7 @@ def move_scenario(start, targets, t_sync: float):
 def move_summary(result, metrics, sync: SyncPlan) -> dict:
     """The ``simulate`` summary (where, for a synchronized run, ``analytic_time`` is the planned arrival T_sync and
     ``own_time`` the axis's own T*) plus ``t_sync`` and ``slowest``, and per move the bound ``scale``."""
-    from .summary import summary
+    from ..summary import summary
 
     out = summary(result, metrics)
     out["t_sync"] = sync.t_sync
@@ -358,11 +358,11 @@ def move_summary(result, metrics, sync: SyncPlan) -> dict:
 
 
 def _move(args) -> int:
-    from .atomic import json_text, staged
-    from .metrics import run_metrics
-    from .model import identify_axes, load_model
-    from .resources import models_dir
-    from .sim import run
+    from ..atomic import json_text, staged
+    from ..metrics import run_metrics
+    from ..resources import models_dir
+    from ..sim.model import identify_axes, load_model
+    from ..sim.run import run
 
     start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
     targets = (args.x, args.y, args.z)
@@ -379,7 +379,7 @@ def _move(args) -> int:
         metrics = run_metrics(result)
         print(move_table(result, metrics, sync, start, targets))
         if rrd_tmp is not None:
-            from .recording import write_rrd
+            from ..viz.recording import write_rrd
 
             write_rrd(result, rrd_tmp, tool_path=True)
         summary_tmp.write_text(json_text(move_summary(result, metrics, sync)))

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tmc_mujoco import arcs
+from tmc_mujoco.core import arcs
 
 EPS = np.finfo(float).eps
 _CTX = decimal.Context(prec=60, Emax=decimal.MAX_EMAX, Emin=decimal.MIN_EMIN)

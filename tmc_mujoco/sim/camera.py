@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from .errors import TmcError
-from .result import RunResult
+from ..errors import TmcError
+from ..result import RunResult
 
 
 def render_frames(result: RunResult, fps: float = 30.0, width: int = 480, height: int = 360):

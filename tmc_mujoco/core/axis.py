@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, planner
-from .errors import InfeasibleStateError, InvalidParameter
 
 
 def _finite(name: str, value) -> float:

@@ -7,15 +7,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 SCRIPT = r"""
 import sys
 import numpy as np
 from tmc_mujoco import scenario as scen
-from tmc_mujoco.camera import render_frames
+from tmc_mujoco.sim.camera import render_frames
 from tmc_mujoco.resources import models_dir
-from tmc_mujoco.sim import run
+from tmc_mujoco.sim.run import run
 
 sc = scen.from_dict({"model": str(models_dir() / "cartesian3.xml"), "duration": 0.5,
                      "axes": {"x": {"reference": [[0.0, 0.2]]}}})

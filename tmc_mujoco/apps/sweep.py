@@ -81,8 +81,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import TmcError
-from .scenario import _Reader as _ScenarioReader
+from ..errors import TmcError
+from ..scenario import _Reader as _ScenarioReader
 
 #: Most cases a SPEC may ask for: every row is held in memory until the results are written (about 1.3 kB a row,
 #: measured; one row per case and swept axis, so 10**6 three-axis cases hold about 4 GB).
@@ -178,7 +178,7 @@ def _plain(value):
 
 def bundled_sweeps() -> dict[str, Path]:
     """Bundled SPEC name (file stem) -> path (the ``sweeps/`` folder)."""
-    from .resources import sweeps_dir
+    from ..resources import sweeps_dir
 
     d = sweeps_dir()
     return {p.stem: p for p in sorted(d.glob("*.toml"))} if d.is_dir() else {}
@@ -193,7 +193,7 @@ def resolve_spec(path_or_name: str) -> Path:
 
 def load_spec(path: Path | str) -> SweepSpec:
     """Read and validate a SPEC file; every error is a one-line :class:`ScenarioError` naming the key."""
-    from .scenario import read_toml
+    from ..scenario import read_toml
 
     path = Path(path)
     return spec_from_dict(read_toml(path, "sweep spec"), path.parent, source=str(path), name=path.stem)
@@ -201,9 +201,9 @@ def load_spec(path: Path | str) -> SweepSpec:
 
 def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str = "sweep") -> SweepSpec:
     """Build a :class:`SweepSpec` from parsed TOML (see the module docstring for the schema)."""
-    from . import scenario as scen
-    from .control import CONTROLLERS
-    from .sim import prepare
+    from .. import scenario as scen
+    from ..control import CONTROLLERS
+    from ..sim.run import prepare
 
     rd = _Reader(source)
     rd.keys(data, _TOP_KEYS, "")
@@ -326,7 +326,7 @@ def case_parameters(spec: SweepSpec, case: int) -> dict:
 def case_scenario(spec: SweepSpec, case: int, source: str | None = None):
     """``(Scenario, parameters)`` of one case, built by :func:`tmc_mujoco.scenario.from_dict` (errors name
     ``source``, by default the SPEC's source and the case)."""
-    from .scenario import from_dict
+    from ..scenario import from_dict
 
     p = case_parameters(spec, case)
     bd = spec.base_data
@@ -369,8 +369,8 @@ def run_case(spec: SweepSpec, case: int, crash: str | None = None) -> list[dict]
     if crash is not None and crash == str(case):
         os._exit(17)
     try:
-        from .metrics import run_metrics
-        from .sim import run
+        from ..metrics import run_metrics
+        from ..sim.run import run
 
         scenario, p = case_scenario(spec, case)
         with _RUN_LOCK:  # kept for a callback-mode run, whose MuJoCo control callback is process-global
@@ -568,7 +568,7 @@ def output_format(path: Path | str) -> str:
 
 def write_rows(rows: list[dict], path: Path | str, fmt: str | None = None) -> Path:
     """Per-case rows to ``.csv`` or ``.parquet`` (by suffix, or ``fmt``), atomically."""
-    from .atomic import atomic_path
+    from ..atomic import atomic_path
 
     fmt = fmt or output_format(path)
     with atomic_path(path) as tmp:
@@ -669,7 +669,7 @@ def scaling(spec: SweepSpec, workers=(1, 2), cases=None, trials: int = 3) -> dic
 
 # --- CLI ------------------------------------------------------------------------------------------------------------
 def _cmd(args) -> int:
-    from .atomic import atomic_path
+    from ..atomic import atomic_path
 
     spec_path = resolve_spec(args.spec)
     spec = load_spec(spec_path)
@@ -704,10 +704,10 @@ def _cmd(args) -> int:
 
 
 def _one_case(spec: SweepSpec, args) -> int:
-    from .atomic import staged
-    from .metrics import run_metrics
-    from .sim import run
-    from .summary import table
+    from ..atomic import staged
+    from ..metrics import run_metrics
+    from ..sim.run import run
+    from ..summary import table
 
     k = args.case
     if not 0 <= k < spec.n_cases:
@@ -724,7 +724,7 @@ def _one_case(spec: SweepSpec, args) -> int:
         result = run(scenario, mode=SIM_MODE)
         metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
         if rrd_tmp is not None:
-            from .recording import write_rrd
+            from ..viz.recording import write_rrd
 
             write_rrd(result, rrd_tmp)
     print(table(result, metrics))

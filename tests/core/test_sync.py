@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli, sync
+from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli
+from tmc_mujoco.core import sync
+from tmc_mujoco.core.sync import REL_TOL, SyncError, plan_synchronized
 from tmc_mujoco.metrics import run_metrics
-from tmc_mujoco.model import identify_axes, load_model
 from tmc_mujoco.resources import models_dir
-from tmc_mujoco.sim import run
-from tmc_mujoco.sync import REL_TOL, SyncError, plan_synchronized
+from tmc_mujoco.sim.model import identify_axes, load_model
+from tmc_mujoco.sim.run import run
 
 PAPER = AxisModel(1.0, 2.0, 3.0)  # a > 0: band |x2| < 6 m/s
 X = AxisModel(-20 / 21.05, 1 / 21.05, 60.0)
@@ -305,7 +306,7 @@ def test_cli_move_recording_has_tool_path(tmp_path, capsys):
     col = "/world/gantry/tool_path:LineStrips3D:strips"
     strips = [s for s in df[col] if s is not None]
     pts = np.array([np.asarray(p) for p in strips[0][0]], dtype=np.float32)
-    from tmc_mujoco import recording
+    from tmc_mujoco.viz import recording
 
     idx = recording.decimated_indices(result.time.size, round(1.0 / (recording.WORLD_RATE_HZ * 1e-3)))
     np.testing.assert_array_equal(pts, result.body_pos[idx, tool].astype(np.float32))

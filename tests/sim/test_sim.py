@@ -16,9 +16,9 @@ from tmc_mujoco.cli import main
 from tmc_mujoco.errors import ScenarioError
 from tmc_mujoco.metrics import run_metrics
 from tmc_mujoco.resources import models_dir, scenarios_dir
-from tmc_mujoco.sim import run
+from tmc_mujoco.sim.run import run
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def check_exact(result, max_late_ticks=2.0):
@@ -82,7 +82,7 @@ def _random_model(rng, path: Path, n_axes: int):
 
 @pytest.mark.parametrize("seed", range(24))
 def test_random_gantries_arrive_at_the_analytic_times(tmp_path, seed):
-    from tmc_mujoco.model import identify_axes, load_model
+    from tmc_mujoco.sim.model import identify_axes, load_model
 
     rng = np.random.default_rng(seed)
     n_axes = int(rng.integers(1, 4))
@@ -137,7 +137,7 @@ def test_control_is_latched_per_tick_not_per_rk4_stage():
                          "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 0.5]]}}})
     r = run(sc)
     ax = r.axes["x"]
-    from tmc_mujoco.arcs import arc
+    from tmc_mujoco.core.arcs import arc
 
     for k in range(0, len(r.time) - 1, 7):
         x, v = arc(ax.model.a, ax.model.b * ax.control[k], ax.position[k], ax.velocity[k], 0.005)
@@ -157,7 +157,7 @@ def test_paper_law_chatters_and_that_is_measured_not_hidden():
 def test_disturbance_is_an_external_load_the_actuator_limits_do_not_clip(mode, amplitude):
     """During a pulse the axis follows the closed-form arc under b*(u + d), even while u sits at a bound: a
     same-sign pulse on a saturated actuator still acts (the paper's "torque disturbance", additive on u)."""
-    from tmc_mujoco.arcs import arc
+    from tmc_mujoco.core.arcs import arc
 
     sc = scen.load(scenarios_dir() / "paper.toml")
     sc = scen.from_dict({"model": str(sc.model), "duration": 1.0, "controller": "exact",

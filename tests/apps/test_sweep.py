@@ -10,7 +10,8 @@ import pandas as pd
 import pyarrow  # noqa: F401 - Parquet output; in the sweep extra
 import pytest
 
-from tmc_mujoco import cli, scenario, sweep
+from tmc_mujoco import cli, scenario
+from tmc_mujoco.apps import sweep
 from tmc_mujoco.errors import ScenarioError
 
 # Short single-axis cases: the gantry x axis (T* < 0.5 s for these ranges), 0.6 s simulated each.
@@ -213,7 +214,7 @@ def no_sweep(monkeypatch):
         raise AssertionError("a case ran")
 
     monkeypatch.setattr(sweep, "run_sweep", fail)
-    monkeypatch.setattr("tmc_mujoco.sim.run", fail)
+    monkeypatch.setattr("tmc_mujoco.sim.run.run", fail)
 
 
 @pytest.mark.parametrize(("out", "message"), [

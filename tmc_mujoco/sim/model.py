@@ -27,8 +27,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .axis import AxisModel
-from .errors import InvalidParameter, ModelError
+from ..core.axis import AxisModel
+from ..errors import InvalidParameter, ModelError
 
 __all__ = ["AxisIdentification", "check_decoupled", "identify_axes", "load_model"]
 

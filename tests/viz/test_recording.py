@@ -17,11 +17,13 @@ import pytest
 import rerun as rr
 from scipy.spatial.transform import Rotation
 
-from tmc_mujoco import recording, scenario, sim
-from tmc_mujoco.axis import AxisModel
+from tmc_mujoco import scenario
+from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.metrics import move_metrics
 from tmc_mujoco.resources import scenarios_dir
 from tmc_mujoco.result import AxisTrace, GeomInfo, Move, RunResult
+from tmc_mujoco.sim import run as sim
+from tmc_mujoco.viz import recording
 
 DT = 1e-3  # control period [s]
 T_END = 2.0  # run length [s]

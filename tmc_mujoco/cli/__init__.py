@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import TmcError
+from ..errors import TmcError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -19,7 +19,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _plan(args) -> int:
-    from .axis import AxisModel
+    from ..core.axis import AxisModel
 
     axis = AxisModel(args.a, args.b, args.u_max, args.u_min)
     plan = axis.plan(tuple(args.x0), args.target)
@@ -42,11 +42,11 @@ def _plan(args) -> int:
 def _simulate(args) -> int:
     if args.camera:  # MuJoCo picks its GL backend when first imported
         os.environ.setdefault("MUJOCO_GL", "egl")
-    from . import scenario as scen
-    from .atomic import json_text, staged
-    from .metrics import run_metrics
-    from .sim import run
-    from .summary import summary, table
+    from .. import scenario as scen
+    from ..atomic import json_text, staged
+    from ..metrics import run_metrics
+    from ..sim.run import run
+    from ..summary import summary, table
 
     if args.scenario and args.scenario_name:
         raise TmcError("give a scenario file or --scenario NAME, not both")
@@ -64,11 +64,11 @@ def _simulate(args) -> int:
         metrics = run_metrics(result)
         print(table(result, metrics))
         if rrd_tmp is not None:
-            from .recording import write_rrd
+            from ..viz.recording import write_rrd
 
             frames = None
             if args.camera:
-                from .camera import render_frames
+                from ..sim.camera import render_frames
 
                 frames = render_frames(result)
             write_rrd(result, rrd_tmp, decimate=args.decimate, camera_frames=frames)
@@ -116,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _extensions():
     """Sub-commands defined next to their code (each module has ``register(subparsers)``); their heavy and optional
     imports happen when they run, not here."""
-    from . import bench, reproduce, sweep, sync
+    from ..apps import bench, reproduce, sweep
+    from ..core import sync
 
     return [module.register for module in (reproduce, bench, sweep, sync)]
 

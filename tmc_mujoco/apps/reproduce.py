@@ -26,15 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics
-from .atomic import write_json, write_text
-from .axis import AxisModel
-from .control import PAPER_EQ27_GAINS
-from .control.lut import CurveTable, call_cost
-from .control.ptos import PTOS
-from .errors import InvalidParameter, MissingExtraError
-from .resources import models_dir
-from .scenario import from_dict
+from .. import metrics
+from ..atomic import write_json, write_text
+from ..control import PAPER_EQ27_GAINS
+from ..control.lut import CurveTable, call_cost
+from ..control.ptos import PTOS
+from ..core.axis import AxisModel
+from ..errors import InvalidParameter, MissingExtraError
+from ..resources import models_dir
+from ..scenario import from_dict
 
 # --------------------------------------------------------------------------------------------------------------------
 # THE PAPER'S REPORTED NUMBERS: the only hand-typed values in this module (Section IV text, Table 1, Table 2).
@@ -229,7 +229,7 @@ class _Runner:
     keep: dict | None = None  # if a dict: run name -> RunResult of every run
 
     def __call__(self, name: str, controller: str, **kw):
-        from .sim import run
+        from ..sim.run import run
 
         scen = paper_scenario(controller, horizon=self.horizon, name=name, **kw)
         t0 = time.perf_counter()
@@ -240,7 +240,7 @@ class _Runner:
             self.keep[name] = result
         rel = None
         if self.rrd:
-            from .recording import write_rrd
+            from ..viz.recording import write_rrd
 
             rel = f"runs/{name}.rrd"
             (self.out / "runs").mkdir(parents=True, exist_ok=True)

@@ -12,9 +12,10 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, least_squares
 
-from tmc_mujoco import metrics, reproduce
-from tmc_mujoco.axis import AxisModel
+from tmc_mujoco import metrics
+from tmc_mujoco.apps import reproduce
 from tmc_mujoco.cli import main
+from tmc_mujoco.core.axis import AxisModel
 
 HORIZON = 5.5  # covers the first move's arrival (T* = 2.5 s) and the disturbance (4 < t < 5)
 BAND = 0.02  # the report's settling band (2 % of the step), restated from the paper's tables

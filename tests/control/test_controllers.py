@@ -4,12 +4,12 @@ import math
 
 import pytest
 
-from tmc_mujoco import planner
-from tmc_mujoco.axis import AxisModel
 from tmc_mujoco.control import CONTROLLERS, make_controller
 from tmc_mujoco.control.boundary import PaperBandLaw, SaturatedLayerLaw
 from tmc_mujoco.control.lut import CurveTable, LutSampled, call_cost
 from tmc_mujoco.control.ptos import PTOS
+from tmc_mujoco.core import planner
+from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.errors import InvalidParameter
 
 PAPER = AxisModel(1.0, 2.0, 3.0)

@@ -67,9 +67,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.error_utils import RerunWarning
 
-from . import planner
-from .metrics import move_metrics
-from .result import AxisTrace, GeomInfo, Move, RunResult
+from ..core import planner
+from ..metrics import move_metrics
+from ..result import AxisTrace, GeomInfo, Move, RunResult
 
 TIMELINE = "sim_time"
 # Body poses are sent at about this rate [Hz]: enough for smooth playback, far less data than 1 kHz.

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .axis import AxisModel
+from ..core.axis import AxisModel
 
 PAPER_AXIS = AxisModel(1.0, 2.0, 3.0)
 
@@ -82,8 +82,8 @@ def machine() -> dict:
 
 
 def _gantry():
-    from . import scenario as scen
-    from .sim import prepare
+    from .. import scenario as scen
+    from ..sim.run import prepare
 
     s = scen.load(scen.resolve("gantry"))
     m, ids = prepare(s)
@@ -144,7 +144,7 @@ def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float,
 # --- controllers ----------------------------------------------------------------------------------------------------
 def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, float | str]:
     """µs per controller call along the paper move's optimal trajectory; a string where a controller fails."""
-    from .control import CONTROLLERS, make_controller
+    from ..control import CONTROLLERS, make_controller
 
     x0, target = (-3.0, 5.0), 2.0
     plan = PAPER_AXIS.plan(x0, target)
@@ -172,7 +172,7 @@ def bench_sim(repeats: int) -> dict:
     """Wall time of the gantry demo per mode vs a plain constant-control ``mj_step`` loop, plus a breakdown."""
     import mujoco
 
-    from . import sim
+    from ..sim import run as sim
 
     scenario, m, ids = _gantry()
     n_ticks = max(1, round(scenario.duration / scenario.control_period))
@@ -204,7 +204,7 @@ def bench_sim(repeats: int) -> dict:
 
     def loop_control():
         """The controllers at every tick, ctrl set from the Python loop (no callback), no logging."""
-        from .control import make_controller
+        from ..control import make_controller
 
         d = fresh()
         axes = []
@@ -473,7 +473,7 @@ def table(rows: list[Row], mach: dict) -> str:
 def _cmd(args) -> int:
     import sys
 
-    from .atomic import atomic_path, json_text
+    from ..atomic import atomic_path, json_text
 
     def log(msg):
         print(f"bench: {msg} ...", file=sys.stderr, flush=True)

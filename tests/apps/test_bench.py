@@ -10,7 +10,8 @@ import json
 import casadi  # noqa: F401 - in the test extra: the CasADi rows must run, not be skipped
 import pytest
 
-from tmc_mujoco import bench, cli
+from tmc_mujoco import cli
+from tmc_mujoco.apps import bench
 from tmc_mujoco.control import CONTROLLERS
 from tmc_mujoco.errors import TmcError
 

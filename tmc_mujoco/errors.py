@@ -23,3 +23,7 @@ class ScenarioError(TmcError, ValueError):
 
 class MissingExtraError(TmcError):
     """A feature needs an optional dependency that is not installed; the message names the extra to install."""
+
+
+class SyncError(TmcError, ArithmeticError):
+    """A synchronized plan cannot be computed to the required accuracy."""

@@ -14,6 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli
+from tmc_mujoco.apps import move as move_app
 from tmc_mujoco.core import sync
 from tmc_mujoco.core.sync import REL_TOL, SyncError, plan_synchronized
 from tmc_mujoco.metrics import run_metrics
@@ -185,7 +186,7 @@ def test_invalid_input():
 # --- MuJoCo: the synchronized controller mode --------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def gantry_ids():
-    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in sync.GANTRY_AXES})
+    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in move_app.GANTRY_AXES})
 
 
 @pytest.mark.parametrize(
@@ -198,13 +199,13 @@ def gantry_ids():
     ],
 )
 def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
-    models = [gantry_ids[n].model for n in sync.GANTRY_AXES]
+    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
     sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
-    assert sync.GANTRY_AXES[sp.slowest] == slowest
-    result = run(sync.move_scenario(start, targets, sp.t_sync))
+    assert move_app.GANTRY_AXES[sp.slowest] == slowest
+    result = run(move_app.move_scenario(start, targets, sp.t_sync))
     metrics = run_metrics(result)
     h = result.control_period
-    for i, name in enumerate(sync.GANTRY_AXES):
+    for i, name in enumerate(move_app.GANTRY_AXES):
         mm = metrics[name][0]
         trace = result.axes[name]
         u = trace.control[:-1]
@@ -253,13 +254,13 @@ def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
     out = capsys.readouterr().out
     assert rc == 0
     data = json.loads(summ.read_text())
-    models = [gantry_ids[n].model for n in sync.GANTRY_AXES]
+    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
     sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
     assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
     assert f"T_sync = {sp.t_sync:.9f} s" in out
     assert {"scenario", "model", "controller", "timestep", "control_period", "duration", "axes"} <= set(data)
-    assert data["duration"] == pytest.approx(sp.t_sync + sync.MARGIN, abs=1e-3)
-    for i, name in enumerate(sync.GANTRY_AXES):
+    assert data["duration"] == pytest.approx(sp.t_sync + move_app.MARGIN, abs=1e-3)
+    for i, name in enumerate(move_app.GANTRY_AXES):
         mv = data["axes"][name]["moves"][0]
         assert mv["analytic_time"] == sp.t_sync and mv["own_time"] == sp.own_times[i]
         assert mv["scale"] == sp.scales[i]
@@ -295,7 +296,7 @@ def test_cli_move_recording_has_tool_path(tmp_path, capsys):
     rrd, summ = tmp_path / "m.rrd", tmp_path / "s.json"
     assert cli.main(["move", "0.2", "0.1", "0.15", "--rrd", str(rrd), "--summary", str(summ)]) == 0
     capsys.readouterr()
-    result = run(sync.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"]))
+    result = run(move_app.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"]))
     tool = result.body_names.index("z_carriage")  # no body named tool*: the last body, as for the target
     server = rr.server.Server(host="127.0.0.1", datasets={"run": [rrd]})
     try:
@@ -361,7 +362,7 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
     axes = data["axes"]
     n_moves = len(axes["x"]["moves"])
     for k in range(n_moves):
-        moves = [axes[n]["moves"][k] for n in sync.GANTRY_AXES]
+        moves = [axes[n]["moves"][k] for n in move_app.GANTRY_AXES]
         t_sync = max(mv["own_time"] for mv in moves)
         for mv in moves:
             if mv["own_time"] <= sync.HOLD_FRACTION * t_sync:

@@ -229,23 +229,16 @@ class _Runner:
     keep: dict | None = None  # if a dict: run name -> RunResult of every run
 
     def __call__(self, name: str, controller: str, **kw):
-        from ..sim.run import run
+        from .pipeline import simulate_and_write
 
         scen = paper_scenario(controller, horizon=self.horizon, name=name, **kw)
-        t0 = time.perf_counter()
-        result = run(scen)
-        self.sim_seconds += time.perf_counter() - t0
+        rel = f"runs/{name}.rrd" if self.rrd else None
+        done = simulate_and_write(scen, rrd=None if rel is None else self.out / rel, make_table=None)
+        self.sim_seconds += done.sim_seconds
         self.runs += 1
         if self.keep is not None:
-            self.keep[name] = result
-        rel = None
-        if self.rrd:
-            from ..viz.recording import write_rrd
-
-            rel = f"runs/{name}.rrd"
-            (self.out / "runs").mkdir(parents=True, exist_ok=True)
-            write_rrd(result, self.out / rel)
-        return result, rel
+            self.keep[name] = done.result
+        return done.result, rel
 
 
 def designed_lqr_gains(q=LQR_Q, r=LQR_R) -> tuple[float, float]:

@@ -704,30 +704,21 @@ def _cmd(args) -> int:
 
 
 def _one_case(spec: SweepSpec, args) -> int:
-    from ..atomic import staged
-    from ..metrics import run_metrics
-    from ..sim.run import run
-    from ..summary import table
+    from .pipeline import simulate_and_write
 
     k = args.case
     if not 0 <= k < spec.n_cases:
         raise TmcError(f"--case must be in [0, {spec.n_cases - 1}], got {k}")
     scenario, p = case_scenario(spec, k)
-    with staged(args.rrd) as (rrd_tmp,):  # an --rrd that cannot be written fails before the case runs
-        print(f"case {k} seed {case_seed(spec.seed, k)}: mismatch a x{p['mismatch_a']:.6g}, "
-              f"b x{p['mismatch_b']:.6g}")
-        for name, q in p["axes"].items():
-            d = p["disturbances"].get(name)
-            dist = "" if d is None else (f", disturbance {d['amplitude']:.6g} on [{d['start']:.6g}, "
-                                         f"{d['stop']:.6g}) s")
-            print(f"  {name}: x0 = ({q['x0']:.9g} m, {q['v0']:.9g} m/s) -> {q['target']:.9g} m{dist}")
-        result = run(scenario, mode=SIM_MODE)
-        metrics = run_metrics(result, tol_pos=spec.tol_pos, tol_vel=spec.tol_vel)
-        if rrd_tmp is not None:
-            from ..viz.recording import write_rrd
-
-            write_rrd(result, rrd_tmp)
-    print(table(result, metrics))
+    print(f"case {k} seed {case_seed(spec.seed, k)}: mismatch a x{p['mismatch_a']:.6g}, "
+          f"b x{p['mismatch_b']:.6g}")
+    for name, q in p["axes"].items():
+        d = p["disturbances"].get(name)
+        dist = "" if d is None else (f", disturbance {d['amplitude']:.6g} on [{d['start']:.6g}, "
+                                     f"{d['stop']:.6g}) s")
+        print(f"  {name}: x0 = ({q['x0']:.9g} m, {q['v0']:.9g} m/s) -> {q['target']:.9g} m{dist}")
+    simulate_and_write(scenario, rrd=args.rrd, mode=SIM_MODE,
+                       metric_options={"tol_pos": spec.tol_pos, "tol_vel": spec.tol_vel})
     if args.rrd:
         print(f"recording  {args.rrd}")
     return 0

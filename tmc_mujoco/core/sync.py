@@ -30,8 +30,6 @@ Choices, stated:
   ``T*(lambda)`` is ill-conditioned; if the scaled plan then misses ``T_sync`` by more than :data:`REL_TOL`,
   :class:`SyncError` is raised rather than a plan that arrives at another time. An axis whose own state is
   infeasible (a > 0, velocity outside its band) raises :class:`InfeasibleStateError` naming the axis.
-
-The module also registers the ``tmc-mujoco move X Y Z`` sub-command (see :func:`register`).
 """
 
 from __future__ import annotations
@@ -39,9 +37,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
-from ..errors import InfeasibleStateError, InvalidParameter, TmcError
+from ..errors import InfeasibleStateError, InvalidParameter, SyncError
 from .axis import AxisModel, MinTimePlan
 
 # The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
@@ -53,10 +50,6 @@ _MAX_ITER = 200
 _MONOTONE_SLACK = 1e-9
 # log(lambda) is not searched below this (lambda ~ 1e-300): a move that small is at its target to rounding.
 _LOG_LAMBDA_FLOOR = -690.0
-
-
-class SyncError(TmcError, ArithmeticError):
-    """A synchronized plan cannot be computed to the required accuracy."""
 
 
 @dataclass(frozen=True)
@@ -287,130 +280,4 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
 HOLD_FRACTION = 1e-6  # an axis whose own T* is below this fraction of T_sync holds instead of being stretched
 
 
-# --- the ``move`` sub-command ------------------------------------------------------------------------------------
-GANTRY_AXES = ("x", "y", "z")
-MARGIN = 0.5  # [s] simulated after T_sync, so the recording shows the axes at rest
-CONTROL_PERIOD = 0.001  # [s]
-
-
-def register(subparsers) -> None:
-    """Add ``move X Y Z [--from X Y Z] [--rrd PATH] [--no-rrd] [--summary PATH]`` to the ``tmc-mujoco`` CLI."""
-    p = subparsers.add_parser(
-        "move",
-        help="one synchronized point-to-point move of the gantry: all axes arrive together at the minimum common time",
-        description="Plan and simulate one synchronized move of the bundled gantry (models/cartesian3.xml): every "
-        "axis arrives at its target at T_sync = the slowest axis's minimum time; the others run the time-optimal "
-        "plan of their bounds scaled down.",
-    )
-    for axis in GANTRY_AXES:
-        p.add_argument(axis, type=float, help=f"target {axis} [m]")
-    p.add_argument("--from", dest="start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
-                   help="start position [m] at rest (default: home, 0 0 0)")
-    p.add_argument("--rrd", help="recording path (default out/move.rrd)")
-    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
-    p.add_argument("--summary", help="JSON summary path (default out/move_summary.json)")
-    p.set_defaults(func=_move)
-
-
-def _check_positions(ids, start, targets) -> None:
-    for what, values in (("start", start), ("target", targets)):
-        for name, value in zip(GANTRY_AXES, values, strict=True):
-            if not math.isfinite(value):
-                raise InvalidParameter(f"{what} for axis {name!r} = {value!r} m is not a finite number")
-            rng = ids[name].joint_range
-            if rng is not None and not rng[0] <= value <= rng[1]:
-                raise InvalidParameter(
-                    f"{what} for axis {name!r} = {value!r} m is outside joint {ids[name].joint!r} range "
-                    f"[{rng[0]!r}, {rng[1]!r}] m"
-                )
-
-
-def move_scenario(start, targets, t_sync: float):
-    """The :class:`~tmc_mujoco.scenario.Scenario` of one synchronized gantry move (duration T_sync + margin)."""
-    from ..resources import models_dir
-    from ..scenario import from_dict
-
-    data = {
-        "name": "move",
-        "model": "cartesian3.xml",
-        "duration": t_sync + MARGIN,
-        "control_period": CONTROL_PERIOD,
-        "controller": "exact",
-        "synchronized": True,
-        "axes": {name: {"joint": name, "initial": [s, 0.0], "reference": [[0.0, t]]}
-                 for name, s, t in zip(GANTRY_AXES, start, targets, strict=True)},
-    }
-    return from_dict(data, models_dir(), source="move", name="move")
-
-
-def move_summary(result, metrics, sync: SyncPlan) -> dict:
-    """The ``simulate`` summary (where, for a synchronized run, ``analytic_time`` is the planned arrival T_sync and
-    ``own_time`` the axis's own T*) plus ``t_sync`` and ``slowest``, and per move the bound ``scale``."""
-    from ..summary import summary
-
-    out = summary(result, metrics)
-    out["t_sync"] = sync.t_sync
-    out["slowest"] = GANTRY_AXES[sync.slowest]
-    for i, name in enumerate(GANTRY_AXES):
-        mv = out["axes"][name]["moves"][0]
-        mv["scale"] = sync.scales[i]
-    return out
-
-
-def _move(args) -> int:
-    from ..atomic import json_text, staged
-    from ..metrics import run_metrics
-    from ..resources import models_dir
-    from ..sim.model import identify_axes, load_model
-    from ..sim.run import run
-
-    start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
-    targets = (args.x, args.y, args.z)
-    m = load_model(models_dir() / "cartesian3.xml")
-    ids = identify_axes(m, {name: name for name in GANTRY_AXES})
-    _check_positions(ids, start, targets)
-    sync = plan_synchronized([ids[n].model for n in GANTRY_AXES], [(s, 0.0) for s in start], targets,
-                             names=GANTRY_AXES)
-    scenario = move_scenario(start, targets, sync.t_sync)
-    rrd = None if args.no_rrd else Path(args.rrd or Path("out") / "move.rrd")
-    summary_path = Path(args.summary or Path("out") / "move_summary.json")
-    with staged(rrd, summary_path) as (rrd_tmp, summary_tmp):
-        result = run(scenario)
-        metrics = run_metrics(result)
-        print(move_table(result, metrics, sync, start, targets))
-        if rrd_tmp is not None:
-            from ..viz.recording import write_rrd
-
-            write_rrd(result, rrd_tmp, tool_path=True)
-        summary_tmp.write_text(json_text(move_summary(result, metrics, sync)))
-    if rrd is not None:
-        print(f"recording  {rrd}  ({rrd.stat().st_size / 1e6:.1f} MB)")
-    print(f"summary    {summary_path}")
-    return 0
-
-
-def move_table(result, metrics, sync: SyncPlan, start, targets) -> str:
-    """The printed table: per axis start, target, own T*, bound scale, planned and measured arrival."""
-    h = result.control_period
-    lines = [
-        f"synchronized move  from ({', '.join(f'{s:g}' for s in start)}) m  to "
-        f"({', '.join(f'{t:g}' for t in targets)}) m  control period {h * 1e3:g} ms",
-        f"T_sync = {sync.t_sync:.9f} s  (slowest axis: {GANTRY_AXES[sync.slowest]})",
-        f"{'axis':<5} {'from [m]':>9} {'target [m]':>10} {'own T* [s]':>12} {'scale':>12} {'planned [s]':>12} "
-        f"{'arrival [s]':>12} {'arr-plan [ticks]':>16} {'u range used':>20} {'scaled bounds':>20}",
-    ]
-    for i, name in enumerate(GANTRY_AXES):
-        mm = metrics[name][0]
-        planned = sync.plans[i].duration
-        bounds = sync.plans[i].axis
-        u = result.axes[name].control[:-1]
-        arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"
-        late = "" if mm.arrival_time is None else f"{(mm.arrival_time - planned) / h:+.3f}"
-        used = f"[{u.min():.4g}, {u.max():.4g}]"
-        allowed = f"[{bounds.u_min:.4g}, {bounds.u_max:.4g}]"
-        lines.append(f"{name:<5} {start[i]:>9.4f} {targets[i]:>10.4f} {sync.own_times[i]:>12.9f} "
-                     f"{sync.scales[i]:>12.9f} {planned:>12.9f} {arr:>12} {late:>16} {used:>20} {allowed:>20}")
-    return "\n".join(lines)
-
-
-__all__ = ["REL_TOL", "SyncError", "SyncPlan", "move_scenario", "move_summary", "plan_synchronized", "register"]
+__all__ = ["REL_TOL", "SyncError", "SyncPlan", "plan_synchronized"]

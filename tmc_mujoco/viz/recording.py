@@ -68,7 +68,7 @@ import rerun.blueprint as rrb
 from rerun.error_utils import RerunWarning
 
 from ..core import planner
-from ..metrics import move_metrics
+from ..metrics import run_metrics
 from ..result import AxisTrace, GeomInfo, Move, RunResult
 
 TIMELINE = "sim_time"
@@ -98,6 +98,7 @@ def write_rrd(
     application_id: str = "tmc_mujoco",
     recording_id: str | None = None,
     tool_path: bool = False,
+    metrics: dict | None = None,
 ) -> Path:
     """Write ``result`` as a Rerun recording with a default blueprint; see the module docstring for the layout.
 
@@ -114,6 +115,8 @@ def write_rrd(
         application_id: Rerun application id.
         recording_id: Rerun recording id; random if None.
         tool_path: also log the tool's 3D path as a line strip (``world/gantry/tool_path``).
+        metrics: the run's :func:`~tmc_mujoco.metrics.run_metrics` (axis -> per-move metrics), so the events show
+            the same arrivals as the table and the summary; computed with the default tolerances if None.
 
     Returns:
         The path written.
@@ -134,6 +137,8 @@ def write_rrd(
             raise ValueError(f"camera images must be uint8 RGB, got dtype {cam_img.dtype}")
         camera_frames = (cam_t.astype(float), cam_img)
 
+    if metrics is None:
+        metrics = run_metrics(result)
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     parent.mkdir(parents=True, exist_ok=True)
@@ -148,7 +153,7 @@ def write_rrd(
             # Outside strict mode Rerun turns bad input into a warning and logs a partial archetype; a recording
             # that silently lacks data is a half-written file too, so make those warnings errors.
             warnings.simplefilter("error", RerunWarning)
-            _log_run(rec, result, decimate, camera_frames, tool_path)
+            _log_run(rec, result, metrics, decimate, camera_frames, tool_path)
             rec.send_blueprint(_blueprint(result, camera_frames is not None), make_active=True, make_default=True)
         # flush + disconnect close the file sink (writing the footer) before the rename; fsync makes the rename
         # durable so a crash cannot leave a renamed but empty file.
@@ -221,7 +226,8 @@ def _time_col(t) -> rr.TimeColumn:
 
 
 # --- logging ---------------------------------------------------------------------------------------------------
-def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_frames, tool_path=False) -> None:
+def _log_run(rec: rr.RecordingStream, result: RunResult, metrics: dict, decimate: int, camera_frames,
+             tool_path=False) -> None:
     rec.send_recording_name(result.scenario or "tmc_mujoco run")
     rec.send_property(
         "run",
@@ -239,7 +245,7 @@ def _log_run(rec: rr.RecordingStream, result: RunResult, decimate: int, camera_f
     for name, trace in result.axes.items():
         _log_plots(rec, name, trace, time, idx)
         _log_phase(rec, name, trace, time, idx)
-        _log_events(rec, name, trace, result)
+        _log_events(rec, name, trace, metrics[name])
     _log_world(rec, result, tool_path)
     if camera_frames is not None:
         _log_camera(rec, *camera_frames)
@@ -301,7 +307,7 @@ def _log_phase(rec, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarr
     rec.reset_time()
 
 
-def _log_events(rec, name: str, trace: AxisTrace, result: RunResult) -> None:
+def _log_events(rec, name: str, trace: AxisTrace, move_metrics: list) -> None:
     entity = _entity("events", name)
     for move in trace.moves:
         plan = move.plan
@@ -331,7 +337,7 @@ def _log_events(rec, name: str, trace: AxisTrace, result: RunResult) -> None:
                         level="INFO",
                     ),
                 )
-        rel = move_metrics(result, trace, move).arrival_time
+        rel = move_metrics[move.index].arrival_time
         t_arr = None if rel is None else move.t_start + rel
         if t_arr is None:
             rec.set_time(TIMELINE, duration=move.t_end)

@@ -1,0 +1,105 @@
+"""One synchronized point-to-point move of the bundled gantry: plan T_sync, simulate, write the outputs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..core.sync import SyncPlan, plan_synchronized
+from ..errors import InvalidParameter
+
+GANTRY_AXES = ("x", "y", "z")
+MARGIN = 0.5  # [s] simulated after T_sync, so the recording shows the axes at rest
+CONTROL_PERIOD = 0.001  # [s]
+
+
+def check_positions(ids, start, targets) -> None:
+    """Start and target inside every joint's range (``ids``: axis name -> identification)."""
+    for what, values in (("start", start), ("target", targets)):
+        for name, value in zip(GANTRY_AXES, values, strict=True):
+            if not math.isfinite(value):
+                raise InvalidParameter(f"{what} for axis {name!r} = {value!r} m is not a finite number")
+            rng = ids[name].joint_range
+            if rng is not None and not rng[0] <= value <= rng[1]:
+                raise InvalidParameter(
+                    f"{what} for axis {name!r} = {value!r} m is outside joint {ids[name].joint!r} range "
+                    f"[{rng[0]!r}, {rng[1]!r}] m"
+                )
+
+
+def move_scenario(start, targets, t_sync: float):
+    """The :class:`~tmc_mujoco.scenario.Scenario` of one synchronized gantry move (duration T_sync + margin)."""
+    from ..resources import models_dir
+    from ..scenario import from_dict
+
+    data = {
+        "name": "move",
+        "model": "cartesian3.xml",
+        "duration": t_sync + MARGIN,
+        "control_period": CONTROL_PERIOD,
+        "controller": "exact",
+        "synchronized": True,
+        "axes": {name: {"joint": name, "initial": [s, 0.0], "reference": [[0.0, t]]}
+                 for name, s, t in zip(GANTRY_AXES, start, targets, strict=True)},
+    }
+    return from_dict(data, models_dir(), source="move", name="move")
+
+
+def move_summary(result, metrics, sync: SyncPlan) -> dict:
+    """The ``simulate`` summary (where, for a synchronized run, ``analytic_time`` is the planned arrival T_sync and
+    ``own_time`` the axis's own T*) plus ``t_sync`` and ``slowest``, and per move the bound ``scale``."""
+    from ..summary import summary
+
+    out = summary(result, metrics)
+    out["t_sync"] = sync.t_sync
+    out["slowest"] = GANTRY_AXES[sync.slowest]
+    for i, name in enumerate(GANTRY_AXES):
+        mv = out["axes"][name]["moves"][0]
+        mv["scale"] = sync.scales[i]
+    return out
+
+
+def move_table(result, metrics, sync: SyncPlan, start, targets) -> str:
+    """The printed table: per axis start, target, own T*, bound scale, planned and measured arrival."""
+    h = result.control_period
+    lines = [
+        f"synchronized move  from ({', '.join(f'{s:g}' for s in start)}) m  to "
+        f"({', '.join(f'{t:g}' for t in targets)}) m  control period {h * 1e3:g} ms",
+        f"T_sync = {sync.t_sync:.9f} s  (slowest axis: {GANTRY_AXES[sync.slowest]})",
+        f"{'axis':<5} {'from [m]':>9} {'target [m]':>10} {'own T* [s]':>12} {'scale':>12} {'planned [s]':>12} "
+        f"{'arrival [s]':>12} {'arr-plan [ticks]':>16} {'u range used':>20} {'scaled bounds':>20}",
+    ]
+    for i, name in enumerate(GANTRY_AXES):
+        mm = metrics[name][0]
+        planned = sync.plans[i].duration
+        bounds = sync.plans[i].axis
+        u = result.axes[name].control[:-1]
+        arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"
+        late = "" if mm.arrival_time is None else f"{(mm.arrival_time - planned) / h:+.3f}"
+        used = f"[{u.min():.4g}, {u.max():.4g}]"
+        allowed = f"[{bounds.u_min:.4g}, {bounds.u_max:.4g}]"
+        lines.append(f"{name:<5} {start[i]:>9.4f} {targets[i]:>10.4f} {sync.own_times[i]:>12.9f} "
+                     f"{sync.scales[i]:>12.9f} {planned:>12.9f} {arr:>12} {late:>16} {used:>20} {allowed:>20}")
+    return "\n".join(lines)
+
+
+def move(start, targets, *, rrd: Path | None, summary: Path | None, mode: str = "callback"):
+    """Plan and simulate the move from ``start`` to ``targets`` (x, y, z [m], at rest), write the outputs.
+
+    Returns:
+        The pipeline's :class:`~tmc_mujoco.apps.pipeline.Outcome`.
+    """
+    from ..resources import models_dir
+    from ..sim.model import identify_axes, load_model
+    from .pipeline import simulate_and_write
+
+    m = load_model(models_dir() / "cartesian3.xml")
+    ids = identify_axes(m, {name: name for name in GANTRY_AXES})
+    check_positions(ids, start, targets)
+    sync = plan_synchronized([ids[n].model for n in GANTRY_AXES], [(s, 0.0) for s in start], targets,
+                             names=GANTRY_AXES)
+    return simulate_and_write(
+        move_scenario(start, targets, sync.t_sync), rrd=rrd, summary=summary, mode=mode, tool_path=True,
+        make_table=lambda r, mm: move_table(r, mm, sync, start, targets),
+        make_summary=lambda r, mm: move_summary(r, mm, sync),
+    )

@@ -1,0 +1,38 @@
+"""``tmc-mujoco plan``: the exact minimum-time plan of one axis."""
+
+from __future__ import annotations
+
+import json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plan", help="exact minimum-time plan of one axis")
+    p.add_argument("--a", type=float, required=True, help="drift a [1/s]")
+    p.add_argument("--b", type=float, required=True, help="input gain b")
+    p.add_argument("--u-max", type=float, required=True, help="upper input bound (> 0)")
+    p.add_argument("--u-min", type=float, default=None, help="lower input bound (< 0; default -u_max)")
+    p.add_argument("--x0", type=float, nargs=2, required=True, metavar=("X1", "X2"), help="initial [m] [m/s]")
+    p.add_argument("--target", type=float, default=0.0, help="target position [m]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_plan)
+
+
+def _plan(args) -> int:
+    from ..core.axis import AxisModel
+
+    axis = AxisModel(args.a, args.b, args.u_max, args.u_min)
+    plan = axis.plan(tuple(args.x0), args.target)
+    out = {
+        "a": axis.a, "b": axis.b, "u_min": axis.u_min, "u_max": axis.u_max,
+        "x0": list(plan.x0), "target": plan.target,
+        "T_star": plan.duration, "switch_time": plan.switch_time,
+        "switch_state": list(plan.switch_state), "controls": list(plan.controls),
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"T*           {plan.duration:.12g} s")
+        print(f"switch time  {plan.switch_time:.12g} s")
+        print(f"switch state x1 = {plan.switch_state[0]:.12g} m, x2 = {plan.switch_state[1]:.12g} m/s")
+        print(f"controls     u = {plan.controls[0]:.12g} then u = {plan.controls[1]:.12g}")
+    return 0

@@ -1,0 +1,49 @@
+"""``tmc-mujoco simulate``: run a scenario headless in MuJoCo, write a .rrd and a JSON summary."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import TmcError
+
+MODES = ("callback", "batched")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help="run a scenario headless in MuJoCo, write a .rrd and a JSON summary")
+    p.add_argument("scenario", nargs="?", help="scenario TOML file (default: the bundled gantry demo)")
+    p.add_argument("--scenario", dest="scenario_name", help="a bundled scenario by name (gantry, paper, ...)")
+    p.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr | "
+                                        "paper-band | paper-sat | ptos | lut")
+    p.add_argument("--rrd", help="recording path (default out/SCENARIO.rrd)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
+    p.add_argument("--summary", help="JSON summary path (default out/SCENARIO_summary.json)")
+    p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
+    p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
+    p.add_argument("--mode", choices=MODES, default="callback",
+                   help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
+                        "with held-input stretches stepped in C")
+    p.set_defaults(func=_simulate)
+
+
+def _simulate(args) -> int:
+    if args.camera:  # MuJoCo picks its GL backend when first imported
+        os.environ.setdefault("MUJOCO_GL", "egl")
+    from .. import scenario as scen
+    from ..apps.pipeline import print_written, simulate_and_write
+
+    if args.scenario and args.scenario_name:
+        raise TmcError("give a scenario file or --scenario NAME, not both")
+    scenario = scen.load(scen.resolve(args.scenario or args.scenario_name))
+    if args.controller:
+        scenario = scenario.with_controller(args.controller)
+    if args.decimate < 1:
+        raise TmcError(f"--decimate must be >= 1, got {args.decimate}")
+    out_dir = Path("out")
+    rrd = None if args.no_rrd else Path(args.rrd or out_dir / f"{scenario.name}.rrd")
+    summary = Path(args.summary or out_dir / f"{scenario.name}_summary.json")
+    outcome = simulate_and_write(scenario, rrd=rrd, summary=summary, mode=args.mode, decimate=args.decimate,
+                                 camera=args.camera)
+    print_written(outcome)
+    return 0

@@ -27,3 +27,7 @@ class MissingExtraError(TmcError):
 
 class SyncError(TmcError, ArithmeticError):
     """A synchronized plan cannot be computed to the required accuracy."""
+
+
+class OutputConflict(TmcError, ValueError):
+    """Two outputs that would be the same file, or an output that would replace an input."""

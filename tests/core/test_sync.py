@@ -307,9 +307,9 @@ def test_cli_move_recording_has_tool_path(tmp_path, capsys):
     col = "/world/gantry/tool_path:LineStrips3D:strips"
     strips = [s for s in df[col] if s is not None]
     pts = np.array([np.asarray(p) for p in strips[0][0]], dtype=np.float32)
-    from tmc_mujoco.viz import recording
+    from tmc_mujoco.viz import entities, recording, world
 
-    idx = recording.decimated_indices(result.time.size, round(1.0 / (recording.WORLD_RATE_HZ * 1e-3)))
+    idx = entities.decimated_indices(result.time.size, round(1.0 / (world.WORLD_RATE_HZ * 1e-3)))
     np.testing.assert_array_equal(pts, result.body_pos[idx, tool].astype(np.float32))
     # It runs from the start to the target: home + the commanded displacement.
     home = result.body_pos[0, tool]

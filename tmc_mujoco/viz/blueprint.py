@@ -1,0 +1,50 @@
+"""The default blueprint shipped with a recording: the gantry in 3D beside, per axis, its plots and phase plane."""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+from ..result import RunResult
+from .entities import TIMELINE, entity
+
+
+def trajectory_time_range() -> rrb.VisibleTimeRanges:
+    """Visible time range of ``phase/{axis}/trajectory`` in the default blueprint: ``(-inf, cursor]`` on sim_time."""
+    return rrb.VisibleTimeRanges(
+        timeline=TIMELINE,
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0),
+    )
+
+
+def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
+    """The layout: 3D gantry (and camera) and events on the left; per axis of ``result.axes``, a row of four time
+    series (position and reference, velocity, control, switching function) and the phase plane on the right."""
+    rows = []
+    for name in result.axes:
+        plots = entity("plots", name)
+        series = rrb.Vertical(
+            rrb.TimeSeriesView(
+                origin=plots, contents=["$origin/position", "$origin/reference"], name=f"{name}: position [m]"
+            ),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/velocity"], name=f"{name}: velocity [m/s]"),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
+        )
+        phase_root = entity("phase", name)
+        phase = rrb.Spatial2DView(
+            origin=phase_root,
+            name=f"{name}: phase plane (x1 [m], x2 [m/s])",
+            # The trajectory shows every point from the start of the run up to the time cursor; everything else
+            # (state, curves, points) stays latest-at.
+            overrides={f"/{phase_root}/trajectory": trajectory_time_range()},
+        )
+        rows.append(rrb.Horizontal(series, phase, column_shares=[3, 2]))
+    left = [rrb.Spatial3DView(origin="world", contents=["+ $origin/**", "- /world/camera"], name="gantry")]
+    if with_camera:
+        left.append(rrb.Spatial2DView(origin="world/camera", name="camera"))
+    left.append(rrb.TextLogView(origin="events", name="events"))
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*left), rrb.Vertical(*rows), column_shares=[2, 3]),
+        collapse_panels=True,
+    )

@@ -1,0 +1,242 @@
+"""The entity layout of a recording, and the logging of the per-axis signals: plots, phase plane, events.
+
+The ``world/...`` entities are logged by :mod:`tmc_mujoco.viz.world`, the others here, where every value is read from
+the RunResult and the run's metrics; the one thing drawn that the run does not hold is each move's switching
+curve, evaluated from the axis model and the move's target.
+
+Entity layout (``{axis}`` is a key of ``RunResult.axes``, ``{k}`` the move index; all on timeline ``sim_time``,
+a duration in seconds):
+
+``plots/{axis}/position | reference | velocity | control | switching_function``
+    ``rr.Scalars``, one sample per (decimated) control tick, sent as columns; ``rr.SeriesLines`` style static.
+    Units: [m], [m], [m/s], [ctrl units above the hold value], [m].
+``phase/{axis}/state``
+    ``rr.Points2D`` with one point, the current state ``(x1 [m], x2 [m/s])``, per decimated tick (columns); shown
+    latest-at.
+``phase/{axis}/trajectory``
+    ``rr.Points2D``, the same one point per decimated tick (columns): the ``(x1, x2)`` path on ``sim_time``. The
+    default blueprint gives this entity the visible time range ``(-inf, cursor]``
+    (:func:`~tmc_mujoco.viz.blueprint.trajectory_time_range`), so the phase view draws the path travelled so far,
+    growing with the time cursor; storage is linear in the run.
+``phase/{axis}/switching_curve/move_{k}``
+    ``rr.LineStrips2D`` at ``t_start``: two strips, the branches ``v <= 0`` and ``v >= 0`` of the switching curve
+    through ``(target, 0)`` of the true axis model, over the velocities the move visits (+20 % margin, always a
+    little around 0), strictly inside the feasible velocity band.
+``phase/{axis}/switch_point/move_{k}``, ``phase/{axis}/target/move_{k}``
+    ``rr.Points2D`` at ``t_start``: the plan's switch state and ``(target, 0)``.
+    Moves without a plan (infeasible start) have no curve, switch point or target entity. The move entities are
+    cleared at ``t_end`` (except for the last move) so the phase view shows the current move only.
+``world/gantry/{body}/{child body}/...``
+    The kinematic tree of ``RunResult.body_parents`` (:func:`~tmc_mujoco.viz.world.body_entities`): the world body
+    (a root named ``world`` at the identity pose) is ``world/gantry`` itself, its children are
+    ``world/gantry/{body}``, and each further body is an entity under its parent's, e.g.
+    ``world/gantry/frame/x_carriage/y_carriage/z_carriage``.
+    Each body carries an ``rr.Transform3D`` LOCAL to its parent, ``inverse(parent_world) * body_world``
+    (translation [m] and quaternion, MuJoCo w-x-y-z converted to Rerun's x-y-z-w), per tick decimated to about
+    100 Hz, or once as static if it never changes (a fixed frame). Composing the transforms down the entity path
+    gives the body's world pose. Without ``body_parents`` every body is a root with its world pose.
+``world/gantry/{...body}/{geom}``
+    static ``rr.Boxes3D`` (``box``; other MuJoCo geom types as ``Ellipsoids3D``/``Cylinders3D``/``Capsules3D``)
+    in the body frame, under its body's entity (:func:`~tmc_mujoco.viz.world.geom_entities`); ``{geom}`` is the
+    geom name, or ``geom_{i}`` if it has none or the name is taken by a child body or an earlier geom.
+``world/gantry/target``
+    ``rr.Points3D`` in world coordinates (``world/gantry`` has no transform), the Cartesian set-point, logged
+    whenever a reference changes. Convention: the axes named ``x``, ``y``, ``z`` move the tool along the world axes
+    of the same name with positive sign, so the target is ``tool_home + (reference - position(t=0))`` per named axis
+    and ``tool_home`` along the others; the tool is the body whose name contains ``tool`` (else the last body).
+    Skipped without a named axis or without body poses. A root body named ``target`` or ``tool_path`` is
+    ``world/gantry/{name}_body``.
+``world/gantry/tool_path``
+    static ``rr.LineStrips3D`` in world coordinates, only with ``write_rrd(..., tool_path=True)``: one strip, the
+    world positions of the tool body (the same body and point as ``world/gantry/target``) at the ~100 Hz ticks of
+    the body poses.
+``world/camera``
+    ``rr.Image`` per camera frame, if frames are given.
+``events/{axis}``
+    ``rr.TextLog``: move start (with the analytic T*), the planned switch, and the measured arrival: the
+    ``arrival_time`` of the run's metrics, the first time after which ``|x1 - target| <= tol_pos`` and
+    ``|x2| <= tol_vel`` hold to the end of the move (1e-6 m and 1e-6 m/s by default).
+
+Phase-plane entities carry a static ``Transform3D(scale=(1, -1, 1))``: Rerun's 2D views point y down, the flip makes
+velocity point up on screen. The stored positions are the physical ``(x1, x2)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from ..core import planner
+from ..metrics import MoveMetrics
+from ..result import AxisTrace, Move
+
+TIMELINE = "sim_time"
+# Samples per branch of a drawn switching curve.
+CURVE_SAMPLES = 256
+
+SIGNALS = {
+    # entity name: (AxisTrace attribute, series name suffix, color); a color per signal so that position and
+    # reference differ in their shared panel.
+    "position": ("position", "x1 [m]", (31, 119, 180)),
+    "reference": ("reference", "reference [m]", (255, 127, 14)),
+    "velocity": ("velocity", "x2 [m/s]", (44, 160, 44)),
+    "control": ("control", "u", (214, 39, 40)),
+    "switching_function": ("switching", "s [m]", (148, 103, 189)),
+}
+# Children of phase/{axis}; the last three get one entity per move.
+PHASE_CHILDREN = ("state", "trajectory", "switching_curve", "switch_point", "target")
+_PER_MOVE = PHASE_CHILDREN[2:]
+_FLIP_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
+
+
+def entity(*parts: str) -> str:
+    """An entity path from a root (taken as is) and further parts (escaped: a body or axis name may hold ``/``)."""
+    return "/".join(rr.escape_entity_path_part(p) if i else p for i, p in enumerate(parts))
+
+
+def time_column(t) -> rr.TimeColumn:
+    """Times [s], shape (M,), as a column on the ``sim_time`` timeline."""
+    return rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))
+
+
+def decimated_indices(n: int, decimate: int) -> np.ndarray:
+    """Every ``decimate``-th index of ``range(n)``, always including the last one; shape (M,)."""
+    if n == 0:
+        return np.zeros(0, dtype=int)
+    idx = np.arange(0, n, decimate)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def move_indices(time: np.ndarray, move: Move) -> np.ndarray:
+    """Indices of the ticks in ``[t_start, t_end]`` of a move."""
+    return np.flatnonzero((time >= move.t_start) & (time <= move.t_end))
+
+
+def curve_velocities(trace: AxisTrace, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity samples [m/s] of the two branches of a drawn switching curve: ``(v <= 0, v >= 0)``.
+
+    The range covers ``velocities`` with a 20 % margin and at least a little around 0, clipped strictly inside the
+    feasible band (the curve runs off to infinity on its edges, a > 0).
+    """
+    v_lo = float(np.min(velocities)) if velocities.size else 0.0
+    v_hi = float(np.max(velocities)) if velocities.size else 0.0
+    margin = 0.2 * (v_hi - v_lo)
+    around0 = max(0.2 * max(abs(v_lo), abs(v_hi)), 1e-3)
+    v_lo = min(v_lo - margin, -around0)
+    v_hi = max(v_hi + margin, around0)
+    band_lo, band_hi = trace.model.velocity_bounds
+    if np.isfinite(band_lo) and np.isfinite(band_hi):
+        inset = 1e-3 * (band_hi - band_lo)
+        v_lo = max(v_lo, band_lo + inset)
+        v_hi = min(v_hi, band_hi - inset)
+    return np.linspace(v_lo, 0.0, CURVE_SAMPLES), np.linspace(0.0, v_hi, CURVE_SAMPLES)
+
+
+def switching_curve(trace: AxisTrace, target: float, v: np.ndarray) -> np.ndarray:
+    """Points ``(x1 [m], x2 [m/s])`` of the switching curve through ``(target, 0)`` at velocities ``v``; (M, 2)."""
+    m = trace.model
+    x1 = target + planner.curve_position(m.a, m.acc_pos, m.acc_neg, v)
+    return np.stack([x1, v], axis=-1)
+
+
+def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
+    """``plots/{name}/...``: each signal of ``trace`` at the ticks ``idx`` of ``time`` [s], one column each."""
+    for signal, (attr, label, color) in SIGNALS.items():
+        path = entity("plots", name, signal)
+        rec.log(path, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
+        values = np.asarray(getattr(trace, attr), dtype=float)[idx]
+        rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=values))
+
+
+def log_phase(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
+    """``phase/{name}/...``: the state and its path at the ticks ``idx``, and each planned move's curve and points."""
+    root = entity("phase", name)
+    for child in PHASE_CHILDREN:
+        rec.log(f"{root}/{child}", _FLIP_Y, static=True)
+    x1 = np.asarray(trace.position, dtype=float)
+    x2 = np.asarray(trace.velocity, dtype=float)
+    points = rr.Points2D.columns(positions=np.stack([x1[idx], x2[idx]], axis=-1))
+    rec.log(f"{root}/state", rr.Points2D.from_fields(radii=-4.0, colors=[(255, 255, 255)]), static=True)
+    rec.send_columns(f"{root}/state", indexes=[time_column(time[idx])], columns=points)
+    rec.log(f"{root}/trajectory", rr.Points2D.from_fields(radii=-1.5, colors=[(31, 119, 180)]), static=True)
+    rec.send_columns(f"{root}/trajectory", indexes=[time_column(time[idx])], columns=points)
+    for k, move in enumerate(trace.moves):
+        mi = move_indices(time, move)
+        if mi.size == 0 or move.plan is None:
+            continue
+        rec.set_time(TIMELINE, duration=move.t_start)
+        move_name = f"move_{move.index}"
+        neg, pos = curve_velocities(trace, x2[mi])
+        rec.log(
+            f"{root}/switching_curve/{move_name}",
+            rr.LineStrips2D(
+                [switching_curve(trace, move.target, neg), switching_curve(trace, move.target, pos)],
+                colors=[(148, 103, 189)],
+                radii=-1.0,
+            ),
+        )
+        rec.log(
+            f"{root}/switch_point/{move_name}",
+            rr.Points2D([move.plan.switch_state], colors=[(214, 39, 40)], radii=-5.0),
+        )
+        rec.log(f"{root}/target/{move_name}", rr.Points2D([(move.target, 0.0)], colors=[(255, 127, 14)], radii=-5.0))
+        if k + 1 < len(trace.moves):
+            # Clear at the end so old curves do not pile up in the view; the data stays in the store at t_start.
+            rec.set_time(TIMELINE, duration=move.t_end)
+            for child in _PER_MOVE:
+                rec.log(f"{root}/{child}/{move_name}", rr.Clear(recursive=False))
+    rec.reset_time()
+
+
+def log_events(rec: rr.RecordingStream, name: str, trace: AxisTrace, move_metrics: list[MoveMetrics]) -> None:
+    """``events/{name}``: each move's start and planned switch (from its plan) and its arrival (from the metrics).
+
+    Args:
+        rec: the open stream.
+        name: the axis name.
+        trace: the axis's trace; each move's plan gives T* and the switch.
+        move_metrics: the axis's metrics, indexed by ``Move.index``; ``arrival_time`` [s after ``t_start``] is the
+            measured arrival, logged as it is.
+    """
+    path = entity("events", name)
+    for move in trace.moves:
+        plan = move.plan
+        tag = f"{name} move {move.index}"
+        x0 = f"({move.x0[0]:.6g} m, {move.x0[1]:.6g} m/s)"
+        rec.set_time(TIMELINE, duration=move.t_start)
+        if plan is None:
+            rec.log(path, rr.TextLog(f"{tag} start: x0 = {x0}, target {move.target:.6g} m, infeasible", level="WARN"))
+        else:
+            rec.log(
+                path,
+                rr.TextLog(
+                    f"{tag} start at t = {move.t_start:.6f} s: x0 = {x0}, target {move.target:.6g} m, "
+                    f"T* = {plan.duration:.9f} s (planned arrival t = {move.t_start + plan.duration:.6f} s)",
+                    level="INFO",
+                ),
+            )
+            if 0.0 < plan.switch_time < plan.duration:
+                t_sw = move.t_start + plan.switch_time
+                sx, sv = plan.switch_state
+                rec.set_time(TIMELINE, duration=t_sw)
+                rec.log(
+                    path,
+                    rr.TextLog(
+                        f"{tag} switch (plan) at t = {t_sw:.6f} s: state ({sx:.6g} m, {sv:.6g} m/s), "
+                        f"u {plan.controls[0]:.6g} -> {plan.controls[1]:.6g}",
+                        level="INFO",
+                    ),
+                )
+        rel = move_metrics[move.index].arrival_time
+        if rel is None:
+            rec.set_time(TIMELINE, duration=move.t_end)
+            rec.log(path, rr.TextLog(f"{tag}: not arrived by t = {move.t_end:.6f} s", level="WARN"))
+            continue
+        t_arr = move.t_start + rel
+        rec.set_time(TIMELINE, duration=t_arr)
+        took = t_arr - move.t_start
+        extra = "" if plan is None else f", T* = {plan.duration:.9f} s, measured - T* = {took - plan.duration:+.3e} s"
+        rec.log(path, rr.TextLog(f"{tag} arrived at t = {t_arr:.6f} s (after {took:.6f} s{extra})"))
+    rec.reset_time()

@@ -7,7 +7,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .control import CONTROLLERS
+from .control import CONTROLLERS, option_kinds
 from .errors import ScenarioError
 from .resources import bundled_scenarios
 
@@ -67,12 +67,14 @@ _TOP_KEYS = {"name", "model", "duration", "control_period", "controller", "axes"
 _AXIS_KEYS = {"joint", "initial", "reference"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
-_OPTION_KEYS = {"tanh_k": "number", "lqr_gains": "pair", "lqr_saturate": "bool", "lqr_pos_scale": "number",
-                "lqr_vel_scale": "number", "bl_delta": "number", "ptos_alpha": "number", "ptos_k2": "number",
-                "lut_size": "number", "lut_cubic": "bool"}
+# Option key -> kind ("number" > 0, "pair", "bool"), as the controllers declare them (AxisController.options).
+_OPTION_KEYS = option_kinds()
 
 
-class _Reader:
+class TomlReader:
+    """Checks of parsed TOML values; a failure is a one-line :class:`ScenarioError` naming ``source`` and the key
+    (the sweep SPEC reader extends it)."""
+
     def __init__(self, source: str):
         self.source = source
 
@@ -112,7 +114,7 @@ class _Reader:
 
 def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str | None = None) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML; relative model paths are relative to ``base_dir``."""
-    rd = _Reader(source)
+    rd = TomlReader(source)
     rd.keys(data, _TOP_KEYS, "")
     for required in ("model", "duration", "axes"):
         if required not in data:

@@ -130,3 +130,14 @@ def test_a_failing_run_leaves_no_json(tmp_path, capsys, monkeypatch):
     assert cli.main(["bench", "--quick", "--json", str(tmp_path / "out.json")]) == 2
     assert capsys.readouterr().err == "tmc-mujoco: error: boom\n"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True])
+def test_the_app_names_the_parameter_not_the_flag(tmp_path, no_run, seed):
+    """The library checks its own arguments in its own words; ``--seed`` is the command line's (above)."""
+    from tmc_mujoco.errors import InvalidParameter
+
+    with pytest.raises(InvalidParameter, match=r"^seed must be an integer >= 0, got ") as exc:
+        bench.bench(tmp_path / "b.json", quick=True, seed=seed)
+    assert "--" not in str(exc.value)
+    assert list(tmp_path.iterdir()) == []  # refused before the output was opened

@@ -369,3 +369,26 @@ def test_keyframe_ctrl_does_not_change_the_hold():
     body = '<body><joint name="z" type="slide" axis="0 0 1"/>' + _inertial(1.0) + "<geom/></body>"
     m = _model(body, '<motor joint="z" ctrlrange="-20 20"/>', '<keyframe><key name="home" ctrl="7"/></keyframe>')
     assert identify_axes(m, ["z"])["z"].hold == pytest.approx(G, rel=1e-14)
+
+
+# --- the joint-range check every caller shares ------------------------------------------------------------------
+
+
+def test_outside_range_of_a_position_and_of_an_interval():
+    ids = identify_axes(load_model(CARTESIAN3), ["x"])
+    x = ids["x"]
+    assert x.joint_range == (-0.5, 0.5)
+    for inside in (-0.5, 0.0, 0.5):
+        assert x.outside_range(inside) is None
+    assert x.outside_range(-0.5, 0.5) is None
+    expected = "outside joint 'x' range [-0.5, 0.5] m"
+    assert x.outside_range(0.5000001) == expected
+    assert x.outside_range(float("nan")) == expected  # NaN is never within
+    assert x.outside_range(-0.6, 0.0) == x.outside_range(0.0, 0.6) == expected
+
+
+def test_an_unlimited_joint_has_no_range_to_be_outside():
+    m = _model('<body><joint name="q" type="slide" axis="1 0 0"/><geom mass="1"/></body>',
+               '<motor joint="q" ctrlrange="-1 1"/>')
+    q = identify_axes(m, ["q"], keyframe=None)["q"]
+    assert q.joint_range is None and q.outside_range(1e300) is None

@@ -1,4 +1,4 @@
-"""``tmc-mujoco bench [--json PATH] [--quick]``: one run, one table, every figure next to what it is compared with.
+"""The benchmark: one run, one table, every figure next to what it is compared with.
 
 Rows (each with its ratio and, where the project has one, its goal):
 
@@ -12,7 +12,7 @@ Rows (each with its ratio and, where the project has one, its goal):
   repeats; ratio to the exact controller.
 * the closed-loop gantry demo (``sim.run``, exact controller) against the same model stepped the same number of
   times with constant controls and no callback, in the same process: the wall-time ratio (goal <= 1.2x). Every
-  mode of :data:`tmc_mujoco.sim.MODES` is timed and ``sim_overhead_ratio`` is the fastest. Breakdown rows show where
+  mode of :data:`tmc_mujoco.sim.run.MODES` is timed and ``sim_overhead_ratio`` is the fastest. Breakdown rows show where
   the time goes, per physics step: the bare step, the step with a no-op Python ``mjcb_control`` (MuJoCo calls it at
   all four RK4 stages), the controllers computed in a Python loop with the ctrl set from the loop (no callback), and
   ``prepare`` (MJCF compile + identification).
@@ -22,15 +22,14 @@ Rows (each with its ratio and, where the project has one, its goal):
 * sweep scaling (full mode only): the same 32-case gantry sweep on warm process pools of 2 workers vs 1, the best of
   3 alternating runs each (goal >= 1.8x).
 
-``--quick`` shrinks every size (10^5 states, 10^3 plan calls, 3 OCP cases, one repeat, no scaling) to run in seconds.
-``--json`` writes the figures (schema in :func:`run_bench`) atomically; the file is opened before the benchmark runs,
-so a path that cannot be written is a one-line error (exit 2) without minutes of benchmarking first. ``--seed``
-must be an integer >= 0 (exit 2 otherwise).
+Quick mode shrinks every size (10^5 states, 10^3 plan calls, 3 OCP cases, one repeat, no scaling) to run in
+seconds. :func:`bench` prints the table and writes the figures (schema in :func:`run_bench`) to a JSON file
+atomically; the file is opened before the benchmark runs, so a path that cannot be written fails at once, not after
+minutes of benchmarking. The command line is :mod:`tmc_mujoco.cli.bench`.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import math
 import os
@@ -75,10 +74,10 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    import mujoco
+    from ..sim.stepping import mujoco_version
 
     return {"cpu": cpu, "nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-            "mujoco": mujoco.__version__, "platform": platform.platform()}
+            "mujoco": mujoco_version(), "platform": platform.platform()}
 
 
 def _gantry():
@@ -170,67 +169,32 @@ def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, float | s
 # --- simulation overhead --------------------------------------------------------------------------------------------
 def bench_sim(repeats: int) -> dict:
     """Wall time of the gantry demo per mode vs a plain constant-control ``mj_step`` loop, plus a breakdown."""
-    import mujoco
-
+    from ..control import make_controller
     from ..sim import run as sim
+    from ..sim import stepping
 
     scenario, m, ids = _gantry()
     n_ticks = max(1, round(scenario.duration / scenario.control_period))
     n_sub = round(scenario.control_period / m.opt.timestep)
     n_steps = n_ticks * n_sub
 
-    def fresh():
-        d = mujoco.MjData(m)
-        key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
-        if key >= 0:
-            mujoco.mj_resetDataKeyframe(m, d, key)
-        for ident in ids.values():
-            d.ctrl[ident.actuator_index] = ident.hold
-        mujoco.mj_forward(m, d)
-        return d
-
-    def stepping(callback=None):
-        """``n_steps`` plain ``mj_step`` calls with constant controls; ``callback`` as MuJoCo's ``mjcb_control``."""
-        d = fresh()
-        previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(callback)
-        try:
-            t0 = time.perf_counter()
-            for _ in range(n_steps):
-                mujoco.mj_step(m, d)
-            return time.perf_counter() - t0
-        finally:
-            mujoco.set_mjcb_control(previous)
+    def bare(callback=None):
+        return stepping.time_bare_steps(m, ids, n_steps, callback)
 
     def loop_control():
         """The controllers at every tick, ctrl set from the Python loop (no callback), no logging."""
-        from ..control import make_controller
-
-        d = fresh()
-        axes = []
+        controllers = []
         for name, ident in ids.items():
             ctl = make_controller("exact", ident.model, scenario.control_period)
             ctl.set_target(scenario.axes[name].reference[0][1])
-            axes.append((ctl, ident.qpos_index, ident.dof_index, ident.actuator_index, ident.hold))
-        previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(None)
-        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
-        try:
-            t0 = time.perf_counter()
-            for _ in range(n_ticks):
-                for ctl, iq, iv, ia, hold in axes:
-                    ctrl[ia] = ctl(float(qpos[iq]), float(qvel[iv])) + hold
-                for _ in range(n_sub):
-                    mujoco.mj_step(m, d)
-            return time.perf_counter() - t0
-        finally:
-            mujoco.set_mjcb_control(previous)
+            controllers.append(ctl)
+        return stepping.time_loop_control(m, ids, controllers, n_ticks, n_sub)
 
     def timed(fn):
         fn()  # warm-up
         return statistics.median(fn() for _ in range(repeats))
 
-    t_bare = timed(stepping)
+    t_bare = timed(bare)
     modes = {}
     for mode in sim.MODES:
 
@@ -248,7 +212,7 @@ def bench_sim(repeats: int) -> dict:
 
     per_step = {
         "bare mj_step": t_bare / n_steps * 1e6,
-        "mj_step + no-op Python mjcb_control": timed(lambda: stepping(lambda _m, _d: None)) / n_steps * 1e6,
+        "mj_step + no-op Python mjcb_control": timed(lambda: bare(lambda _m, _d: None)) / n_steps * 1e6,
         "mj_step + exact controllers from the loop": timed(loop_control) / n_steps * 1e6,
         "prepare (compile + identify), per step of the run": timed(prep) / n_steps * 1e6,
     }
@@ -393,37 +357,18 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
 
     log("controllers")
     ctl = bench_controllers(repeats)
-    ref = ctl.get("exact") if isinstance(ctl.get("exact"), float) else None
-    for name, us in ctl.items():
-        if isinstance(us, str):
-            rows.append(Row(f"controller {name} per tick (failed: {us})", None, "µs"))
-        else:
-            rows.append(Row(f"controller {name} per tick", us, "µs", us / ref if ref else None, "exact"))
+    rows += _controller_rows(ctl)
 
     log("simulation overhead")
     sim = bench_sim(repeats)
     best_mode = min(sim["ratios"], key=sim["ratios"].get)
-    for mode, r in sim["ratios"].items():
-        rows.append(Row(f"gantry demo sim.run (mode {mode}), {sim['steps']} steps", sim["modes_s"][mode], "s", r,
-                        "bare mj_step loop", "<= 1.2x" if mode == best_mode else ""))
-    bare_us = sim["per_step_us"]["bare mj_step"]
-    for what, us in sim["per_step_us"].items():
-        if not what.startswith("sim.run"):
-            rows.append(Row(f"  per step: {what}", us, "µs", us / bare_us, "bare mj_step"))
+    rows += _sim_rows(sim, best_mode)
 
     cas = None
     if casadi:
         log("casadi OCP")
         cas = bench_casadi(3 if quick else 20, rng)
-        if cas is None:
-            rows.append(Row("CasADi OCP (casadi not installed)", None, ""))
-        elif cas["cases"]:
-            rows.append(Row(f"CasADi OCP N=200 RK4, worst T gap (theirs - ours), {cas['cases']} cases",
-                            cas["worst_gap"], "s", None, f"{cas['failed']} failed", ">= -1e-6"))
-            rows.append(Row("CasADi OCP solve vs plan()", cas["their_solve_ms"], "ms", cas["speed_ratio"],
-                            "plan()"))
-        else:
-            rows.append(Row(f"CasADi OCP: all {cas['failed']} cases failed to converge", None, ""))
+        rows += _casadi_rows(cas)
 
     sc = None
     if scaling:
@@ -451,6 +396,39 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     return figures, rows
 
 
+def _controller_rows(ctl: dict[str, float | str]) -> list[Row]:
+    ref = ctl.get("exact") if isinstance(ctl.get("exact"), float) else None
+    rows = []
+    for name, us in ctl.items():
+        if isinstance(us, str):
+            rows.append(Row(f"controller {name} per tick (failed: {us})", None, "µs"))
+        else:
+            rows.append(Row(f"controller {name} per tick", us, "µs", us / ref if ref else None, "exact"))
+    return rows
+
+
+def _sim_rows(sim: dict, best_mode: str) -> list[Row]:
+    rows = []
+    for mode, r in sim["ratios"].items():
+        rows.append(Row(f"gantry demo sim.run (mode {mode}), {sim['steps']} steps", sim["modes_s"][mode], "s", r,
+                        "bare mj_step loop", "<= 1.2x" if mode == best_mode else ""))
+    bare_us = sim["per_step_us"]["bare mj_step"]
+    for what, us in sim["per_step_us"].items():
+        if not what.startswith("sim.run"):
+            rows.append(Row(f"  per step: {what}", us, "µs", us / bare_us, "bare mj_step"))
+    return rows
+
+
+def _casadi_rows(cas: dict | None) -> list[Row]:
+    if cas is None:
+        return [Row("CasADi OCP (casadi not installed)", None, "")]
+    if not cas["cases"]:
+        return [Row(f"CasADi OCP: all {cas['failed']} cases failed to converge", None, "")]
+    return [Row(f"CasADi OCP N=200 RK4, worst T gap (theirs - ours), {cas['cases']} cases", cas["worst_gap"], "s",
+                None, f"{cas['failed']} failed", ">= -1e-6"),
+            Row("CasADi OCP solve vs plan()", cas["their_solve_ms"], "ms", cas["speed_ratio"], "plan()")]
+
+
 def _fmt(x: float | None) -> str:
     if x is None:
         return "-"
@@ -470,37 +448,34 @@ def table(rows: list[Row], mach: dict) -> str:
     return "\n".join(lines)
 
 
-def _cmd(args) -> int:
-    import sys
+def bench(json_path=None, *, quick: bool = False, seed: int = 0, casadi: bool = True, scaling: bool | None = None,
+          log=None) -> None:
+    """Run the benchmark, print the table and, with ``json_path``, write the figures there.
 
+    Args:
+        json_path: JSON output path (str or Path), or None; opened (as a temporary file beside it) before the
+            benchmark starts and renamed into place only when the figures are in.
+        quick, seed, casadi, scaling, log: as for :func:`run_bench`.
+
+    Raises:
+        OSError: ``json_path`` cannot be written (before any timing).
+        InvalidParameter: ``seed`` is not an integer >= 0.
+    """
     from ..atomic import atomic_path, json_text
+    from ..errors import InvalidParameter
 
-    def log(msg):
-        print(f"bench: {msg} ...", file=sys.stderr, flush=True)
-
+    # numpy's default_rng refuses negative seeds, and only after the output is opened; say so first.
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidParameter(f"seed must be an integer >= 0, got {seed!r}")
     with contextlib.ExitStack() as stack:
-        # The output exists (as a temporary file beside it) before the benchmark starts: a path that cannot be
-        # written fails now, not after minutes of timing; it is renamed into place only when the figures are in.
-        tmp = stack.enter_context(atomic_path(args.json)) if args.json else None
-        figures, rows = run_bench(quick=args.quick, seed=args.seed, casadi=not args.no_casadi,
-                                  scaling=False if args.no_scaling else None, log=log)
+        # A path that cannot be written fails now, not after minutes of timing.
+        tmp = stack.enter_context(atomic_path(json_path)) if json_path else None
+        figures, rows = run_bench(quick=quick, seed=seed, casadi=casadi, scaling=scaling, log=log)
         print(table(rows, figures["machine"]))
         if tmp is not None:
             tmp.write_text(json_text(_finite_json(figures)))
-    if args.json:
-        print(f"json       {args.json}")
-    return 0
-
-
-def _seed(text: str) -> int:
-    """argparse type of ``--seed``: an integer >= 0 (numpy's ``default_rng`` refuses negative seeds)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+    if json_path:
+        print(f"json       {json_path}")
 
 
 def _finite_json(x):
@@ -512,14 +487,3 @@ def _finite_json(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser("bench", help="benchmarks with ratios: plan latency, min_time, controllers, sim, OCP",
-                              description=__doc__.split("\n\n")[0])
-    p.add_argument("--json", help="write the figures to this JSON file")
-    p.add_argument("--quick", action="store_true", help="small sizes, one repeat, no scaling (seconds)")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the random states, an integer >= 0 (default 0)")
-    p.add_argument("--no-casadi", action="store_true", help="skip the CasADi OCP comparison")
-    p.add_argument("--no-scaling", action="store_true", help="skip the 2-vs-1 worker sweep scaling")
-    p.set_defaults(func=_cmd)

@@ -19,12 +19,9 @@ def check_positions(ids, start, targets) -> None:
         for name, value in zip(GANTRY_AXES, values, strict=True):
             if not math.isfinite(value):
                 raise InvalidParameter(f"{what} for axis {name!r} = {value!r} m is not a finite number")
-            rng = ids[name].joint_range
-            if rng is not None and not rng[0] <= value <= rng[1]:
-                raise InvalidParameter(
-                    f"{what} for axis {name!r} = {value!r} m is outside joint {ids[name].joint!r} range "
-                    f"[{rng[0]!r}, {rng[1]!r}] m"
-                )
+            why = ids[name].outside_range(value)
+            if why:
+                raise InvalidParameter(f"{what} for axis {name!r} = {value!r} m is {why}")
 
 
 def move_scenario(start, targets, t_sync: float):
@@ -83,7 +80,8 @@ def move_table(result, metrics, sync: SyncPlan, start, targets) -> str:
     return "\n".join(lines)
 
 
-def move(start, targets, *, rrd: Path | None, summary: Path | None, mode: str = "callback"):
+def move(start, targets, *, rrd: Path | None, summary: Path | str | None, mode: str = "callback",
+         labels: tuple[str, str] = ("recording", "summary")):
     """Plan and simulate the move from ``start`` to ``targets`` (x, y, z [m], at rest), write the outputs.
 
     Returns:
@@ -101,5 +99,5 @@ def move(start, targets, *, rrd: Path | None, summary: Path | None, mode: str = 
     return simulate_and_write(
         move_scenario(start, targets, sync.t_sync), rrd=rrd, summary=summary, mode=mode, tool_path=True,
         make_table=lambda r, mm: move_table(r, mm, sync, start, targets),
-        make_summary=lambda r, mm: move_summary(r, mm, sync),
+        make_summary=lambda r, mm: move_summary(r, mm, sync), labels=labels,
     )

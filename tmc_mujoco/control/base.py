@@ -2,12 +2,40 @@
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.axis import AxisModel
 from ..core.planner import switching_function_f
+
+#: Kinds of scenario option values, as the scenario reader checks them: a number > 0, a pair of numbers, a boolean.
+OPTION_KINDS = ("number", "pair", "bool")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One scenario option (``[options]`` table) a controller reads.
+
+    Attributes:
+        param: the keyword of the controller's ``__init__`` that receives the value; its default there is the
+            option's default.
+        kind: how the scenario checks the value, one of :data:`OPTION_KINDS`.
+        doc: one line, with the unit in brackets.
+        convert: applied to the checked value before it is passed (e.g. ``int`` for a count read as a number).
+    """
+
+    param: str
+    kind: str
+    doc: str
+    convert: Callable | None = None
+
+    def __post_init__(self):
+        if self.kind not in OPTION_KINDS:
+            raise ValueError(f"option kind must be one of {', '.join(OPTION_KINDS)}, got {self.kind!r}")
 
 
 class AxisController(ABC):
@@ -22,6 +50,25 @@ class AxisController(ABC):
     """
 
     name = "base"
+    #: Scenario option key -> :class:`Option`. Keys are shared between controllers that take the same parameter
+    #: (``tanh_k`` is the tanh gain of both ``paper-tanh`` and ``paper-band``); a scenario may set keys of other
+    #: controllers, which this one ignores.
+    options: Mapping[str, Option] = {}
+
+    @classmethod
+    def option_kwargs(cls, values: Mapping) -> dict:
+        """The ``__init__`` keywords for the scenario option ``values`` this controller declares (others ignored)."""
+        out = {}
+        for key, opt in cls.options.items():
+            if key in values:
+                out[opt.param] = values[key] if opt.convert is None else opt.convert(values[key])
+        return out
+
+    @classmethod
+    def option_defaults(cls) -> dict:
+        """Scenario option key -> its default, read from the ``__init__`` signature (the one place it is written)."""
+        params = inspect.signature(cls.__init__).parameters
+        return {key: params[opt.param].default for key, opt in cls.options.items()}
 
     def __init__(self, model: AxisModel, period: float):
         self.base_model = model

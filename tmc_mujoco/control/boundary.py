@@ -16,10 +16,12 @@ from __future__ import annotations
 import math
 
 from ..errors import InvalidParameter
-from .base import AxisController
+from .base import AxisController, Option
 
 
 class _Layer(AxisController):
+    options = {"bl_delta": Option("delta", "number", "half-width of the boundary layer around the curve [m]")}
+
     def __init__(self, model, period, delta: float = 0.01):
         super().__init__(model, period)
         if not delta > 0.0:
@@ -36,6 +38,7 @@ class PaperBandLaw(_Layer):
     """
 
     name = "paper-band"
+    options = {**_Layer.options, "tanh_k": Option("k", "number", "tanh gain inside the band [s/m]")}
 
     def __init__(self, model, period, k: float = 100.0, delta: float = 0.01):
         super().__init__(model, period, delta)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InvalidParameter, MissingExtraError
-from .base import AxisController
+from .base import AxisController, Option
 
 PAPER_EQ27_GAINS = (1.0, 1.5)  # u = -(x1 - y_ref) - 1.5*x2, the paper's eq. (27) as written
 
@@ -39,6 +39,12 @@ class LQR(AxisController):
     """
 
     name = "lqr"
+    options = {
+        "lqr_gains": Option("gains", "pair", "gains (k1 [ctrl/m], k2 [ctrl*s/m]) used as given instead of designed"),
+        "lqr_saturate": Option("saturate", "bool", "clip the input to the axis bounds"),
+        "lqr_pos_scale": Option("pos_scale", "number", "acceptable position error of Bryson's rule [m]"),
+        "lqr_vel_scale": Option("vel_scale", "number", "acceptable velocity error of Bryson's rule [m/s]"),
+    }
 
     def __init__(self, model, period, gains=None, saturate=True, pos_scale=0.05, vel_scale=0.5):
         super().__init__(model, period)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .base import AxisController
+from .base import AxisController, Option
 
 
 class PaperLaw(AxisController):
@@ -25,6 +25,7 @@ class PaperTanhLaw(AxisController):
     """
 
     name = "paper-tanh"
+    options = {"tanh_k": Option("k", "number", "tanh gain on the curve [s/m] (the paper's 100)")}
 
     def __init__(self, model, period, k: float = 100.0):
         super().__init__(model, period)

@@ -14,7 +14,12 @@ The model must make that description exact: slide joints, one direct force actua
 friction loss or velocity-dependent terms other than linear joint damping, and a mass matrix that does not couple
 the selected axes. Everything else is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint.
 
-This module and ``sim.py`` are the only ones that import mujoco.
+Control addresses: since MuJoCo 4 an actuator may take several inputs (``actuator_ctrlnum``; a ``pid`` takes a
+position and a velocity setpoint), ``data.ctrl`` has ``nu = sum(ctrlnum)`` entries over ``nactuator`` actuators, and
+an actuator's inputs start at ``actuator_ctrladr``, not at its index. Every read or write of an axis's input goes
+through :attr:`AxisIdentification.ctrl_index`.
+
+Only the modules of ``tmc_mujoco.sim`` import mujoco (the layer rules in ``pyproject.toml`` check it).
 """
 
 from __future__ import annotations
@@ -87,7 +92,8 @@ class AxisIdentification:
         joint: joint name in the model.
         qpos_index: index of the joint position in ``data.qpos``.
         dof_index: index of the joint velocity in ``data.qvel`` (row/column of the mass matrix).
-        actuator_index: index of the actuator that drives the joint.
+        actuator_index: index of the actuator that drives the joint (rows of the ``actuator_*`` arrays; not an
+            index into ``data.ctrl``, see ``ctrl_index``).
         mass: effective mass ``m_eff`` [kg], including armature.
         damping: viscous joint damping ``c`` [N*s/m].
         gear: joint force per unit ctrl [N/ctrl] (actuator gear times its fixed gain; the gear for a motor).
@@ -97,7 +103,8 @@ class AxisIdentification:
         model: the axis model, ``a = -damping/mass``, ``b = gear/mass``, ``u_max = ctrl_hi - hold``,
             ``u_min = ctrl_lo - hold``.
         joint_range: joint limits ``(lo, hi)`` [m], or None if the joint is unlimited.
-        ctrl_index: index of the actuator's input in ``data.ctrl``.
+        ctrl_index: address of the actuator's input in ``data.ctrl`` (``actuator_ctrladr``); the only index to
+            read or write the axis's ctrl with.
     """
 
     name: str
@@ -121,6 +128,24 @@ class AxisIdentification:
     def u_of_ctrl(self, ctrl):
         """Axis input ``u`` for a MuJoCo ctrl value; broadcasts."""
         return np.asarray(ctrl, dtype=float) - self.hold
+
+    def outside_range(self, lo: float, hi: float | None = None) -> str | None:
+        """Why a position (or the interval of positions ``[lo, hi]``) [m] is not within the joint's range.
+
+        Args:
+            lo: the position, or the low end of the interval [m].
+            hi: the high end of the interval [m]; None for a single position.
+
+        Returns:
+            None if it is within (always, for an unlimited joint; NaN never is), else the reason for a message,
+            ``"outside joint 'x' range [-0.5, 0.5] m"``.
+        """
+        if self.joint_range is None:
+            return None
+        r_lo, r_hi = self.joint_range
+        if r_lo <= lo and (lo if hi is None else hi) <= r_hi:
+            return None
+        return f"outside joint {self.joint!r} range [{r_lo!r}, {r_hi!r}] m"
 
 
 def _name(model: mujoco.MjModel, objtype, i: int) -> str:
@@ -173,11 +198,11 @@ def _actuator_for(model: mujoco.MjModel, jid: int, jname: str) -> int:
     joint_trn = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
     ids = [
         i
-        for i in range(model.nu)
+        for i in range(model.nactuator)  # not nu: that counts ctrl inputs, several per multi-input actuator
         if int(model.actuator_trntype[i]) in joint_trn and int(model.actuator_trnid[i, 0]) == jid
     ]
     if not ids:
-        raise ModelError(f"joint '{jname}' has no actuator; actuators: {_names(model, _ACTUATOR, model.nu)}")
+        raise ModelError(f"joint '{jname}' has no actuator; actuators: {_names(model, _ACTUATOR, model.nactuator)}")
     if len(ids) > 1:
         listed = ", ".join(_name(model, _ACTUATOR, i) for i in ids)
         raise ModelError(f"joint '{jname}' is driven by {len(ids)} actuators ({listed}); exactly one expected")
@@ -224,9 +249,10 @@ def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str)
     gain = float(model.actuator_gainprm[aid, 0])
     lo, hi = -math.inf, math.inf
     limited = False
-    if model.actuator_ctrllimited[aid]:
+    c = int(model.actuator_ctrladr[aid])  # ctrl limits are per input (nu rows), not per actuator
+    if model.actuator_ctrllimited[c]:
         limited = True
-        lo, hi = (float(v) for v in model.actuator_ctrlrange[aid])
+        lo, hi = (float(v) for v in model.actuator_ctrlrange[c])
     # forcerange clamps the actuator force gain*ctrl, before the gear; actuatorfrcrange clamps the joint force.
     if model.actuator_forcelimited[aid]:
         limited = True
@@ -283,6 +309,17 @@ def identify_axes(
             two selected axes; the axis cannot be held at rest within its ctrl range.
     """
     axes = _axis_map(joints)
+    data = _at_rest(model, keyframe)
+    # Every joint is checked before the mass matrix, and the mass matrix before any hold.
+    found = [(name, jname, *_select(model, jname)) for name, jname in axes.items()]
+    M = check_decoupled(model, data, [f[3] for f in found], names=[f[1] for f in found])
+    # Net generalized force on each dof at rest with ctrl 0 (gravity, gravcomp, constant passive loads).
+    load = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
+    return {name: _identify(model, name, jname, jid, dof, aid, M, load) for name, jname, jid, dof, aid in found}
+
+
+def _at_rest(model: mujoco.MjModel, keyframe: str | None) -> mujoco.MjData:
+    """Data at the keyframe (or ``qpos0``) at rest with the input off, forward dynamics computed."""
     data = mujoco.MjData(model)
     if keyframe is None:
         mujoco.mj_resetData(model, data)
@@ -297,61 +334,59 @@ def identify_axes(
     if model.na:
         data.act[:] = 0.0
     mujoco.mj_forward(model, data)
+    return data
 
-    found = []
-    for name, jname in axes.items():
-        jid = mujoco.mj_name2id(model, _JOINT, jname)
-        if jid < 0:
-            raise ModelError(f"joint '{jname}' not found; joints: {_names(model, _JOINT, model.njnt)}")
-        jtype = int(model.jnt_type[jid])
-        if jtype != int(mujoco.mjtJoint.mjJNT_SLIDE):
-            kind = _JOINT_TYPE_NAMES.get(jtype, str(jtype))
-            raise ModelError(f"joint '{jname}' is a {kind} joint, not a slide joint")
-        dof = int(model.jnt_dofadr[jid])
-        _check_joint_terms(model, jid, dof, jname)
-        aid = _actuator_for(model, jid, jname)
-        _check_actuator(model, aid, jname)
-        found.append((name, jname, jid, dof, aid))
 
-    M = check_decoupled(model, data, [f[3] for f in found], names=[f[1] for f in found])
+def _select(model: mujoco.MjModel, jname: str) -> tuple[int, int, int]:
+    """``(joint id, dof, actuator id)`` of a slide joint the axis model can describe, or a ModelError."""
+    jid = mujoco.mj_name2id(model, _JOINT, jname)
+    if jid < 0:
+        raise ModelError(f"joint '{jname}' not found; joints: {_names(model, _JOINT, model.njnt)}")
+    jtype = int(model.jnt_type[jid])
+    if jtype != int(mujoco.mjtJoint.mjJNT_SLIDE):
+        kind = _JOINT_TYPE_NAMES.get(jtype, str(jtype))
+        raise ModelError(f"joint '{jname}' is a {kind} joint, not a slide joint")
+    dof = int(model.jnt_dofadr[jid])
+    _check_joint_terms(model, jid, dof, jname)
+    aid = _actuator_for(model, jid, jname)
+    _check_actuator(model, aid, jname)
+    return jid, dof, aid
 
-    # Net generalized force on each dof at rest with ctrl 0 (gravity, gravcomp, constant passive loads).
-    load = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
 
-    result: dict[str, AxisIdentification] = {}
-    for name, jname, jid, dof, aid in found:
-        mass = float(M[dof, dof])
-        damping = float(model.dof_damping[dof])
-        k = float(model.actuator_gear[aid, 0]) * float(model.actuator_gainprm[aid, 0])
-        lo, hi = _ctrl_range(model, aid, jid, k, jname)
-        hold = -float(load[dof]) / k
-        if hold == 0.0:
-            hold = 0.0  # normalize -0.0 so u_max/u_min print cleanly
-        if not lo < hold < hi:
-            raise ModelError(
-                f"joint '{jname}' cannot be held at rest against gravity: hold ctrl {hold!r} is outside the "
-                f"ctrl range [{lo!r}, {hi!r}] of actuator '{_name(model, _ACTUATOR, aid)}'"
-            )
-        if not mass > 0.0:
-            raise ModelError(f"joint '{jname}' has effective mass {mass!r} kg; a positive mass is expected")
-        try:
-            axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold)
-        except InvalidParameter as exc:
-            raise ModelError(f"joint '{jname}': {exc}") from None
-        jrange = tuple(float(v) for v in model.jnt_range[jid]) if model.jnt_limited[jid] else None
-        result[name] = AxisIdentification(
-            name=name,
-            joint=jname,
-            qpos_index=int(model.jnt_qposadr[jid]),
-            dof_index=dof,
-            actuator_index=aid,
-            mass=mass,
-            damping=damping,
-            gear=k,
-            ctrl_range=(lo, hi),
-            hold=hold,
-            model=axis,
-            joint_range=jrange,
-            ctrl_index=int(model.actuator_ctrladr[aid]),
+def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, aid: int, M: np.ndarray,
+              load: np.ndarray) -> AxisIdentification:
+    """The identification of one selected axis, given the mass matrix ``M`` [kg] and the load at rest ``load``."""
+    mass = float(M[dof, dof])
+    damping = float(model.dof_damping[dof])
+    k = float(model.actuator_gear[aid, 0]) * float(model.actuator_gainprm[aid, 0])
+    lo, hi = _ctrl_range(model, aid, jid, k, jname)
+    hold = -float(load[dof]) / k
+    if hold == 0.0:
+        hold = 0.0  # normalize -0.0 so u_max/u_min print cleanly
+    if not lo < hold < hi:
+        raise ModelError(
+            f"joint '{jname}' cannot be held at rest against gravity: hold ctrl {hold!r} is outside the "
+            f"ctrl range [{lo!r}, {hi!r}] of actuator '{_name(model, _ACTUATOR, aid)}'"
         )
-    return result
+    if not mass > 0.0:
+        raise ModelError(f"joint '{jname}' has effective mass {mass!r} kg; a positive mass is expected")
+    try:
+        axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold)
+    except InvalidParameter as exc:
+        raise ModelError(f"joint '{jname}': {exc}") from None
+    jrange = tuple(float(v) for v in model.jnt_range[jid]) if model.jnt_limited[jid] else None
+    return AxisIdentification(
+        name=name,
+        joint=jname,
+        qpos_index=int(model.jnt_qposadr[jid]),
+        dof_index=dof,
+        actuator_index=aid,
+        mass=mass,
+        damping=damping,
+        gear=k,
+        ctrl_range=(lo, hi),
+        hold=hold,
+        model=axis,
+        joint_range=jrange,
+        ctrl_index=int(model.actuator_ctrladr[aid]),
+    )

@@ -5,6 +5,9 @@ Control is sampled: each axis's input is computed once per control tick from the
 (times t, t+h/2, t+h/2, t+h), and the last stage of one step has the same ``d.time`` as the first of the next, so the
 step loop, not the clock, tells the callback when a tick starts: it arms a flag before the first step of each tick
 and the callback computes only on the armed call, which is the first stage, evaluated at the tick's state.
+
+Two modes step the same run: ``callback`` (every tick from MuJoCo's control callback, below) and ``batched``
+(stretches of held input stepped in C, :mod:`tmc_mujoco.sim.batched`); their results are bitwise equal.
 """
 
 from __future__ import annotations
@@ -15,23 +18,18 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..control import AxisController, make_controller
+from ..control import CONTROLLERS, AxisController, make_controller
 from ..core import planner
 from ..errors import InfeasibleStateError, ScenarioError
-from ..result import AxisTrace, GeomInfo, Move, RunResult
+from ..result import AxisTrace, Move, RunResult
 from ..scenario import Scenario
-from .model import identify_axes, load_model
+from .batched import step_batched
+from .model import AxisIdentification, identify_axes, load_model
+from .scene import scene
 
+__all__ = ["MODES", "prepare", "run"]
 
-@dataclass
-class _Axis:
-    name: str
-    ident: object
-    controller: AxisController
-    move_ticks: list  # tick index at which each reference step starts
-    setpoints: list
-    disturbances: list  # (k_start, k_stop, amplitude)
-    dist: np.ndarray | None = None  # the disturbance at every tick
+MODES = ("callback", "batched")
 
 
 def _ticks(t: float, period: float) -> int:
@@ -39,40 +37,20 @@ def _ticks(t: float, period: float) -> int:
     return math.ceil(t / period - 1e-9)
 
 
-def _controller_options(name: str, options: dict) -> dict:
-    if name == "paper-tanh" and "tanh_k" in options:
-        return {"k": options["tanh_k"]}
-    if name == "lqr":
-        out = {}
-        if "lqr_gains" in options:
-            out["gains"] = options["lqr_gains"]
-        if "lqr_saturate" in options:
-            out["saturate"] = options["lqr_saturate"]
-        if "lqr_pos_scale" in options:
-            out["pos_scale"] = options["lqr_pos_scale"]
-        if "lqr_vel_scale" in options:
-            out["vel_scale"] = options["lqr_vel_scale"]
-        return out
-    if name in ("paper-band", "paper-sat"):
-        out = {"delta": options["bl_delta"]} if "bl_delta" in options else {}
-        if name == "paper-band" and "tanh_k" in options:
-            out["k"] = options["tanh_k"]
-        return out
-    if name == "ptos":
-        keys = {"ptos_alpha": "alpha", "ptos_k2": "k2"}
-        return {keys[k]: v for k, v in options.items() if k in keys}
-    if name == "lut":
-        out = {"table_size": int(options["lut_size"])} if "lut_size" in options else {}
-        if "lut_cubic" in options:
-            out["cubic"] = options["lut_cubic"]
-        return out
-    return {}
-
-
 def prepare(scenario: Scenario):
     """Load and validate everything a run needs, before anything is stepped or written.
 
-    Returns ``(model, identifications)``. Raises :class:`ScenarioError` / :class:`ModelError` with one-line messages.
+    Args:
+        scenario: what to run.
+
+    Returns:
+        ``(model, identifications)``: the compiled model and axis name -> :class:`AxisIdentification`.
+
+    Raises:
+        ScenarioError: the control period is not a multiple of the timestep, a synchronized scenario's axes step at
+            different times, a position is outside its joint's range, or an initial velocity is outside the
+            feasible band; one line each.
+        ModelError: the model does not load or an axis cannot be identified.
     """
     m = load_model(scenario.model)
     n_sub = scenario.control_period / m.opt.timestep
@@ -93,16 +71,12 @@ def prepare(scenario: Scenario):
                 )
     for name, spec in scenario.axes.items():
         ident = ids[name]
-        rng = ident.joint_range
         checks = [(f"axes.{name}.initial[0]", spec.initial[0])]
         checks += [(f"axes.{name}.reference[{i}]", sp) for i, (_, sp) in enumerate(spec.reference)]
-        if rng is not None:
-            for key, value in checks:
-                if not rng[0] <= value <= rng[1]:
-                    raise ScenarioError(
-                        f"{scenario.source}: {key}: position {value!r} m is outside joint {ident.joint!r} range "
-                        f"[{rng[0]!r}, {rng[1]!r}] m"
-                    )
+        for key, value in checks:
+            why = ident.outside_range(value)
+            if why:
+                raise ScenarioError(f"{scenario.source}: {key}: position {value!r} m is {why}")
         lo, hi = ident.model.velocity_bounds
         if not lo < spec.initial[1] < hi:
             raise ScenarioError(
@@ -112,139 +86,207 @@ def prepare(scenario: Scenario):
     return m, ids
 
 
-def _geoms(m: mujoco.MjModel) -> tuple[GeomInfo, ...]:
-    out = []
-    for i in range(m.ngeom):
-        body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[i])) or "world"
-        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or f"geom_{i}"
-        kind = mujoco.mjtGeom(int(m.geom_type[i])).name.removeprefix("mjGEOM_").lower()
-        rgba = m.geom_rgba[i]
-        if m.geom_matid[i] >= 0:
-            rgba = m.mat_rgba[m.geom_matid[i]]
-        out.append(GeomInfo(body, name, kind, tuple(map(float, m.geom_size[i])), tuple(map(float, m.geom_pos[i])),
-                            tuple(map(float, m.geom_quat[i])), tuple(map(float, rgba))))
-    return tuple(out)
+
+@dataclass
+class _Axis:
+    """One axis of a run in progress."""
+
+    name: str
+    ident: AxisIdentification
+    controller: AxisController
+    move_ticks: list[int]  # tick index at which each reference step starts
+    setpoints: list[float]  # [m]
+    disturbances: list[tuple[int, int, float]]  # (k_start, k_stop, amplitude [units of u])
+    dist: np.ndarray  # the disturbance at every tick [units of u]
 
 
-MODES = ("callback", "batched")
-# Batched mode: rollouts start at the maximum; after a refused promise they restart at the first length and double
-# with each whole acceptance.
-_FIRST_ROLLOUT = 16
-_MAX_ROLLOUT = 1 << 16
-_MAX_BACKOFF = 1024  # ticks without rollouts after repeated refusals at the first tick
+class _Run:
+    """One run in progress: the model and its data, a controller per axis, and every signal at every tick.
 
-
-def _run_callback(m, d, n_ticks, n_sub, compute):
-    """Every tick through the MuJoCo control callback, installed for the run and restored after it."""
-    tick = {"k": 0, "armed": False}
-
-    def callback(_m, _d):
-        if tick["armed"]:
-            tick["armed"] = False
-            compute(tick["k"])
-
-    previous = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(callback)
-    try:
-        for k in range(n_ticks):
-            tick["k"] = k
-            tick["armed"] = True
-            mujoco.mj_step(m, d, n_sub)
-            if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
-                raise RuntimeError("the control callback was not called")
-        # The final state, with the input the controller would apply next (not applied).
-        compute(n_ticks)
-    finally:
-        mujoco.set_mjcb_control(previous)
-
-
-def _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, sig):
-    """The same run with constant-input stretches stepped in C.
-
-    At a tick every controller is called as usual; if all of them promise to hold their output for K > 1 ticks
-    (and no reference step or disturbance edge falls inside), the K ticks are rolled out by ``mujoco.rollout``
-    with the input held, and each controller then checks, on the states actually reached, that it would have
-    given the same output at every one of them; the run resumes at the first tick where one would not. The result
-    is the callback run's, without a Python call per RK4 stage or per tick.
-
-    Where the plant does not follow the controllers' models (model error, a load) promises fail at once; the
-    rollout length then starts small and doubles only while rollouts are accepted whole, and after a refusal at the
-    first tick rollouts pause for a backoff that doubles with each such refusal, so such runs cost about what the
-    callback run costs.
+    :meth:`compute` is the work of one control tick; the stepping (:meth:`step_callback`, or
+    :func:`~tmc_mujoco.sim.batched.step_batched`) calls it and advances the physics; :meth:`result` assembles the
+    :class:`RunResult`.
     """
-    from mujoco import rollout
 
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    input_spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED  # held input and load
-    inputs = np.empty(mujoco.mj_stateSize(m, input_spec))
-    scratch = mujoco.MjData(m)
-    nq, nv = m.nq, m.nv
-    next_event = iter(events + [n_ticks])
-    event = next(next_event)
-    cap, backoff, resume_at = _MAX_ROLLOUT, 1, 0  # optimistic until a promise is refused
-    k = 0
-    while k < n_ticks:
-        compute(k)
-        while event <= k:
-            event = next(next_event)
-        horizon = min([ax.controller.hold_ticks() for ax in axes] + [event - k, n_ticks - k, cap])
-        if horizon <= 1 or k < resume_at:
-            mujoco.mj_step(m, d, n_sub)
-            k += 1
-            continue
-        mujoco.mj_getState(m, d, state, spec)
-        mujoco.mj_getState(m, d, inputs, input_spec)
-        # The constraint solver's warm start is not part of the physics state; carried so that a joint at its
-        # limit steps exactly as in the callback run.
-        states, _ = rollout.rollout(m, scratch, state, np.broadcast_to(inputs, (horizon * n_sub, inputs.size)),
-                                    control_spec=input_spec, initial_warmstart=d.qacc_warmstart.copy())
-        ticks = states[0, n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
-        tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
-        accepted = horizon  # ticks k+1 .. k+accepted-1 keep the input; the run resumes at k+accepted
-        for ax in axes:
-            ok = ax.controller.holds(tq[: horizon - 1, ax.ident.qpos_index],
-                                     tv[: horizon - 1, ax.ident.dof_index])
-            bad = np.flatnonzero(~ok)
-            if bad.size:
-                accepted = min(accepted, int(bad[0]) + 1)
+    def __init__(self, scenario: Scenario, m: mujoco.MjModel, ids: dict[str, AxisIdentification]):
+        self.scenario = scenario
+        self.m = m
+        self.period = scenario.control_period
+        self.n_sub = round(self.period / m.opt.timestep)  # physics steps per tick
+        self.n_ticks = max(1, round(scenario.duration / self.period))
+        n = self.n_ticks + 1
+        cls = CONTROLLERS.get(scenario.controller)  # an unknown name is make_controller's error to raise
+        kwargs = cls.option_kwargs(scenario.options) if cls is not None else {}
+        self.axes = [self._axis(name, ids[name], kwargs, n) for name in scenario.axes]
+        self.d = self._initial_data()
+        self.time = np.arange(n) * self.period
+        self.qpos = np.empty((n, m.nq))
+        self.qvel = np.empty((n, m.nv))
+        self.ctrl = np.empty((n, m.nu))
+        self.sig = {ax.name: {k: np.empty(n) for k in ("x", "v", "u", "ref")} for ax in self.axes}
+        self._move_idx = {ax.name: -1 for ax in self.axes}
+        self._moves = {ax.name: [] for ax in self.axes}  # (tick, x0, target, planned arrival) per started move
+
+    def _axis(self, name: str, ident: AxisIdentification, kwargs: dict, n: int) -> _Axis:
+        sc, period = self.scenario, self.period
+        spec = sc.axes[name]
+        ctl = make_controller(sc.controller, ident.model.scaled(sc.mismatch_a, sc.mismatch_b), period, **kwargs)
+        dists = [(_ticks(d.start, period), _ticks(d.stop, period), d.amplitude)
+                 for d in sc.disturbances if d.axis == name]
+        dist = np.zeros(n)
+        for k0, k1, amp in dists:
+            dist[k0:k1] += amp
+        return _Axis(name, ident, ctl, [_ticks(t, period) for t, _ in spec.reference],
+                     [sp for _, sp in spec.reference], dists, dist)
+
+    def _initial_data(self) -> mujoco.MjData:
+        m = self.m
+        d = mujoco.MjData(m)
+        key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+        if key >= 0:
+            mujoco.mj_resetDataKeyframe(m, d, key)
+        for ax in self.axes:
+            x0, v0 = self.scenario.axes[ax.name].initial
+            d.qpos[ax.ident.qpos_index] = x0
+            d.qvel[ax.ident.dof_index] = v0
+        mujoco.mj_forward(m, d)
+        return d
+
+    # --- one control tick ------------------------------------------------------------------------------------------
+    def _start_moves(self, k: int) -> None:
+        """Axes whose next reference step begins at tick k get their new target (all together if synchronized)."""
+        d, starting = self.d, []
+        for ax in self.axes:
+            j = self._move_idx[ax.name]
+            while j + 1 < len(ax.move_ticks) and ax.move_ticks[j + 1] <= k:
+                j += 1
+            if j != self._move_idx[ax.name]:
+                self._move_idx[ax.name] = j
+                x0 = (float(d.qpos[ax.ident.qpos_index]), float(d.qvel[ax.ident.dof_index]))
+                starting.append((ax, x0, ax.setpoints[j]))
+        scales, planned = [1.0] * len(starting), [None] * len(starting)
+        if self.scenario.synchronized and starting:
+            from ..core.sync import plan_synchronized
+
+            sp = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
+                                   [x0 for _, x0, _ in starting], [t for _, _, t in starting])
+            scales, planned = sp.scales, sp.arrival_times
+        for (ax, x0, target), scale, when in zip(starting, scales, planned, strict=True):
+            ax.controller.set_target(target, bound_scale=scale)
+            self._moves[ax.name].append((k, x0, target, when))
+
+    def compute(self, k: int) -> None:
+        """Tick k: start the moves due, call every controller on the tick's state, set the inputs, record."""
+        self._start_moves(k)
+        d, sig = self.d, self.sig
+        for ax in self.axes:
+            ident = ax.ident
+            x1 = float(d.qpos[ident.qpos_index])
+            x2 = float(d.qvel[ident.dof_index])
+            u = ax.controller(x1, x2)
+            d.ctrl[ident.ctrl_index] = u + ident.hold
+            # The disturbance is an external force on the joint, not part of the actuator's input: the motor's
+            # limits bound the controller, not the load.
+            d.qfrc_applied[ident.dof_index] = ident.gear * ax.dist[k]
+            s = sig[ax.name]
+            s["x"][k], s["v"][k], s["u"][k], s["ref"][k] = x1, x2, u, ax.controller.target
+        self.qpos[k] = d.qpos
+        self.qvel[k] = d.qvel
+        self.ctrl[k] = d.ctrl
+
+    def events(self) -> list[int]:
+        """Ticks at which a reference step starts or a disturbance begins or ends, sorted, each once."""
+        return sorted({k for ax in self.axes for k in ax.move_ticks}
+                      | {k for ax in self.axes for k0, k1, _ in ax.disturbances for k in (k0, k1)})
+
+    def record_held(self, k: int, accepted: int, tq: np.ndarray, tv: np.ndarray) -> None:
+        """Ticks k+1 .. k+accepted-1, reached with tick k's input held: positions ``tq`` and velocities ``tv`` (rows
+        from tick k+1 on, all of ``qpos``/``qvel``) recorded, and the controllers told (:meth:`observe`)."""
         span = slice(k + 1, k + accepted)
-        qpos[span] = tq[: accepted - 1]
-        qvel[span] = tv[: accepted - 1]
-        ctrl[span] = d.ctrl
-        for ax in axes:
+        self.qpos[span] = tq[: accepted - 1]
+        self.qvel[span] = tv[: accepted - 1]
+        self.ctrl[span] = self.d.ctrl
+        for ax in self.axes:
             x = tq[: accepted - 1, ax.ident.qpos_index]
             v = tv[: accepted - 1, ax.ident.dof_index]
             ax.controller.observe(x, v)
-            sg = sig[ax.name]
+            sg = self.sig[ax.name]
             sg["x"][span], sg["v"][span] = x, v
             sg["u"][span], sg["ref"][span] = sg["u"][k], sg["ref"][k]
-        if accepted == horizon:
-            mujoco.mj_setState(m, d, ticks[accepted - 1], spec)
-            d.qacc_warmstart[:] = scratch.qacc_warmstart
-            cap, backoff = min(2 * cap, _MAX_ROLLOUT), 1
-        else:  # rollout returns no warm start for an inner tick: step there (in C, no callback)
-            mujoco.mj_step(m, d, accepted * n_sub)
-            cap = _FIRST_ROLLOUT
-            if accepted == 1:
-                backoff = min(2 * backoff, _MAX_BACKOFF)
-                resume_at = k + backoff
-        k += accepted
-    compute(n_ticks)
+
+    # --- stepping --------------------------------------------------------------------------------------------------
+    def step_callback(self) -> None:
+        """Every tick through the MuJoCo control callback, installed for the stepping and restored after it."""
+        m, d, n_sub = self.m, self.d, self.n_sub
+        tick = {"k": 0, "armed": False}
+
+        def callback(_m, _d):
+            if tick["armed"]:
+                tick["armed"] = False
+                self.compute(tick["k"])
+
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(callback)
+        try:
+            for k in range(self.n_ticks):
+                tick["k"] = k
+                tick["armed"] = True
+                mujoco.mj_step(m, d, n_sub)
+                if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
+                    raise RuntimeError("the control callback was not called")
+            # The final state, with the input the controller would apply next (not applied).
+            self.compute(self.n_ticks)
+        finally:
+            mujoco.set_mjcb_control(previous)
+
+    # --- the result ------------------------------------------------------------------------------------------------
+    def _trace(self, ax: _Axis) -> AxisTrace:
+        s = self.sig[ax.name]
+        s["dist"] = ax.dist
+        true = ax.ident.model
+        with np.errstate(invalid="ignore"):
+            s["s"] = planner.switching_function(true.a, true.acc_pos, true.acc_neg, s["x"] - s["ref"], s["v"])
+        mv = []
+        starts = self._moves[ax.name]
+        for i, (k0, x0, target, planned) in enumerate(starts):
+            k1 = starts[i + 1][0] if i + 1 < len(starts) else self.n_ticks
+            try:
+                plan = true.plan(x0, target)
+            except InfeasibleStateError:
+                plan = None
+            mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned))
+        return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, s["x"], s["v"], s["u"], s["dist"], s["ref"],
+                         s["s"], tuple(mv))
+
+    def result(self) -> RunResult:
+        """The finished run as a :class:`RunResult` (the switching function on the plant's own model)."""
+        sc, m = self.scenario, self.m
+        traces = {ax.name: self._trace(ax) for ax in self.axes}
+        sn = scene(m, self.qpos)
+        return RunResult(sc.name, str(sc.model), sc.controller, float(m.opt.timestep), self.period,
+                         float(self.n_ticks * self.period), self.time, self.qpos, self.qvel, self.ctrl, traces,
+                         sn.body_names, sn.body_parents, sn.body_pos, sn.body_quat, sn.geoms)
 
 
 def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callback") -> RunResult:
     """Simulate ``scenario`` headless and return every signal at every control tick.
 
     With ``scenario.synchronized`` every reference step is a synchronized move: at its start the controllers'
-    bounds are scaled (:func:`tmc_mujoco.sync.plan_synchronized`, on the controllers' own models) so that all axes
-    arrive together at the slowest axis's minimum time.
+    bounds are scaled (:func:`tmc_mujoco.core.sync.plan_synchronized`, on the controllers' own models) so that all
+    axes arrive together at the slowest axis's minimum time.
 
     Args:
         scenario: what to run.
         controller: overrides ``scenario.controller``.
         mode: ``"callback"`` (every tick from the MuJoCo control callback) or ``"batched"`` (the same run, with
-            stretches of held input stepped in C; see :func:`_run_batched`).
+            stretches of held input stepped in C; see :mod:`tmc_mujoco.sim.batched`).
+
+    Returns:
+        The :class:`RunResult`, ``n_ticks + 1`` samples (the last one the final state).
+
+    Raises:
+        ScenarioError: unknown mode, or what :func:`prepare` refuses.
+        ModelError: the model does not load or an axis cannot be identified.
     """
     if mode not in MODES:
         raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
@@ -255,157 +297,12 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
     previous = mujoco.get_mjcb_control()
     mujoco.set_mjcb_control(None)
     try:
-        return _run(scenario, mode)
+        m, ids = prepare(scenario)
+        r = _Run(scenario, m, ids)
+        if mode == "callback":
+            r.step_callback()
+        else:
+            step_batched(r)
+        return r.result()
     finally:
         mujoco.set_mjcb_control(previous)
-
-
-def _run(scenario: Scenario, mode: str) -> RunResult:
-    m, ids = prepare(scenario)
-    period = scenario.control_period
-    n_sub = round(period / m.opt.timestep)
-    n_ticks = max(1, round(scenario.duration / period))
-
-    axes: list[_Axis] = []
-    for name, spec in scenario.axes.items():
-        ident = ids[name]
-        ctrl_model = ident.model.scaled(scenario.mismatch_a, scenario.mismatch_b)
-        ctl = make_controller(scenario.controller, ctrl_model, period,
-                              **_controller_options(scenario.controller, scenario.options))
-        dists = [(_ticks(d.start, period), _ticks(d.stop, period), d.amplitude)
-                 for d in scenario.disturbances if d.axis == name]
-        axes.append(_Axis(name, ident, ctl, [_ticks(t, period) for t, _ in spec.reference],
-                          [sp for _, sp in spec.reference], dists))
-
-    d = mujoco.MjData(m)
-    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
-    if key >= 0:
-        mujoco.mj_resetDataKeyframe(m, d, key)
-    for ax, spec in zip(axes, scenario.axes.values(), strict=True):
-        d.qpos[ax.ident.qpos_index] = spec.initial[0]
-        d.qvel[ax.ident.dof_index] = spec.initial[1]
-    mujoco.mj_forward(m, d)
-
-    n = n_ticks + 1
-    time = np.arange(n) * period
-    qpos = np.empty((n, m.nq))
-    qvel = np.empty((n, m.nv))
-    ctrl = np.empty((n, m.nu))
-    sig = {ax.name: {k: np.empty(n) for k in ("x", "v", "u", "ref")} for ax in axes}
-    for ax in axes:
-        ax.dist = np.zeros(n)
-        for k0, k1, amp in ax.disturbances:
-            ax.dist[k0:k1] += amp
-    move_idx = {ax.name: -1 for ax in axes}
-    moves = {ax.name: [] for ax in axes}
-
-    def start_moves(k):
-        """Axes whose next reference step begins at tick k get their new target (all together if synchronized)."""
-        starting = []
-        for ax in axes:
-            j = move_idx[ax.name]
-            while j + 1 < len(ax.move_ticks) and ax.move_ticks[j + 1] <= k:
-                j += 1
-            if j != move_idx[ax.name]:
-                move_idx[ax.name] = j
-                x0 = (float(d.qpos[ax.ident.qpos_index]), float(d.qvel[ax.ident.dof_index]))
-                starting.append((ax, x0, ax.setpoints[j]))
-        scales, planned = [1.0] * len(starting), [None] * len(starting)
-        if scenario.synchronized and starting:
-            from ..core.sync import plan_synchronized
-
-            sp = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
-                                   [x0 for _, x0, _ in starting], [t for _, _, t in starting])
-            scales, planned = sp.scales, sp.arrival_times
-        for (ax, x0, target), scale, when in zip(starting, scales, planned, strict=True):
-            ax.controller.set_target(target, bound_scale=scale)
-            moves[ax.name].append((k, x0, target, when))
-
-    def compute(k):
-        start_moves(k)
-        for ax in axes:
-            ident = ax.ident
-            x1 = float(d.qpos[ident.qpos_index])
-            x2 = float(d.qvel[ident.dof_index])
-            u = ax.controller(x1, x2)
-            d.ctrl[ident.actuator_index] = u + ident.hold
-            # The disturbance is an external force on the joint, not part of the actuator's input: the motor's
-            # limits bound the controller, not the load.
-            d.qfrc_applied[ident.dof_index] = ident.gear * ax.dist[k]
-            s = sig[ax.name]
-            s["x"][k], s["v"][k], s["u"][k], s["ref"][k] = x1, x2, u, ax.controller.target
-        qpos[k] = d.qpos
-        qvel[k] = d.qvel
-        ctrl[k] = d.ctrl
-
-    if mode == "callback":
-        _run_callback(m, d, n_ticks, n_sub, compute)
-    else:
-        events = sorted({k for ax in axes for k in ax.move_ticks}
-                        | {k for ax in axes for k0, k1, _ in ax.disturbances for k in (k0, k1)})
-        _run_batched(m, d, n_ticks, n_sub, compute, axes, events, qpos, qvel, ctrl, sig)
-
-    for ax in axes:
-        s = sig[ax.name]
-        s["dist"] = ax.dist
-        true = ax.ident.model
-        with np.errstate(invalid="ignore"):
-            s["s"] = planner.switching_function(true.a, true.acc_pos, true.acc_neg, s["x"] - s["ref"], s["v"])
-
-    body_ids = list(range(m.nbody))  # few bodies; the static ones (world, frame) too, so the 3D view is complete
-    body_names = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body_{b}")
-                       for b in body_ids)
-    body_pos, body_quat = _body_poses(m, qpos, body_ids)
-    body_parents = tuple(-1 if b == 0 else body_ids.index(int(m.body_parentid[b])) for b in body_ids)
-
-    traces = {}
-    for ax in axes:
-        s = sig[ax.name]
-        mv = []
-        starts = moves[ax.name]
-        for i, (k0, x0, target, planned) in enumerate(starts):
-            k1 = starts[i + 1][0] if i + 1 < len(starts) else n_ticks
-            try:
-                plan = ax.ident.model.plan(x0, target)
-            except InfeasibleStateError:
-                plan = None
-            mv.append(Move(i, float(time[k0]), float(time[k1]), x0, target, plan, planned))
-        traces[ax.name] = AxisTrace(ax.name, ax.ident.joint, ax.ident.model, ax.ident.hold, s["x"], s["v"], s["u"],
-                                    s["dist"], s["ref"], s["s"], tuple(mv))
-    return RunResult(scenario.name, str(scenario.model), scenario.controller, float(m.opt.timestep), period,
-                     float(n_ticks * period), time, qpos, qvel, ctrl, traces, body_names, body_parents, body_pos,
-                     body_quat, _geoms(m))
-
-
-def _body_poses(m, qpos, body_ids):
-    """World poses of the bodies at every sample: kinematics only, no physics.
-
-    With slide joints only (a gantry), body positions are affine in qpos and orientations constant, so one
-    kinematics pass per joint gives the exact map and the poses of every sample are one matrix product.
-    """
-    d = mujoco.MjData(m)
-    n = len(qpos)
-    if m.njnt and np.all(m.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE):
-        d.qpos[:] = m.qpos0
-        mujoco.mj_kinematics(m, d)
-        base = d.xpos[body_ids].copy()
-        quat = np.broadcast_to(d.xquat[body_ids], (n, len(body_ids), 4)).copy()
-        jac = np.empty((m.nq, len(body_ids), 3))
-        for j in range(m.nq):
-            d.qpos[:] = m.qpos0
-            d.qpos[j] += 1.0
-            mujoco.mj_kinematics(m, d)
-            jac[j] = d.xpos[body_ids] - base
-        pos = base + np.einsum("nj,jbk->nbk", qpos - m.qpos0, jac)
-        return pos, quat
-    pos = np.empty((n, len(body_ids), 3))
-    quat = np.empty((n, len(body_ids), 4))
-    for i, q in enumerate(qpos):
-        d.qpos[:] = q
-        mujoco.mj_kinematics(m, d)
-        pos[i] = d.xpos[body_ids]
-        quat[i] = d.xquat[body_ids]
-    return pos, quat
-
-
-__all__ = ["MODES", "prepare", "run"]

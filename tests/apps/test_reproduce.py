@@ -260,3 +260,10 @@ def test_without_the_control_extra_one_line_naming_it(tmp_path, capsys, monkeypa
     assert not out.exists()
     with pytest.raises(reproduce.MissingExtraError):
         reproduce.reproduce(Path(out))
+
+
+def test_library_names_its_parameter_not_the_flag(tmp_path):
+    out = tmp_path / "o"
+    with pytest.raises(ValueError, match=r"^horizon must be finite and in \(0, 1000\] s, got 0\.0$"):
+        reproduce.reproduce(out, horizon=0.0)
+    assert not out.exists()

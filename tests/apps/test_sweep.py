@@ -1,7 +1,8 @@
-"""Tests of the Monte-Carlo sweep (tmc_mujoco.sweep): SPEC validation, seeding, executors, failures."""
+"""Tests of the Monte-Carlo sweep (tmc_mujoco.apps.sweep): SPEC validation, seeding, executors, failures."""
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import distributed
@@ -214,6 +215,7 @@ def no_sweep(monkeypatch):
         raise AssertionError("a case ran")
 
     monkeypatch.setattr(sweep, "run_sweep", fail)
+    monkeypatch.setattr("tmc_mujoco.apps.sweep.output.run_sweep", fail)  # where the CLI's sweep_to_file finds it
     monkeypatch.setattr("tmc_mujoco.sim.run.run", fail)
 
 
@@ -298,3 +300,32 @@ def test_bundled_gantry_spec_loads():
     assert spec.axis_names == ("x", "y", "z") and spec.n_cases >= 100
     scenario, p = sweep.case_scenario(spec, 0)
     assert set(scenario.axes) == {"x", "y", "z"} and len(scenario.disturbances) == 3
+
+
+def test_forkserver_preload_names_importable_modules():
+    """A preload name that does not import is skipped silently by multiprocessing: every worker would then import
+    the package itself, once per process."""
+    for name in sweep.PRELOAD:
+        importlib.import_module(name)
+    assert sweep.run_cases.__module__ in sweep.PRELOAD  # the task function's module is loaded before the fork
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--case", "4"], "--case must be in [0, 3], got 4"),
+    (["--case", "-1"], "--case must be in [0, 3], got -1"),
+    (["--workers", "0"], "--workers must be >= 1, got 0"),
+    (["--rrd", "x.rrd"], "--rrd writes the recording of one case: give --case K too"),
+])
+def test_bad_flags_are_named_by_the_cli(tmp_path, capsys, no_sweep, argv, message):
+    assert cli.main(["sweep", str(_spec_file(tmp_path)), *argv, "--no-progress"]) == 2
+    assert capsys.readouterr().err == f"tmc-mujoco: error: {message}\n"
+
+
+def test_library_names_its_parameters_not_flags(tmp_path):
+    spec = sweep.load_spec(_spec_file(tmp_path))
+    with pytest.raises(ValueError, match=r"^case must be in \[0, 3\], got 4$"):
+        sweep.replay_case(spec, 4)
+    with pytest.raises(ValueError, match=r"^path must end in \.csv or \.parquet, got '.*/r\.txt'$"):
+        sweep.write_rows([], tmp_path / "r.txt")
+    with pytest.raises(ValueError, match=r"^workers must be >= 1, got 0$"):
+        sweep.run_sweep(spec, workers=0, progress=False)

@@ -1,0 +1,128 @@
+"""The whole reproduction: every study run, ``report.json`` and ``report.md`` written, the report returned."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ... import metrics
+from ...atomic import write_json, write_text
+from ...core.axis import AxisModel
+from ...errors import InvalidParameter, MissingExtraError
+from .choices import AGREE_REL, BAND, BL_DELTA, LQR_AGGRESSIVE_Q, LQR_AGGRESSIVE_R, LQR_Q, LQR_R, STEADY_WINDOW
+from .compare import comparisons
+from .markdown import render_markdown
+from .paper import DISTURBANCE, HORIZON, MAX_HORIZON, MISMATCH, PAPER_REPORTED, REFERENCE, U_MAX, WINDOW, X0, A, B
+from .runner import Runner
+from .studies import chattering, designed_lqr_gains, hypotheses, lut_study, ptos_parameters, table1, table2
+
+
+def require_control_extra() -> None:
+    """Raise :class:`MissingExtraError` (one line, naming the extra) unless scipy and python-control import."""
+    try:
+        import control  # noqa: F401
+        import scipy.integrate  # noqa: F401
+        import scipy.optimize  # noqa: F401
+    except ImportError:
+        raise MissingExtraError("reproduce needs scipy and python-control: pip install 'tmc_mujoco[control]'") from None
+
+
+def check_horizon(horizon, name: str = "horizon") -> float:
+    """``horizon`` as a float [s].
+
+    Args:
+        horizon: the simulated time of every run [s].
+        name: what the error message calls it (the command line passes its flag).
+
+    Raises:
+        InvalidParameter: unless ``horizon`` is a finite number in (0, MAX_HORIZON] s.
+    """
+    if isinstance(horizon, bool) or not isinstance(horizon, int | float):
+        raise InvalidParameter(f"{name} must be a number of seconds, got {horizon!r}")
+    h = float(horizon)
+    if not (math.isfinite(h) and 0.0 < h <= MAX_HORIZON):
+        raise InvalidParameter(f"{name} must be finite and in (0, {MAX_HORIZON:g}] s, got {h!r}")
+    return h
+
+
+def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rrd: bool = True,
+              chatter: bool = True, runs: dict | None = None) -> dict:
+    """Run everything, write ``report.json``, ``report.md`` and the recordings; return the report dict.
+
+    Args:
+        out: output folder.
+        horizon: simulated time of every run [s], in (0, MAX_HORIZON].
+        rrd: write one recording per MuJoCo run, ``runs/<run>.rrd``.
+        chatter: run the chattering study.
+        runs: if a dict, it receives every MuJoCo run, ``{run name: RunResult}`` (a row's run name is the stem of
+            its ``rrd``).
+
+    Raises:
+        MissingExtraError: without scipy/python-control, before anything is written.
+        InvalidParameter: for a bad ``horizon``, before anything is written.
+
+    ``report.json``::
+
+        {"exact": {"T_star", "switch_time", "switch_state", "peak_output", "peak_time", "settling_time"},
+         "paper_reported": PAPER_REPORTED,
+         "table1": [row], "table2": [row + "case"], "table2_breakdown": [row + "case"],
+         "chattering": [row + chattering figures], "lut": {...}, "ptos": {...}, "comparisons": [...],
+         "hypotheses": {...}, "settings": {...}}
+
+    A row: ``{"method", "run", "settling_time", "arrival_time", "T_star", "arrival_minus_T_star", "peak_output",
+    "peak_control", "switches", "final_error", "clamped_ticks", "control_period", "rrd"}`` (times [s] from the
+    move's start, None if never; ``run`` is the MuJoCo run's name, None for a row computed without MuJoCo;
+    ``clamped_ticks`` counts the ticks where the commanded |u| exceeded u_max, so the actuator clipped it).
+    """
+    require_control_extra()
+    horizon = check_horizon(horizon)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)  # an output folder that cannot exist fails here, before any run
+    t_start = time.perf_counter()
+    runner = Runner(out, horizon, rrd, keep=runs)
+    plan = AxisModel(A, B, U_MAX).plan(X0, REFERENCE[0][1])
+    t1 = table1(runner, plan)
+    t2, t2b = table2(runner, t1)
+    chat = chattering(runner) if chatter else []
+    es = next(r for r in t1 if r["method"] == "exact-sampled")
+    v_plan = plan.state_at(np.linspace(0.0, plan.duration, 2001))[:, 1]
+    lut = lut_study(runner, es["arrival_time"], (float(v_plan.min()), float(v_plan.max())))
+    ep = t1[0]
+    report = {
+        "exact": {"T_star": plan.duration, "switch_time": plan.switch_time, "switch_state": list(plan.switch_state),
+                  "final_time": plan.final_time, "controls": list(plan.controls), "peak_output": ep["peak_output"],
+                  "peak_time": ep["peak_time"], "settling_time": ep["settling_time"]},
+        "paper_reported": PAPER_REPORTED,
+        "table1": t1,
+        "table2": t2,
+        "table2_breakdown": t2b,
+        "chattering": chat,
+        "lut": lut,
+        "ptos": ptos_parameters(),
+        "hypotheses": hypotheses(plan),
+        "settings": _settings(horizon),
+    }
+    report["comparisons"] = comparisons(report)
+    report["runtime"] = {"runs": runner.runs, "simulation_seconds": runner.sim_seconds,
+                         "total_seconds": time.perf_counter() - t_start}
+    write_json(out / "report.json", report)
+    write_text(out / "report.md", render_markdown(report))
+    return report
+
+
+def _settings(horizon: float) -> dict:
+    """The report's ``settings``: the problem as simulated and the choices of this reproduction."""
+    return {"model": "models/paper_axis.xml", "a": A, "b": B, "u_max": U_MAX, "x0": list(X0),
+            "reference": [list(r) for r in REFERENCE], "horizon": float(horizon), "timestep": 0.001,
+            "integrator": "RK4", "window": list(WINDOW), "settling_band": BAND,
+            "arrival_tolerances": {"position": metrics.TOL_POS, "velocity": metrics.TOL_VEL},
+            "agree_relative": AGREE_REL, "disturbance": {**DISTURBANCE, "interpretation":
+            "an external force on the joint (MuJoCo qfrc_applied) of 2 N on the cart, in units of u "
+            "(gear 1); the actuator's ctrlrange does not clip it"},
+            "mismatch": MISMATCH, "lqr_designed": {"Q": list(LQR_Q), "R": LQR_R, "gains": list(designed_lqr_gains())},
+            "lqr_designed_aggressive": {"Q": list(LQR_AGGRESSIVE_Q), "R": LQR_AGGRESSIVE_R, "gains": list(
+                designed_lqr_gains(LQR_AGGRESSIVE_Q, LQR_AGGRESSIVE_R))},
+            "boundary_layer_delta": BL_DELTA, "steady_state_window": STEADY_WINDOW}

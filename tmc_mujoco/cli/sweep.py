@@ -1,0 +1,73 @@
+"""``tmc-mujoco sweep SPEC.toml [--workers N] [--scheduler ADDRESS] [--out PATH] [--case K [--rrd PATH]]``.
+
+The Monte-Carlo sweep of :mod:`tmc_mujoco.apps.sweep` (the SPEC schema, the seeding and the row columns are in its
+docstring) from the command line.
+
+Exit codes: 0 when the results are written and at least one case has an ``ok`` row (a mix of ok and failed cases is a
+result, listed in the summary); 1 when the results are written but no case has an ``ok`` row (every case failed: the
+summary is printed, then a one-line error); 2 for bad input (SPEC, options, an output path that cannot be written),
+with a one-line error and nothing written. ``--out`` must end in ``.csv`` or ``.parquet``; the output file is created
+(as a temporary file beside it) before the first case runs.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import InvalidParameter
+
+
+def register(subparsers) -> None:
+    """Add ``sweep`` to the ``tmc-mujoco`` sub-commands."""
+    from ..apps import sweep
+
+    p = subparsers.add_parser("sweep", help="Monte-Carlo sweep of perturbed runs (process pool or Dask cluster)",
+                              description=sweep.__doc__.split("\n\n")[0])
+    p.add_argument("spec", help="sweep SPEC TOML file (schema: python -m pydoc tmc_mujoco.apps.sweep)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (workers: --nthreads 1)")
+    p.add_argument("--out", help="per-case results, .csv or .parquet (default out/SPEC_cases.csv)")
+    p.add_argument("--case", type=int, help="re-run only case K in this process and print its table")
+    p.add_argument("--rrd", help="with --case: write the case's recording here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--scaling", action="store_true", help="also measure 2 workers vs 1 on up to 32 cases")
+    p.set_defaults(func=_cmd)
+
+
+def _cmd(args) -> int:
+    from ..apps import sweep
+
+    spec = sweep.load_spec(sweep.resolve_spec(args.spec))
+    if args.workers is not None and args.workers < 1:
+        raise InvalidParameter(f"--workers must be >= 1, got {args.workers}")
+    if args.case is not None:
+        return _one_case(sweep, spec, args)
+    if args.rrd:
+        raise InvalidParameter("--rrd writes the recording of one case: give --case K too")
+    out = Path(args.out) if args.out else Path("out") / f"{spec.name}_cases.csv"
+    sweep.output_format(out, name="--out")
+    if args.scheduler is not None:
+        sweep.require_dask(name="--scheduler")
+    res = sweep.sweep_to_file(spec, out, workers=args.workers, scheduler=args.scheduler,
+                              progress=not args.no_progress)
+    print(sweep.summary_text(res, args.spec, out))
+    if not any(r["status"] == "ok" for r in res.rows):
+        statuses = sorted({r["status"] for r in res.rows})
+        print(f"tmc-mujoco: error: every one of the {spec.n_cases} cases failed ({', '.join(statuses)}); "
+              f"results in {out}", file=sys.stderr)
+        return 1
+    if args.scaling:
+        rate = sweep.scaling(spec, cases=range(min(spec.n_cases, 32)))
+        print(f"scaling: 1 worker {rate[1]:.2f} cases/s, 2 workers {rate[2]:.2f} cases/s, "
+              f"2 vs 1 = {rate[2] / rate[1]:.2f}x")
+    return 0
+
+
+def _one_case(sweep, spec, args) -> int:
+    """``--case K [--rrd PATH]``: case K alone, in this process."""
+    sweep.check_case(spec, args.case, name="--case")
+    sweep.replay_case(spec, args.case, rrd=args.rrd)
+    if args.rrd:
+        print(f"recording  {args.rrd}")
+    return 0

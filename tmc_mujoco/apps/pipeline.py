@@ -9,24 +9,31 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..atomic import json_text, staged
+from ..atomic import check_outputs, json_text, staged
+from ..errors import InvalidParameter
 from ..metrics import run_metrics
 from ..result import RunResult
 from ..scenario import Scenario
 from ..summary import summary as default_summary
 from ..summary import table as default_table
 
+_LABELS = ("recording", "summary", "plot", "trajectory")
+
 
 @dataclass(frozen=True)
 class Outcome:
     """What a pipeline run produced: the run, its metrics (the ones the recording and summary show), the outputs
-    written (None where not asked for) and the simulated run's wall time [s]."""
+    written (None where not asked for), the simulated run's wall time [s], and whether the summary went to standard
+    output."""
 
     result: RunResult
     metrics: dict
     rrd: Path | None
     summary: Path | None
     sim_seconds: float
+    summary_on_stdout: bool = False
+    plot: Path | None = None
+    trajectory: Path | None = None
 
 
 def simulate_and_write(
@@ -42,13 +49,18 @@ def simulate_and_write(
     make_table: Callable[[RunResult, dict], str] | None = default_table,
     make_summary: Callable[[RunResult, dict], dict] = default_summary,
     out=None,
+    labels: tuple[str, ...] = _LABELS,
+    plot: Path | str | None = None,
+    trajectory: Path | str | None = None,
+    live=None,
+    progress: bool = False,
 ) -> Outcome:
     """Run ``scenario`` and write its outputs; a run that fails, or cannot write one output, leaves none.
 
     Args:
         scenario: the run.
         rrd: recording path, or None for none.
-        summary: JSON summary path, or None for none.
+        summary: JSON summary path, ``"-"`` for standard output (the table then goes to standard error), or None.
         mode: ``callback`` or ``batched`` (see :func:`tmc_mujoco.sim.run.run`).
         decimate: plot decimation of the recording.
         camera: add offscreen camera frames to the recording.
@@ -57,37 +69,110 @@ def simulate_and_write(
         make_table: the printed table from (result, metrics), or None to print none.
         make_summary: the summary dict from (result, metrics).
         out: text stream for the table (default stdout).
+        labels: how errors name the outputs (the CLI passes its flags): recording, summary, and optionally
+            plot and trajectory.
+        plot: figure path (``.png``, ``.svg``, ``.pdf``; :mod:`tmc_mujoco.viz.figures`, the ``plot`` extra), or
+            None.
+        trajectory: trajectory table path (``.csv``, ``.npz``, ``.parquet``; :mod:`tmc_mujoco.export`), or None.
+        live: a :class:`~tmc_mujoco.viz.live.LiveSink` the recording is also streamed to after the run, or None.
+        progress: show a progress bar on standard error for the camera frames (if it is a terminal).
+
+    Raises:
+        OutputConflict: two outputs are the same file, or one is the scenario or its model, before anything
+            runs.
+        MissingExtraError: a figure without matplotlib, Parquet without pandas/pyarrow, before anything runs.
+        InvalidParameter: a figure or trajectory path of an unknown format, before anything runs.
     """
     from ..sim.run import run
 
-    out = sys.stdout if out is None else out
+    to_stdout = summary is not None and str(summary) == "-"
+    out = (sys.stderr if to_stdout else sys.stdout) if out is None else out
     rrd = None if rrd is None else Path(rrd)
-    summary = None if summary is None else Path(summary)
-    with staged(rrd, summary) as (rrd_tmp, summary_tmp):
+    summary = None if summary is None or to_stdout else Path(summary)
+    inputs = {"model": scenario.model}
+    if Path(scenario.source).is_file():
+        inputs["scenario"] = scenario.source
+    plot = None if plot is None else Path(plot)
+    trajectory = None if trajectory is None else Path(trajectory)
+    plot_fmt, table_fmt = _formats(plot, trajectory)
+    names = (*labels, *_LABELS[len(labels):])
+    check_outputs(dict(zip(names, (rrd, summary, plot, trajectory), strict=True)), inputs)
+    with staged(rrd, summary, plot, trajectory) as (rrd_tmp, summary_tmp, plot_tmp, trajectory_tmp):
         t0 = time.perf_counter()
         result = run(scenario, mode=mode)
         sim_seconds = time.perf_counter() - t0
         metrics = run_metrics(result, **(metric_options or {}))
+        frames = _camera_frames(result, camera, progress)
         if make_table is not None:
             print(make_table(result, metrics), file=out)
         if rrd_tmp is not None:
             from ..viz.recording import write_rrd
 
-            frames = None
-            if camera:
-                from ..sim.camera import render_frames
+            write_rrd(result, rrd_tmp, metrics=metrics, decimate=decimate, camera_frames=frames(),
+                      tool_path=tool_path)
+        if live is not None:
+            live.send(result, metrics, decimate=decimate, camera_frames=frames(), tool_path=tool_path)
+        if plot_tmp is not None:
+            from ..viz.figures import write_figure
 
-                frames = render_frames(result)
-            write_rrd(result, rrd_tmp, metrics=metrics, decimate=decimate, camera_frames=frames, tool_path=tool_path)
+            write_figure(result, plot_tmp, metrics, fmt=plot_fmt)
+        if trajectory_tmp is not None:
+            from ..export import run_columns, write_table
+
+            write_table(run_columns(result), trajectory_tmp, table_fmt)
+        summary_text = json_text(make_summary(result, metrics)) if to_stdout or summary_tmp is not None else None
         if summary_tmp is not None:
-            summary_tmp.write_text(json_text(make_summary(result, metrics)))
-    return Outcome(result, metrics, rrd, summary, sim_seconds)
+            summary_tmp.write_text(summary_text)
+    if to_stdout:
+        sys.stdout.write(summary_text)
+        sys.stdout.flush()
+    return Outcome(result, metrics, rrd, summary, sim_seconds, to_stdout, plot, trajectory)
+
+
+def _formats(plot: Path | None, trajectory: Path | None) -> tuple[str | None, str | None]:
+    """The figure and table formats from the suffixes; a missing extra or an unknown suffix fails here, before
+    the run."""
+    plot_fmt = table_fmt = None
+    if plot is not None:
+        from ..viz.figures import figure_class, figure_format
+
+        try:
+            plot_fmt = figure_format(plot)
+        except ValueError as exc:
+            raise InvalidParameter(str(exc)) from None
+        figure_class()
+    if trajectory is not None:
+        from ..export import trajectory_format
+
+        table_fmt = trajectory_format(trajectory)
+    return plot_fmt, table_fmt
+
+
+def _camera_frames(result: RunResult, enabled: bool, progress: bool) -> Callable[[], tuple | None]:
+    """The camera frames, rendered on first use only (the recording and the live stream share them)."""
+    cache: list = []
+
+    def frames():
+        if not enabled:
+            return None
+        if not cache:
+            from ..sim.camera import render_frames
+
+            cache.append(render_frames(result, progress=progress))
+        return cache[0]
+
+    return frames
 
 
 def print_written(outcome: Outcome, out=None) -> None:
-    """The closing lines naming what was written."""
-    out = sys.stdout if out is None else out
+    """The closing lines naming what was written (on standard error when the summary went to standard output)."""
+    if out is None:
+        out = sys.stderr if outcome.summary_on_stdout else sys.stdout
     if outcome.rrd is not None:
         print(f"recording  {outcome.rrd}  ({outcome.rrd.stat().st_size / 1e6:.1f} MB)", file=out)
     if outcome.summary is not None:
         print(f"summary    {outcome.summary}", file=out)
+    if outcome.plot is not None:
+        print(f"figure     {outcome.plot}", file=out)
+    if outcome.trajectory is not None:
+        print(f"trajectory {outcome.trajectory}", file=out)

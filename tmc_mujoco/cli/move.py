@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 GANTRY_AXES = ("x", "y", "z")
 
 
@@ -21,16 +19,16 @@ def register(sub) -> None:
                    help="start position [m] at rest (default: home, 0 0 0)")
     p.add_argument("--rrd", help="recording path (default out/move.rrd)")
     p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
-    p.add_argument("--summary", help="JSON summary path (default out/move_summary.json)")
+    p.add_argument("--summary", help="JSON summary path, - for standard output (default out/move_summary.json)")
     p.set_defaults(func=_move)
 
 
 def _move(args) -> int:
     from ..apps.move import move
     from ..apps.pipeline import print_written
+    from .simulate import output_paths
 
     start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
-    rrd = None if args.no_rrd else Path(args.rrd or Path("out") / "move.rrd")
-    summary = Path(args.summary or Path("out") / "move_summary.json")
-    print_written(move(start, (args.x, args.y, args.z), rrd=rrd, summary=summary))
+    rrd, summary = output_paths(args, "move")
+    print_written(move(start, (args.x, args.y, args.z), rrd=rrd, summary=summary, labels=("--rrd", "--summary")))
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from ..errors import TmcError
@@ -18,13 +19,30 @@ def register(sub) -> None:
                                         "paper-band | paper-sat | ptos | lut")
     p.add_argument("--rrd", help="recording path (default out/SCENARIO.rrd)")
     p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
-    p.add_argument("--summary", help="JSON summary path (default out/SCENARIO_summary.json)")
+    p.add_argument("--summary", help="JSON summary path, - for standard output (default out/SCENARIO_summary.json)")
     p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
     p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
     p.add_argument("--mode", choices=MODES, default="callback",
                    help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
                         "with held-input stretches stepped in C")
     p.set_defaults(func=_simulate)
+
+
+def file_name(name: str) -> str:
+    """A scenario's name as one safe file name under out/: no folder separators, no "..", no control characters."""
+    safe = re.sub(r"[^\w.+-]+", "_", name).strip("._") or "scenario"
+    return safe[:120]
+
+
+def output_paths(args, stem: str) -> tuple[Path | None, Path | str]:
+    """``--rrd``/``--no-rrd`` and ``--summary`` to paths (defaults under out/); ``-`` for the summary is stdout."""
+    if args.rrd is not None and args.no_rrd:
+        raise TmcError("give --rrd PATH or --no-rrd, not both")
+    if args.rrd == "-":
+        raise TmcError("--rrd -: a recording is written to a file; give a path (or --no-rrd)")
+    rrd = None if args.no_rrd else Path(args.rrd or Path("out") / f"{stem}.rrd")
+    summary = args.summary if args.summary == "-" else Path(args.summary or Path("out") / f"{stem}_summary.json")
+    return rrd, summary
 
 
 def _simulate(args) -> int:
@@ -40,10 +58,8 @@ def _simulate(args) -> int:
         scenario = scenario.with_controller(args.controller)
     if args.decimate < 1:
         raise TmcError(f"--decimate must be >= 1, got {args.decimate}")
-    out_dir = Path("out")
-    rrd = None if args.no_rrd else Path(args.rrd or out_dir / f"{scenario.name}.rrd")
-    summary = Path(args.summary or out_dir / f"{scenario.name}_summary.json")
+    rrd, summary = output_paths(args, file_name(scenario.name))
     outcome = simulate_and_write(scenario, rrd=rrd, summary=summary, mode=args.mode, decimate=args.decimate,
-                                 camera=args.camera)
+                                 camera=args.camera, labels=("--rrd", "--summary"))
     print_written(outcome)
     return 0

@@ -43,7 +43,7 @@ def test_ptos_curve_unstable_axis():
     for e in (1e-3, 0.1, 1.0, 5.0, 50.0):
         v = c.velocity_on_curve(e)
         assert 0 < v < 0.9 * 6.0
-        assert planner._curve_position_f(1.0, 5.4, -5.4, v) == pytest.approx(-e, rel=1e-9)
+        assert planner.curve_position_f(1.0, 5.4, -5.4, v) == pytest.approx(-e, rel=1e-9)
     assert c.velocity_on_curve(-1.0) == pytest.approx(-c.velocity_on_curve(1.0))
     # inside the linear zone: u = (k2*(k1/k2 e - x2) - a x2)/b
     e = 0.5 * c.linear_zone["y_l_pos"]
@@ -84,7 +84,7 @@ def test_curve_table_error(cubic, size, tol):
     assert tab(0.0) == 0.0
     assert tab(tab.v_hi) == pytest.approx(float(planner.curve_position(1.0, 6.0, -6.0, tab.v_hi)), rel=1e-12)
     # outside the grid: direct evaluation, counted
-    assert tab(5.95) == pytest.approx(planner._curve_position_f(1.0, 6.0, -6.0, 5.95))
+    assert tab(5.95) == pytest.approx(planner.curve_position_f(1.0, 6.0, -6.0, 5.95))
     assert tab.fallbacks == 1
 
 
@@ -101,8 +101,17 @@ def test_call_cost_keys():
 
 
 def test_lut_law_lands_without_plant_physics():
-    """The LUT law on the exact ZOH discretization of the paper's axis lands within a few ticks of T*."""
+    """The LUT law on the exact ZOH discretization of the paper's axis lands within a few ticks of T*.
+
+    The plant is written here (scipy ``expm`` of the augmented matrix), not the controller's own ``_tick_end``."""
+    import numpy as np
+    from scipy.linalg import expm
+
     h = 0.001
+    aug = np.zeros((3, 3))
+    aug[0, 1], aug[1, 1], aug[1, 2] = 1.0, PAPER.a, PAPER.b
+    zoh = expm(aug * h)
+    phi, gam = zoh[:2, :2], zoh[:2, 2]
     ctl = LutSampled(PAPER, h, table_size=257, cubic=True)
     ctl.set_target(2.0)
     x, v = -3.0, 5.0
@@ -114,8 +123,7 @@ def test_lut_law_lands_without_plant_physics():
         u = ctl(x, v)
         if u != 0.0:
             signs.append(math.copysign(1.0, u))
-        x, v = ctl._tick_end(x - 2.0, v, u)
-        x += 2.0
+        x, v = (float(c) for c in phi @ np.array([x, v]) + gam * u)
         if abs(x - 2.0) <= 1e-9 and abs(v) <= 1e-9:
             break
     arrival = ticks * h

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..core import arcs
+from ..core import arcs, roots
 from ..core.planner import switching_function_f
 from ..errors import InfeasibleStateError
 from .base import AxisController
@@ -211,16 +211,7 @@ class ExactSampled(AxisController):
         s1, s2 = s_of(u1), s_of(u2)
         if s2 == 0.0 or (s1 > 0.0) == (s2 > 0.0):
             return u2  # already on the curve to rounding: ride it
-        lo_u, hi_u = (u1, u2) if u1 < u2 else (u2, u1)
-        s_lo = s1 if u1 < u2 else s2
-        u = 0.5 * (lo_u + hi_u)
-        for _ in range(200):
-            su = s_of(u)
-            if su == 0.0 or hi_u - lo_u <= 4e-16 * max(abs(lo_u), abs(hi_u)):
-                break
-            if (su > 0.0) == (s_lo > 0.0):
-                lo_u = u
-            else:
-                hi_u = u
-            u = 0.5 * (lo_u + hi_u)
+        (u_pos, s_pos), (u_neg, s_neg) = ((u1, s1), (u2, s2)) if s1 > 0.0 else ((u2, s2), (u1, s1))
+        # Bisection, to 4e-16 of the larger end of the bracket.
+        u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
         return self._clip(u)

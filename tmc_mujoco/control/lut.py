@@ -23,9 +23,9 @@ import time
 
 import numpy as np
 
-from ..core import arcs, planner
+from ..core import arcs, planner, roots
 from ..errors import InvalidParameter
-from .base import AxisController
+from .base import AxisController, Option
 
 # Same meaning as in the exact sampled law: bound slack for the dead-beat pair, and the at-rest band.
 _BOUND_SLACK = 1e-12
@@ -85,14 +85,14 @@ class CurveTable:
         if v >= 0.0:
             if v > self.v_hi:
                 self.fallbacks += 1
-                return planner._curve_position_f(self.a, self.acc_pos, self.acc_neg, v)
+                return planner.curve_position_f(self.a, self.acc_pos, self.acc_neg, v)
             g, dg = self._pos
             dv = self._dv_pos
             x = v / dv
         else:
             if v < self.v_lo:
                 self.fallbacks += 1
-                return planner._curve_position_f(self.a, self.acc_pos, self.acc_neg, v)
+                return planner.curve_position_f(self.a, self.acc_pos, self.acc_neg, v)
             g, dg = self._neg
             dv = self._dv_neg
             x = (v - self.v_lo) / dv
@@ -135,7 +135,7 @@ def call_cost(table: CurveTable, n: int = 200_000, seed: int = 0) -> dict:
     v = rng.uniform(table.v_lo, table.v_hi, n)
     vs = [float(x) for x in v]
     a, ap, an = table.a, table.acc_pos, table.acc_neg
-    direct_f = planner._curve_position_f
+    direct_f = planner.curve_position_f
 
     def best(fn, reps=3):
         out = math.inf
@@ -166,6 +166,11 @@ class LutSampled(AxisController):
     """
 
     name = "lut"
+    options = {
+        # A TOML number (10.0 as much as 10) is a count here.
+        "lut_size": Option("table_size", "number", "grid points per branch of the table [-]", convert=int),
+        "lut_cubic": Option("cubic", "bool", "cubic Hermite (true) or linear (false) interpolation"),
+    }
 
     def __init__(self, model, period, table_size: int = 257, cubic: bool = True, margin: float = 0.02):
         super().__init__(model, period)
@@ -233,23 +238,11 @@ class LutSampled(AxisController):
         s_o = self._s_end(xi, x2, u_other)
         if s_o * side <= 0.0:
             return u_other
-        # Root of s_end(u) between u_toward (s_t, past the curve) and u_other (s_o, before it): Illinois regula falsi.
-        ua, sa, ub, sb = u_toward, s_t, u_other, s_o
+        # Root of s_end(u) between u_toward (s_t, past the curve) and u_other (s_o, before it): Illinois regula falsi
+        # from the latest point, taken in side*s_end (> 0 at u_other), to 4e-16 of the larger bound.
         scale = max(abs(u_pos), abs(u_neg))
-        for _ in range(60):
-            u = ub - sb * (ub - ua) / (sb - sa)
-            if not min(ua, ub) <= u <= max(ua, ub):
-                u = 0.5 * (ua + ub)
-            su = self._s_end(xi, x2, u)
-            if su == 0.0:
-                ub = u
-                break
-            if (su > 0.0) != (sb > 0.0):
-                ua, sa = ub, sb
-            else:
-                sa *= 0.5
-            ub, sb = u, su
-            if abs(ub - ua) <= 4e-16 * scale:
-                break
-        u = ub
+        u, _ = roots.illinois_f(
+            lambda u: side * self._s_end(xi, x2, u), u_other, side * s_o, u_toward, side * s_t,
+            xtol=4e-16 * scale, secant_from="latest", latest="pos", inclusive=True, max_iter=60,
+        )
         return self._clip(u)

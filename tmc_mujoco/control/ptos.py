@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import math
 
-from ..core import planner
+from ..core import planner, roots
 from ..errors import InvalidParameter
-from .base import AxisController
+from .base import AxisController, Option
 
 
 class PTOS(AxisController):
@@ -38,6 +38,10 @@ class PTOS(AxisController):
     """
 
     name = "ptos"
+    options = {
+        "ptos_alpha": Option("alpha", "number", "acceleration discount of the switching curve, in (0, 1) [-]"),
+        "ptos_k2": Option("k2", "number", "velocity-loop gain [1/s]"),
+    }
 
     def __init__(self, model, period, alpha: float = 0.9, k2: float = 20.0):
         super().__init__(model, period)
@@ -65,26 +69,19 @@ class PTOS(AxisController):
         ap, an = self.alpha * m.acc_pos, self.alpha * m.acc_neg
         edge = abs(acc) / m.a if m.a > 0.0 else math.inf  # |V| stays below the discounted band edge
         target = -e  # curve position xi = x1 - target
-        lo, hi = 0.0, edge
-        v = min(math.sqrt(2.0 * abs(acc) * abs(e)), 0.5 * edge)
-        for _ in range(100):
-            # g(v) = sign*(Gamma(sign*v) + e): |e| at v = 0, decreasing to -inf at the edge; g' = Gamma'(sign*v)
-            g = sign * (planner._curve_position_f(m.a, ap, an, sign * v) - target)
-            if g == 0.0:
-                break
-            if g > 0.0:
-                lo = v
-            else:
-                hi = v
+
+        def fun(v):
+            # g(v) = sign*(Gamma(sign*v) + e): |e| at v = 0, decreasing to -inf at the edge; g' = Gamma'(sign*v).
+            # Newton wants an increasing function: -g and -g' (negation is exact).
+            g = sign * (planner.curve_position_f(m.a, ap, an, sign * v) - target)
             w = m.a * sign * v + acc
             slope = sign * v / w if w != 0.0 else 0.0
-            new = v - g / slope if slope != 0.0 else math.nan
-            if not (lo <= new <= hi):
-                new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * lo + 1.0
-            if abs(new - v) <= 1e-15 * max(1.0, v):
-                v = new
-                break
-            v = new
+            return -g, -slope
+
+        v = roots.newton_f(
+            fun, min(math.sqrt(2.0 * abs(acc) * abs(e)), 0.5 * edge), 0.0, edge, inclusive=True,
+            stop=lambda v, new, lo, hi: abs(new - v) <= 1e-15 * max(1.0, v),
+        )
         return sign * v
 
     def _outer(self, e, m):

@@ -13,6 +13,7 @@ precision (phi2, psi: error ~ eps/|z|), so short Taylor series are used there.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -159,3 +160,17 @@ def arc_to_origin_f(a: float, acc: float, tau: float) -> tuple[float, float]:
     """Scalar :func:`arc_to_origin`."""
     z = -a * tau
     return acc * tau * tau * phi2_f(z), -acc * tau * phi1_f(z)
+
+
+# --- one formula, two forms: a formula written over ``ops`` (``ops.psi(w)``, ``ops.sqrt(x)``, ...) runs on plain
+# --- floats with SCALAR_OPS (math module, Python's max) and elementwise on arrays with ARRAY_OPS (numpy), so the two
+# --- forms of a solver share the formula instead of keeping two copies of it. Python floats raise where numpy returns
+# --- inf or nan (x/0, log(0)): guards at a formula's domain edge stay with the caller of each form.
+SCALAR_OPS = SimpleNamespace(
+    phi1=phi1_f, phi2=phi2_f, psi=psi_f, log1p_ratio=log1p_ratio_f,
+    sqrt=math.sqrt, exp=math.exp, log=math.log, log1p=math.log1p, maximum=max,
+)
+ARRAY_OPS = SimpleNamespace(
+    phi1=phi1, phi2=phi2, psi=psi, log1p_ratio=log1p_ratio,
+    sqrt=np.sqrt, exp=np.exp, log=np.log, log1p=np.log1p, maximum=np.maximum,
+)

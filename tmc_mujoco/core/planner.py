@@ -25,8 +25,10 @@ when the final arc hovers near ``-A2/a`` (a > 0 close to the feasibility boundar
 For a < 0 a state can also move faster than the first input's terminal velocity ``-A1/a`` (``1 + a*v/A1 <= 0``);
 the same elimination, without the division by a^2 (|a| is then bounded away from 0), gives a second monotone
 equation in ``x = -a*t2``. For symmetric bounds (r = 1) K is a quadratic in ``e^(-a*t2)`` and has a closed form;
-for asymmetric bounds it is transcendental in general. Both are solved by one safeguarded Newton iteration
-(bisection fallback inside a bracket), vectorized over states, to machine precision.
+for asymmetric bounds it is transcendental in general. Both are solved to machine precision by the safeguarded
+Newton iteration of :mod:`.roots` (bisection fallback inside a bracket): :func:`solve` over arrays of states,
+:func:`solve_one` for one state on plain floats. The equations and the closed-form pieces are written once, as
+functions over a namespace of math functions (``arcs.ARRAY_OPS`` / ``arcs.SCALAR_OPS``), and serve both.
 """
 
 from __future__ import annotations
@@ -36,13 +38,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import arcs
-from .arcs import phi1, phi2, psi
+from . import arcs, roots
+from .arcs import ARRAY_OPS, SCALAR_OPS, phi1
 
 _EPS = np.finfo(float).eps
 # A state whose switching function is within this many ulps of its scale is treated as lying on the curve.
 _ON_CURVE_ULPS = 32.0
-_MAX_NEWTON = 100
 
 
 def curve_position(a: float, a_pos: float, a_neg: float, v):
@@ -56,9 +57,14 @@ def curve_position(a: float, a_pos: float, a_neg: float, v):
     acc = np.where(v < 0.0, a_pos, a_neg)
     w = a * v / acc
     with np.errstate(invalid="ignore", over="ignore"):
-        gamma = v * v / acc * psi(w)
+        gamma = _branch_position(ARRAY_OPS, v, acc, w)
     out_of_band = w <= -1.0
     return np.where(out_of_band, np.where(v < 0.0, np.inf, -np.inf), gamma)
+
+
+def _branch_position(ops, v, acc, w):
+    """``Gamma(v) = v^2/A * psi(w)``, ``w = a*v/A``: the branch of the curve that ends at the target under ``A``."""
+    return v * v / acc * ops.psi(w)
 
 
 def switching_function(a: float, a_pos: float, a_neg: float, xi, v):
@@ -68,15 +74,69 @@ def switching_function(a: float, a_pos: float, a_neg: float, xi, v):
         return xi - curve_position(a, a_pos, a_neg, v)
 
 
-def _k_and_slope(a, r, t2):
-    """K(t2) and dK/dt2 of the module docstring (case 1 equation)."""
+# --- the formulation, written once over ``ops`` (arcs.SCALAR_OPS for floats, arcs.ARRAY_OPS for arrays) ---------
+
+
+def _k_terms(ops, a, r, t2):
+    """``(K(t2), numerator, denominator)`` of the case 1 equation: ``dK/dt2 = numerator/denominator``.
+
+    The denominator ``1 + y`` vanishes where t2 reaches ``t2c`` (a < 0), K = inf there; each form guards it.
+    """
     z = -a * t2
-    p1 = phi1(z)
+    p1 = ops.phi1(z)
     y = r * a * t2 * p1
-    k = r * t2 * t2 * phi2(z) + (r * t2 * p1) ** 2 * psi(y)
+    k = r * t2 * t2 * ops.phi2(z) + (r * t2 * p1) ** 2 * ops.psi(y)
+    return k, r * (1.0 + r) * t2 * p1, 1.0 + y
+
+
+def _final_arc_target(ops, xi, v, acc1, w1):
+    """``-G`` of the module docstring (>= 0): the value K takes at the final-arc duration."""
+    return ops.maximum(-(xi / acc1 - (v / acc1) ** 2 * ops.psi(w1)), 0.0)
+
+
+def _double_integrator_time(ops, target, r):
+    """Root of ``K = target`` at a = 0, ``sqrt(2*target/(r*(1+r)))``: exact there, a bound for a != 0."""
+    return ops.sqrt(2.0 * target / (r * (1.0 + r)))
+
+
+def _terminal_time(ops, a, r):
+    """``log1p(1/r)/|a|`` (a < 0): final arc from the first input's terminal velocity, ``t2c`` of case 1."""
+    return ops.log1p(1.0 / r) / -a
+
+
+def _beyond_constant(ops, a, xi, acc1, w1):
+    """Right-hand side ``c2`` of the case 2 equation ``(1+r)*x + log(r - (1+r)*e^(-x)) = c2``."""
+    return ops.log(-(1.0 + w1)) + a * a * xi / acc1 - w1
+
+
+def _beyond_start(ops, r, c2):
+    """``(x_c, start)`` for case 2: the lower bracket end ``log1p(1/r)`` (where the log is -inf) and a start."""
+    xc = ops.log1p(1.0 / r)
+    return xc, ops.maximum((c2 - ops.log(r)) / (1.0 + r), xc * (1.0 + 1e-3) + 1e-300)
+
+
+def _beyond_residual(ops, r, x, c2):
+    """Residual and slope in ``x = -a*t2`` of the case 2 equation, and ``r - (1+r)*e^(-x)`` (its log's argument)."""
+    e = ops.exp(-x)
+    inner = r - (1.0 + r) * e
+    return (1.0 + r) * x + ops.log(inner) - c2, (1.0 + r) * (1.0 + e / inner), inner
+
+
+def _on_curve_time(ops, a, v, acc2):
+    """Time from ``v`` to rest along the curve's branch of input ``acc2``: ``-(1/a)*log1p(a*v/acc2)``."""
+    return -v / acc2 * ops.log1p_ratio(a * v / acc2)
+
+
+def _first_arc_time(ops, a, xi, v, acc1, acc2, t2):
+    """t1 from the linear invariant ``A1*t1 + A2*t2 = a*xi - v`` (clipped at 0 against rounding)."""
+    return ops.maximum((a * xi - v - acc2 * t2) / acc1, 0.0)
+
+
+def _k_and_slope(a, r, t2):
+    """K(t2) and dK/dt2 of the module docstring (case 1 equation), arrays."""
+    k, num, den = _k_terms(ARRAY_OPS, a, r, t2)
     with np.errstate(divide="ignore"):  # 1 + y == 0 where t2 rounds onto t2c (K = inf there)
-        dk = r * (1.0 + r) * t2 * p1 / (1.0 + y)
-    return k, dk
+        return k, num / den
 
 
 def _table_guess(a: float, r: float, target: np.ndarray) -> np.ndarray:
@@ -103,51 +163,34 @@ def _table_guess(a: float, r: float, target: np.ndarray) -> np.ndarray:
     return -t2c * np.expm1(-c) if a < 0.0 else c
 
 
-def _case2_residual(r, x, c2):
-    """Residual and slope in ``x = -a*t2`` of the a < 0, beyond-terminal-velocity equation."""
-    e = np.exp(-x)
-    inner = r - (1.0 + r) * e
-    with np.errstate(invalid="ignore", divide="ignore"):
-        f = (1.0 + r) * x + np.log(inner) - c2
-        df = (1.0 + r) * (1.0 + e / inner)
-    return f, df
+def _k_residual(a, r, root_target):
+    """``fun(t2, idx)`` for :func:`roots.newton`: ``sqrt(K) - sqrt(target)`` and its slope, arrays.
 
-
-def _safeguarded_newton(fun, x, lo, hi):
-    """Newton on an increasing function with a bisection fallback inside ``[lo, hi]`` (hi may be inf).
-
-    ``fun(x, idx) -> (f, df)`` evaluates the function at ``x`` for the elements ``idx``; only elements not yet
-    converged are evaluated, so the cost follows the slowest few, not the size of the batch. Returns the root to a
-    few ulps.
+    Where ``1 + y <= 0`` (t2 on or, by rounding, past t2c) the value is +inf, as in the scalar form.
     """
-    x = x.copy()
-    lo = lo.copy()
-    hi = hi.copy()
-    idx = np.arange(x.size)
-    for _ in range(_MAX_NEWTON):
-        xs, los, his = x[idx], lo[idx], hi[idx]
-        f, df = fun(xs, idx)
-        los = np.where(f < 0.0, np.maximum(los, xs), los)
-        his = np.where(f > 0.0, np.minimum(his, xs), his)
+
+    def fun(t, sel):
+        k, num, den = _k_terms(ARRAY_OPS, a, r[sel], t)
+        past = den <= 0.0
         with np.errstate(invalid="ignore", divide="ignore"):
-            step = f / df
-            newton = xs - step
-        mid = np.where(np.isfinite(his), 0.5 * (los + his), 2.0 * np.maximum(los, xs) + 1.0)
-        bad = ~np.isfinite(newton) | (newton <= los) | (newton >= his)
-        # An exact root or a sub-threshold Newton step is final: the bracket test would reject it (x sits on lo or
-        # hi after the update above) and replace it by a bisection/expansion step (a -> 0: T* off by 2x or 3x).
-        done = (f == 0.0) | (np.abs(step) <= 4.0 * _EPS * np.abs(xs))
-        x_new = np.where(done, np.where(f == 0.0, xs, newton), np.where(bad, mid, newton))
-        converged = (
-            done
-            | (np.abs(x_new - xs) <= 4.0 * _EPS * np.abs(x_new))
-            | (np.isfinite(his) & (his - los <= 4.0 * _EPS * his))
-        )
-        x[idx], lo[idx], hi[idx] = x_new, los, his
-        idx = idx[~converged]
-        if idx.size == 0:
-            break
-    return x
+            sk = np.sqrt(k)
+            slope = np.where(sk > 0.0, num / den / (2.0 * sk), np.inf)
+            return np.where(past, np.inf, sk - root_target[sel]), np.where(past, np.inf, slope)
+
+    return fun
+
+
+def _beyond_residual_array(r, c2):
+    """``fun(x, idx)`` for :func:`roots.newton` on the case 2 equation, arrays; -inf where the log's argument is
+    not positive (x at x_c to rounding: the root lies above), as in the scalar form."""
+
+    def fun(x, sel):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f, df, inner = _beyond_residual(ARRAY_OPS, r[sel], x, c2[sel])
+        out = inner <= 0.0
+        return np.where(out, -np.inf, f), np.where(out, np.inf, df)
+
+    return fun
 
 
 @dataclass(frozen=True)
@@ -203,8 +246,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     # On the curve: t2 = time from v to 0 along the branch, -(1/a)*log1p(a*v/A2).
     idx = np.flatnonzero(on_curve & feasible)
     if idx.size:
-        w = a * v[idx] / acc2[idx]
-        t2[idx] = -v[idx] / acc2[idx] * arcs.log1p_ratio(w)
+        t2[idx] = _on_curve_time(ARRAY_OPS, a, v[idx], acc2[idx])
 
     r = -acc2 / acc1
     symmetric = a_pos == -a_neg
@@ -216,69 +258,16 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     # curve, where the final arc from that velocity takes log1p(1/r)/|a| (the common limit of both equations).
     cruise = off & (w1 == -1.0)
     if cruise.any():
-        t2[cruise] = np.log1p(1.0 / r[cruise]) / -a
+        t2[cruise] = _terminal_time(ARRAY_OPS, a, r[cruise])
 
     idx = np.flatnonzero(case1)
     if idx.size:
-        rr = r[idx]
-        with np.errstate(invalid="ignore"):
-            target = np.maximum(-(xi[idx] / acc1[idx] - (v[idx] / acc1[idx]) ** 2 * psi(w1[idx])), 0.0)
-        root_target = np.sqrt(target)
-        guess = np.sqrt(2.0 * target / (rr * (1.0 + rr)))  # exact at a = 0, a bound otherwise
-        if a > 0.0:
-            lo = guess.copy()
-            hi = np.full_like(guess, np.inf)
-        elif a < 0.0:
-            with np.errstate(over="ignore"):  # |a| tiny: t2c = inf, no bound
-                t2c = np.log1p(1.0 / rr) / -a  # K -> inf here
-            lo = np.zeros_like(guess)
-            hi = np.minimum(guess, t2c)
-            guess = np.where(guess < t2c, guess, 0.5 * t2c)
-        if a != 0.0 and not symmetric and idx.size > 64:
-            for r_value in np.unique(rr):
-                sel = (rr == r_value) & (target > 0.0)
-                if sel.any():
-                    tab = _table_guess(a, float(r_value), target[sel])
-                    inside = np.isfinite(tab) & (tab > lo[sel]) & (tab < hi[sel])
-                    guess[sel] = np.where(inside, tab, guess[sel])
-        if a == 0.0:
-            t2[idx] = guess
-        elif symmetric:
-            # r = 1: K is a quadratic in e^(-a*t2). With S = sqrt(-G*phi1(a^2 G)) the root is t2 = S*L(-a*S) for
-            # a < 0 and a*(-G) + S*L(a*S) for a > 0 (the form without 1 - a*S, which cancels near the band edge),
-            # L(w) = log1p(w)/w; both tend to S at a = 0.
-            with np.errstate(over="ignore", invalid="ignore"):
-                big_s = np.sqrt(target * phi1(-a * a * target))
-            if a > 0.0:
-                t2[idx] = a * target + big_s * arcs.log1p_ratio(a * big_s)
-            else:
-                t2[idx] = big_s * arcs.log1p_ratio(-a * big_s)
-        else:
-
-            def fun(t, sel):
-                k, dk = _k_and_slope(a, rr[sel], t)
-                sk = np.sqrt(k)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    return sk - root_target[sel], np.where(sk > 0.0, dk / (2.0 * sk), np.inf)
-
-            t2[idx] = np.where(target > 0.0, _safeguarded_newton(fun, guess, lo, hi), 0.0)
-
+        t2[idx] = _case1_final_time(a, r[idx], xi[idx], v[idx], acc1[idx], w1[idx], symmetric)
     idx = np.flatnonzero(case2)
     if idx.size:  # only a < 0
-        rr = r[idx]
-        c2 = np.log(-(1.0 + w1[idx])) + a * a * xi[idx] / acc1[idx] - w1[idx]
-        if symmetric:
-            # r = 1: e^(-a*t2) = 1 + sqrt(1 + e^c2), written with logaddexp so large c2 does not overflow.
-            t2[idx] = np.logaddexp(0.0, 0.5 * np.logaddexp(0.0, c2)) / -a
-        else:
-            xc = np.log1p(1.0 / rr)
-            guess = np.maximum((c2 - np.log(rr)) / (1.0 + rr), xc * (1.0 + 1e-3) + 1e-300)
-            x = _safeguarded_newton(
-                lambda x, sel: _case2_residual(rr[sel], x, c2[sel]), guess, xc.copy(), np.full_like(guess, np.inf)
-            )
-            t2[idx] = x / -a
+        t2[idx] = _case2_final_time(a, r[idx], xi[idx], acc1[idx], w1[idx], symmetric)
 
-    t1 = np.where(off, np.maximum((a * xi - v - acc2 * t2) / acc1, 0.0), t1)
+    t1 = np.where(off, _first_arc_time(ARRAY_OPS, a, xi, v, acc1, acc2, t2), t1)
     t1 = np.where(feasible, t1, np.inf)
     t2 = np.where(feasible, t2, np.inf)
     t1 = np.where(nan_in, np.nan, t1)
@@ -290,6 +279,61 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
         acc2=acc2.reshape(shape),
         feasible=feasible.reshape(shape),
     )
+
+
+def _case1_final_time(a, rr, xi, v, acc1, w1, symmetric):
+    """Final-arc durations t2 [s] of states below the first input's terminal velocity (``1 + a*v/A1 > 0``)."""
+    with np.errstate(invalid="ignore"):
+        target = _final_arc_target(ARRAY_OPS, xi, v, acc1, w1)
+    root_target = np.sqrt(target)
+    guess = _double_integrator_time(ARRAY_OPS, target, rr)
+    if a > 0.0:
+        lo = guess.copy()
+        hi = np.full_like(guess, np.inf)
+    elif a < 0.0:
+        with np.errstate(over="ignore"):  # |a| tiny: t2c = inf, no bound
+            t2c = _terminal_time(ARRAY_OPS, a, rr)  # K -> inf here
+        lo = np.zeros_like(guess)
+        hi = np.minimum(guess, t2c)
+        guess = np.where(guess < t2c, guess, 0.5 * t2c)
+    if a != 0.0 and not symmetric and rr.size > 64:
+        for r_value in np.unique(rr):
+            sel = (rr == r_value) & (target > 0.0)
+            if sel.any():
+                tab = _table_guess(a, float(r_value), target[sel])
+                inside = np.isfinite(tab) & (tab > lo[sel]) & (tab < hi[sel])
+                guess[sel] = np.where(inside, tab, guess[sel])
+    if a == 0.0:
+        return guess
+    elif symmetric:
+        # r = 1: K is a quadratic in e^(-a*t2). With S = sqrt(-G*phi1(a^2 G)) the root is t2 = S*L(-a*S) for
+        # a < 0 and a*(-G) + S*L(a*S) for a > 0 (the form without 1 - a*S, which cancels near the band edge),
+        # L(w) = log1p(w)/w; both tend to S at a = 0.
+        with np.errstate(over="ignore", invalid="ignore"):
+            big_s = np.sqrt(target * phi1(-a * a * target))
+        if a > 0.0:
+            return a * target + big_s * arcs.log1p_ratio(a * big_s)
+        else:
+            return big_s * arcs.log1p_ratio(-a * big_s)
+    else:
+        # A Newton step below the tolerance is final: the root can sit on an end of the bracket to rounding,
+        # where a bisection/expansion step instead would leave T* off by 2x or 3x (a -> 0).
+        root = roots.newton(_k_residual(a, rr, root_target), guess, lo, hi, final_small_step=True)
+        return np.where(target > 0.0, root, 0.0)
+
+
+def _case2_final_time(a, rr, xi, acc1, w1, symmetric):
+    """Final-arc durations t2 [s] of states beyond the first input's terminal velocity (a < 0)."""
+    c2 = _beyond_constant(ARRAY_OPS, a, xi, acc1, w1)
+    if symmetric:
+        # r = 1: e^(-a*t2) = 1 + sqrt(1 + e^c2), written with logaddexp so large c2 does not overflow.
+        return np.logaddexp(0.0, 0.5 * np.logaddexp(0.0, c2)) / -a
+    else:
+        xc, guess = _beyond_start(ARRAY_OPS, rr, c2)
+        x = roots.newton(
+            _beyond_residual_array(rr, c2), guess, xc, np.full_like(guess, np.inf), final_small_step=True
+        )
+        return x / -a
 
 
 def in_band(a: float, a_pos: float, a_neg: float, v):
@@ -313,91 +357,71 @@ def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
 
 # --- scalar path ---------------------------------------------------------------------------------------------------
 # The same solution as :func:`solve` for one state, on plain floats (the per-tick controller and ``plan()`` call it
-# once per state, where numpy's per-call overhead dominates). Tested elementwise against :func:`solve`; a change to
-# one of the two paths must be made to the other.
+# once per state, where numpy's per-call overhead dominates). The formulas are the shared ones above, evaluated with
+# arcs.SCALAR_OPS; only the branching and the guards at the domain edges (Python raises where numpy gives inf or nan)
+# are written here. Tested elementwise against :func:`solve`.
 
 
-def _curve_position_f(a, a_pos, a_neg, v):
+def curve_position_f(a: float, a_pos: float, a_neg: float, v: float) -> float:
+    """Scalar :func:`curve_position`: position [m] of the switching curve, relative to the target, at velocity
+    ``v`` [m/s]; ``+inf`` below and ``-inf`` above the feasible velocity band (a > 0)."""
     acc = a_pos if v < 0.0 else a_neg
     w = a * v / acc
     if w <= -1.0:
         return math.inf if v < 0.0 else -math.inf
-    return v * v / acc * arcs.psi_f(w)
+    return _branch_position(SCALAR_OPS, v, acc, w)
 
 
 def switching_function_f(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> float:
     """Scalar :func:`switching_function`."""
-    return xi - _curve_position_f(a, a_pos, a_neg, v)
-
-
-def _newton_f(fun, x, lo, hi):
-    for _ in range(_MAX_NEWTON):
-        f, df = fun(x)
-        if f == 0.0:
-            return x
-        if f < 0.0:
-            lo = max(lo, x)
-        else:
-            hi = min(hi, x)
-        new = x - f / df if df != 0.0 and math.isfinite(df) else math.nan
-        if not (lo < new < hi):
-            new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * max(lo, x) + 1.0
-        if abs(new - x) <= 4.0 * _EPS * abs(new) or (math.isfinite(hi) and hi - lo <= 4.0 * _EPS * hi):
-            return new
-        x = new
-    return x
+    return xi - curve_position_f(a, a_pos, a_neg, v)
 
 
 def solve_one(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> tuple[float, float, float, float]:
     """``(t1, t2, acc1, acc2)`` for one feasible, finite state; see :func:`solve`. The caller checks feasibility."""
-    phi1_f, phi2_f, psi_f = arcs.phi1_f, arcs.phi2_f, arcs.psi_f
-    gamma = _curve_position_f(a, a_pos, a_neg, v)
+    ops = SCALAR_OPS
+    gamma = curve_position_f(a, a_pos, a_neg, v)
     s = xi - gamma
     if abs(s) <= _ON_CURVE_ULPS * _EPS * max(abs(xi), abs(gamma)):
         acc2 = a_neg if v > 0.0 else a_pos
-        return 0.0, -v / acc2 * arcs.log1p_ratio_f(a * v / acc2), acc2, acc2
+        return 0.0, _on_curve_time(ops, a, v, acc2), acc2, acc2
     acc1, acc2 = (a_neg, a_pos) if s > 0.0 else (a_pos, a_neg)
     r = -acc2 / acc1
     w1 = a * v / acc1
     if w1 > -1.0:
-        target = max(-(xi / acc1 - (v / acc1) ** 2 * psi_f(w1)), 0.0)
-        guess = math.sqrt(2.0 * target / (r * (1.0 + r)))
+        target = _final_arc_target(ops, xi, v, acc1, w1)
+        guess = _double_integrator_time(ops, target, r)
         if a == 0.0 or target == 0.0:
             t2 = guess
         else:
             root_target = math.sqrt(target)
 
             def fun(t):
-                z = -a * t
-                p1 = phi1_f(z)
-                y = r * a * t * p1
-                k = r * t * t * phi2_f(z) + (r * t * p1) ** 2 * psi_f(y)
+                k, num, den = _k_terms(ops, a, r, t)
                 sk = math.sqrt(k)
-                if 1.0 + y <= 0.0:  # t rounds onto t2c, where K -> inf (a < 0, the root can sit within ulps of it)
+                if den <= 0.0:  # t rounds onto t2c, where K -> inf (a < 0, the root can sit within ulps of it)
                     return math.inf, math.inf
-                dk = r * (1.0 + r) * t * p1 / (1.0 + y)
+                dk = num / den
                 return sk - root_target, (dk / (2.0 * sk) if sk > 0.0 else math.inf)
 
             if a > 0.0:
-                t2 = _newton_f(fun, guess, guess, math.inf)
+                t2 = roots.newton_f(fun, guess, guess, math.inf)
             else:
-                t2c = math.log1p(1.0 / r) / -a
+                t2c = _terminal_time(ops, a, r)
                 start = guess if guess < t2c else 0.5 * t2c
-                t2 = _newton_f(fun, start, 0.0, min(guess, t2c))
+                t2 = roots.newton_f(fun, start, 0.0, min(guess, t2c))
     elif w1 == -1.0:  # a < 0, cruising at the first input's terminal velocity (see solve)
-        t2 = math.log1p(1.0 / r) / -a
+        t2 = _terminal_time(ops, a, r)
     else:  # a < 0, faster than the first input's terminal velocity
-        c2 = math.log(-(1.0 + w1)) + a * a * xi / acc1 - w1
-        xc = math.log1p(1.0 / r)
+        c2 = _beyond_constant(ops, a, xi, acc1, w1)
+        xc, guess = _beyond_start(ops, r, c2)
 
         def fun2(x):
-            e = math.exp(-x)
-            inner = r - (1.0 + r) * e
-            if inner <= 0.0:
+            try:
+                f, df, _ = _beyond_residual(ops, r, x, c2)
+            except ValueError:  # log of r - (1+r)*e^(-x) <= 0: x is at x_c to rounding, the root lies above
                 return -math.inf, math.inf
-            return (1.0 + r) * x + math.log(inner) - c2, (1.0 + r) * (1.0 + e / inner)
+            return f, df
 
-        guess = max((c2 - math.log(r)) / (1.0 + r), xc * (1.0 + 1e-3) + 1e-300)
-        t2 = _newton_f(fun2, guess, xc, math.inf) / -a
-    t1 = max((a * xi - v - acc2 * t2) / acc1, 0.0)
-    return t1, t2, acc1, acc2
+        t2 = roots.newton_f(fun2, guess, xc, math.inf) / -a
+    return _first_arc_time(ops, a, xi, v, acc1, acc2, t2), t2, acc1, acc2

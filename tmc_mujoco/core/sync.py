@@ -39,11 +39,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..errors import InfeasibleStateError, InvalidParameter, SyncError
+from . import roots
 from .axis import AxisModel, MinTimePlan
 
 # The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
 REL_TOL = 1e-10
-_EPS = 2.220446049250313e-16
+_EPS = roots.EPS
 _MAX_ITER = 200
 # T*(lambda) may rise by this much (relative) between two evaluated scales before it counts as non-monotone:
 # rounding of the planner near an unstable axis's band edge, never a real increase.
@@ -158,34 +159,13 @@ def _scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, na
         if s < _LOG_LAMBDA_FLOOR:
             raise SyncError(f"axis {name}: no bound scale >= 1e-300 slows it to T_sync = {t_sync!r} s")
 
-    side = 0
-    for _ in range(_MAX_ITER):
-        width = s_hi - s_lo
-        if g_hi == 0.0 or width <= 4.0 * _EPS * max(1.0, abs(s_lo)):
-            break
-        if math.isfinite(g_lo):
-            s_new = s_hi - g_hi * (s_hi - s_lo) / (g_hi - g_lo)
-            if not (s_lo < s_new < s_hi):
-                s_new = 0.5 * (s_lo + s_hi)
-        else:
-            s_new = 0.5 * (s_lo + s_hi)
-        if s_new in (s_lo, s_hi):
-            break
-        gn = g(s_new)
-        if gn > 0.0:
-            s_lo, g_lo = s_new, gn
-            if side == -1:
-                g_hi *= 0.5  # Illinois: the retained end's value is halved so it does not stagnate
-            side = -1
-        else:
-            s_hi, g_hi = s_new, gn
-            if side == 1:
-                g_lo *= 0.5
-            side = 1
-        if abs(gn) <= 2.0 * _EPS:
-            break
-    else:  # pragma: no cover - the bracket halves at least every other step
-        raise SyncError(f"axis {name}: the bound-scale iteration did not converge for T_sync = {t_sync!r} s")
+    # g(s_hi) == 0 only if the search above met t_sync exactly: that scale is the answer.
+    if g_hi != 0.0:
+        _, converged = roots.illinois_f(
+            g, s_lo, g_lo, s_hi, g_hi, xtol=4.0 * _EPS, rtol=4.0 * _EPS, ftol=2.0 * _EPS, max_iter=_MAX_ITER
+        )
+        if not converged:  # pragma: no cover - the bracket halves at least every other step
+            raise SyncError(f"axis {name}: the bound-scale iteration did not converge for T_sync = {t_sync!r} s")
 
     _check_monotone(evals, name)
     # The evaluated point whose duration is closest to t_sync.

@@ -21,6 +21,11 @@ class ScenarioError(TmcError, ValueError):
     """A scenario file is malformed or names something that does not exist."""
 
 
+class RunFailed(TmcError, RuntimeError):
+    """A simulation ran but its result cannot be trusted: MuJoCo reported a warning (a reset after divergence, a
+    bad acceleration, a full constraint buffer, a non-finite input) or a contact acted on a selected axis."""
+
+
 class MissingExtraError(TmcError):
     """A feature needs an optional dependency that is not installed; the message names the extra to install."""
 

@@ -1,4 +1,13 @@
-"""Per-move figures computed from a :class:`RunResult` alone: arrival, settling, peaks, switch counts."""
+"""Per-move figures computed from a :class:`RunResult` alone: arrival, settling, peaks, switch counts.
+
+Arrival, precisely: a move's samples are the control ticks from its start up to and including the tick where the
+next set-point begins (the last tick of the run for the last move; :func:`move_slice`). A sample is *inside* when
+``|x1 - target| <= tol_pos`` and ``|x2| <= tol_vel`` (both, at the tick). The arrival time is the time, from the
+move's start, of the first sample after which every sample of the move is inside; None if the last sample is
+outside. It is a property of the samples alone: it does not depend on the run's length as long as the state stays
+inside the band, and any sample outside the band, however brief and however late, moves it past that sample (a
+correction that leaves the band is a departure, not noise).
+"""
 
 from __future__ import annotations
 

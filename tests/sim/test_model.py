@@ -291,8 +291,10 @@ def test_coupled_axes_are_refused():
     m = _model(body, '<motor joint="a" ctrlrange="-1 1"/><motor joint="b" ctrlrange="-1 1"/>')
     with pytest.raises(ModelError, match=r"joints 'a' and 'b' are coupled by the mass matrix"):
         identify_axes(m, ["a", "b"], keyframe=None)
-    # Each axis alone is still a valid (if approximate for the pair) single axis.
-    assert set(identify_axes(m, ["a"], keyframe=None)) == {"a"}
+    # Alone, 'a' still carries the free slide 'b', which moves under a's force: refused too.
+    with pytest.raises(ModelError, match=r"^joints 'a' and 'b' are coupled by the mass matrix at qpos0: M\[0,1\] = "
+                                         r"0\.7071.*'b' is a slide joint, not selected"):
+        identify_axes(m, ["a"], keyframe=None)
 
 
 def test_hinge_joint_is_refused():

@@ -219,6 +219,16 @@ def test_simulate_cli_writes_summary_with_schema(tmp_path):
                 "peak_output", "peak_control"):
         assert key in mv
     assert mv["x0"] == [-3.0, 5.0] and mv["target"] == 2.0
+    # the values, not only the keys: T* of the paper's example from the 60-digit reference of tests/decimal_ref.py
+    # (x1 - target = -5, x2 = 5, A = +-6, a = 1), the exact law arriving within two ticks of it, at rest
+    from decimal_ref import min_time
+
+    t_ref = float(min_time(1.0, 6.0, -6.0, -5.0, 5.0))
+    assert (data["scenario"], data["controller"], data["control_period"], data["duration"]) == ("paper", "exact",
+                                                                                                0.001, 20.0)
+    assert mv["analytic_time"] == pytest.approx(t_ref, rel=1e-13)
+    assert 0.0 <= mv["arrival_time"] - t_ref <= 2 * 0.001 + 1e-12
+    assert max(map(abs, mv["final_error"])) <= 1e-9 and mv["switches"] <= 2
     assert "T*" in proc.stdout
 
 
@@ -234,7 +244,7 @@ def test_script_is_the_same_code_path(tmp_path):
 BAD = {
     "unknown joint": ('[axes.x]\njoint = "q"\nreference = [[0.0, 0.1]]\n', r"joint 'q' not found; joints: x, y, z"),
     "outside range": ('[axes.x]\njoint = "x"\nreference = [[0.0, 0.9]]\n', r"axes\.x\.reference\[0\].*range"),
-    "period": ('control_period = 0.0015\n[axes.x]\njoint = "x"\nreference = [[0.0, 0.1]]\n',
+    "period": ('control_period = 0.0025\n[axes.x]\njoint = "x"\nreference = [[0.0, 0.1]]\n',
                r"control_period.*not a multiple"),
     "unknown key": ('colour = 3\n[axes.x]\njoint = "x"\nreference = [[0.0, 0.1]]\n', r"colour: unknown key"),
     "wrong type": ('[axes.x]\njoint = "x"\ninitial = "zero"\nreference = [[0.0, 0.1]]\n', r"axes\.x\.initial"),

@@ -50,6 +50,9 @@ class AxisController(ABC):
     """
 
     name = "base"
+    #: Whether ``__init__`` takes ``tick_map``: the plant's exact one-period map, which the simulation identifies from
+    #: the compiled model (:class:`~tmc_mujoco.core.discrete.TickMap`).
+    uses_tick_map = False
     #: Scenario option key -> :class:`Option`. Keys are shared between controllers that take the same parameter
     #: (``tanh_k`` is the tanh gain of both ``paper-tanh`` and ``paper-band``); a scenario may set keys of other
     #: controllers, which this one ignores.

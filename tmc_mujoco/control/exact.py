@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
 
-from ..core import arcs, roots
+from ..core import roots
+from ..core.arcs import phi1_f
+from ..core.discrete import TickMap
 from ..core.planner import switching_function_f
 from ..errors import InfeasibleStateError
 from .base import AxisController
+from .ptos import PTOS
 
 # Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly
 # the bound; rounding puts it a few ulps beyond, and the clipped input's error (1e-9 of one tick) stays inside the
@@ -25,9 +29,27 @@ _FOLLOW_TOL = 1e-12
 # The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the
 # rounding accumulated along the arc.
 _ARC_MARGIN = 1
+# On the plant it plans on the law changes the sign of u at most twice per move (the switch, and possibly the landing
+# tick); a disturbance or a small model error adds a re-plan or two, each with its own switch. More changes than this
+# mean a limit cycle (the plant is not the map it plans on): the law then hands the rest of the move to a
+# final approach that tolerates it, PTOS on the same model with the braking curve discounted to APPROACH_ALPHA and a
+# velocity loop of APPROACH_K2_TICKS/h, wide enough that a gain off by a factor 2 either way stays stable.
+_MAX_SIGN_CHANGES = 6
+# Before that, as soon as a tick's velocity departs from the map's prediction, the law fits the plant's velocity map
+# v+ = beta*v + delta*u + c2 to the last _FIT_TICKS ticks it saw (least squares in beta and delta) and, if that map
+# explains every one of them to _FIT_TOL of the input's effect (a disturbance does not fit a constant map), plans on it
+# from then on: a model error in a or b is measured rather than endured, and the penalty shrinks with the error.
+_FIT_TICKS = 32
+_FIT_MIN_TICKS = 12
+_FIT_TOL = 1e-7
+APPROACH_ALPHA = 0.5
+APPROACH_K2_TICKS = 0.05
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
-# How many ticks beyond ceil(T*/h) the tick planner searches before it falls back.
+# How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
+# integrator steps can need a tick less or more than the continuous T* (semi-implicit Euler moves h*b*u*h further per
+# tick than the zero-order hold of the continuous axis).
+_FEWER_TICKS = 2
 _EXTRA_TICKS = 3
 
 
@@ -47,9 +69,11 @@ class ExactSampled(AxisController):
        u1, u2. While the switch is at least two ticks away the input is u1 (and a new plan to follow).
     4. Otherwise the input sequence is planned in ticks, with the structure of a discrete-time minimum-time
        solution: ``n1`` ticks of u1, one tick of a free input ``u_a``, ``n2`` ticks of u2, one tick of a free input
-       ``u_b``, ending exactly on the target after ``N = n1 + n2 + 2`` ticks. Blocks of constant input are exact arcs,
-       so for given ``(n1, n2)`` the final state is affine in ``(u_a, u_b)``: a 2x2 linear solve. The smallest
-       ``N >= T*/h`` (and ``n1`` next to ``t1/h``) whose ``(u_a, u_b)`` lies within the bounds is taken and its first
+       ``u_b``, ending exactly on the target after ``N = n1 + n2 + 2`` ticks. Blocks of constant input are advanced
+       by the plant's exact one-period map (``tick_map``: what the simulator's integrator actually does, see
+       :class:`~tmc_mujoco.core.discrete.TickMap`; the zero-order hold of the continuous axis by default), so for
+       given ``(n1, n2)`` the final state is affine in ``(u_a, u_b)``: a 2x2 linear solve. The smallest ``N`` near
+       ``T*/h`` (and ``n1`` next to ``t1/h``) whose ``(u_a, u_b)`` lies within the bounds is taken and its first
        input applied. ``u_a`` is the switching tick's input, ``u_b`` the landing tick's; with ``n2 = 0`` this is the
        two-tick dead-beat pair.
     5. If no such sequence is found within a few ticks of T* (not seen in tests; it would take a state far off the
@@ -60,25 +84,66 @@ class ExactSampled(AxisController):
     """
 
     name = "exact"
+    uses_tick_map = True
 
-    def __init__(self, model, period):
+    def __init__(self, model, period, tick_map: TickMap | None = None):
         super().__init__(model, period)
-        a, b, h = model.a, model.b, self.period
-        self._gp, self._gv = arcs.arc_f(a, b, 0.0, 0.0, h)  # Gamma: one tick of unit input from rest
+        if tick_map is None:
+            tick_map = TickMap.zero_order_hold(model.a, model.b, self.period)
+        elif abs(tick_map.period - self.period) > 1e-12 * self.period:
+            raise ValueError(f"tick map period {tick_map.period!r} s differs from the control period {period!r} s")
+        self.tick_map = tick_map
+        self._gp, self._gv = tick_map.input_response(1)  # Gamma: one tick of unit input from rest
         self._scale_x = self._scale_v = 1.0
         # A promise: (kind, ticks from the promise for which it holds, the output), and ticks since it was made.
         self._hold = (None, 1, 0.0)
         self._since = 0
+        # The blocks (input, ticks) of the planned tick sequence that follow the promised one.
+        self._queue = []
+        self._sign, self._sign_changes, self._approach = 0.0, 0, None
+        self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
+        self._last = None  # (v, u) of the last tick
+        self.corrections = 0
 
     def set_target(self, target, bound_scale=1.0):
         super().set_target(target, bound_scale)
         self._scale_x = self._scale_v = 1.0
-        self._hold, self._since = (None, 1, 0.0), 0
+        self._hold, self._since, self._queue = (None, 1, 0.0), 0, []
+        self._sign, self._sign_changes, self._approach = 0.0, 0, None
 
-    def _tick_end(self, xi, v, u):
-        return arcs.arc_f(self.model.a, self.model.b * u, xi, v, self.period)
+    @property
+    def approach_engaged(self) -> bool:
+        """Whether the current move has been handed to the final approach (the plant is not the planned map)."""
+        return self._approach is not None
 
     def __call__(self, x1, x2):
+        if self._last is not None:
+            self._seen.append((self._last[0], self._last[1], x2))
+        u = self._decide(x1, x2)
+        self._last = (x2, u)
+        return u
+
+    def _decide(self, x1, x2):
+        if self._approach is None:
+            u = self._exact(x1, x2)
+            if u != 0.0 and math.copysign(1.0, u) != self._sign:
+                self._sign_changes += self._sign != 0.0
+                self._sign = math.copysign(1.0, u)
+            if self._sign_changes <= _MAX_SIGN_CHANGES:
+                return u
+            self._approach = PTOS(self.base_model, self.period, alpha=APPROACH_ALPHA,
+                                  k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9))
+            self._approach.set_target(self.target, self.model.u_max / self.base_model.u_max)
+            self._hold, self._queue = (None, 1, 0.0), []
+        xi = x1 - self.target
+        if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
+            return 0.0
+        return self._approach(x1, x2)
+
+    def _tick_end(self, xi, v, u):
+        return self.tick_map.advance(xi, v, u, 1)
+
+    def _exact(self, x1, x2):
         m = self.model
         xi = x1 - self.target
         self._scale_x = max(self._scale_x, abs(xi))
@@ -87,14 +152,22 @@ class ExactSampled(AxisController):
         self._since += 1
         self._hold, since = (None, 1, 0.0), self._since
         self._since = 0
+        queue, self._queue = self._queue, []
+        if kind == "follow" and since <= horizon and self._follows(xi, x2, since, u_held):
+            # The state is where the plan said: its tail is still the optimum from here (Bellman), so the plan
+            # is kept rather than searched again, which could pick another sequence of the same length. A landing
+            # in progress is finished even inside the rest band: its last tick takes the residue to rounding.
+            if since < horizon:
+                self._hold, self._since, self._queue = (kind, horizon, u_held), since, queue
+                return u_held
+            if queue:  # the block is done: the plan's next one
+                return self._promise(xi, x2, queue)
         if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
             self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
-        if kind == "follow" and since < horizon and self._follows(xi, x2, since, u_held):
-            # The state is where the plan said: its tail is still the optimum from here (Bellman), so the plan
-            # is kept rather than searched again, which could pick another sequence of the same length.
-            self._hold, self._since = (kind, horizon, u_held), since
-            return u_held
+        if self.corrections == 0 and self._departed(x2):
+            self._correct()
+            m = self.model
         try:
             plan = m.plan((xi, x2))
         except InfeasibleStateError:
@@ -110,17 +183,21 @@ class ExactSampled(AxisController):
             return u1
         found = self._tick_plan(xi, x2, plan)
         if found is not None:
-            u, n1, n2 = found
-            if n1 == 0 and u == u2 and n2 > _ARC_MARGIN:
-                # Riding the final arc: u2 for n2 more ticks if the state follows the model.
-                self._hold = ("follow", n2 - _ARC_MARGIN, u2)
-                self._arc_start = (xi, x2)
-            return u
+            return self._promise(xi, x2, found)
         return self._onto_curve(xi, x2, u1, u2) if plan.switch_time < h else u1
+
+    def _promise(self, xi, v, blocks):
+        """Apply the first of ``blocks`` [(input, ticks)], promised for its ticks while the state follows the
+        plant's map; the others are kept for when it ends. An input of None is the landing tick's."""
+        u, count = blocks[0]
+        if u is None:  # the landing tick: the input that stops the axis, from the measured state (one tick)
+            u = self._snap(-self.tick_map.advance(xi, v, 0.0, 1)[1] / self._gv)
+        self._hold, self._arc_start, self._queue = ("follow", count, u), (xi, v), blocks[1:]
+        return u
 
     def _follows(self, xi, v, ticks, u):
         """Whether (xi, v) is, to rounding, the model's state ``ticks`` ticks after the promise under input u."""
-        xp, vp = arcs.arc_f(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], ticks * self.period)
+        xp, vp = self.tick_map.advance(self._arc_start[0], self._arc_start[1], u, ticks)
         return abs(xi - xp) <= _FOLLOW_TOL * self._scale_x and abs(v - vp) <= _FOLLOW_TOL * self._scale_v
 
     def hold_ticks(self):
@@ -137,59 +214,109 @@ class ExactSampled(AxisController):
             return np.zeros(xi.shape, dtype=bool)
         # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of the one
         # that made the promise and gives u again.
-        j = (self._since + np.arange(1, xi.size + 1)) * self.period
-        xp, vp = arcs.arc(self.model.a, self.model.b * u, self._arc_start[0], self._arc_start[1], j)
+        j = self._since + np.arange(1, xi.size + 1)
+        xp, vp = self.tick_map.advance_many(self._arc_start[0], self._arc_start[1], u, j)
         # Half the scalar rule's tolerance: numpy's and libm's exp differ in the last bit, and a tick refused here is
         # simply computed by the scalar rule, while one accepted here must be accepted there too.
         tol = 0.5 * _FOLLOW_TOL
-        close = (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
-        return ~rest & close
+        return (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
+
+    def _departed(self, v_now) -> bool:
+        """Whether the last tick's velocity is not what the map predicted (a model error or a disturbance)."""
+        if not self._seen:
+            return False
+        v, u, _ = self._seen[-1]
+        tm = self.tick_map
+        return abs(v_now - (tm.beta * v + tm.delta * u + tm.c2)) > _FOLLOW_TOL * self._scale_v
+
+    def _correct(self) -> bool:
+        """Refit the velocity map to the ticks seen (see _FIT_TICKS) and plan on it from now on; False if the ticks
+        do not determine one map (no variation in v or u, or a residual a constant map cannot explain)."""
+        tm = self.tick_map
+        if len(self._seen) < _FIT_MIN_TICKS:
+            return False
+        v, u, v_next = (np.array(c) for c in zip(*self._seen, strict=True))
+        span = float(np.ptp(u))
+        if not span > 1e-6 * float(np.max(np.abs(u))):
+            # One input only: a gain error and a constant load (a disturbance) look the same; wait for the next.
+            return False
+        rows = np.column_stack([v, u, np.ones_like(v)])
+        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
+        effect = float(np.max(np.abs(delta * u)))
+        if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= _FIT_TOL * effect):
+            return False  # a load acted during the window: not a model error
+        if float(np.max(np.abs(rows @ (beta, delta, c2) - v_next))) > _FIT_TOL * effect:
+            return False
+        beta, delta = float(beta), float(delta)
+        lam0, lam = math.log(tm.beta), math.log(beta)
+        ratio = delta / tm.delta
+        self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
+                                tm.c1, tm.c2)
+        self._gp, self._gv = self.tick_map.input_response(1)
+        base = self.base_model
+        scale = self.model.u_max / base.u_max
+        self.base_model = type(base)(base.a + (lam - lam0) / self.period, base.b * ratio, base.u_max, base.u_min)
+        self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
+        self._hold, self._queue = (None, 1, 0.0), []
+        self.corrections += 1
+        return True
 
     def observe(self, x1, x2):
+        if len(x1):
+            u = self._hold[2]
+            for v in np.asarray(x2, dtype=float).tolist():
+                self._seen.append((self._last[0], self._last[1], v))
+                self._last = (v, u)
         self._since += len(x1)
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
             self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))
 
     def _tick_plan(self, xi, v, plan):
-        """First input of the shortest feasible tick sequence (n1 x first, u_a, n2 x second, u_b), or None.
+        """The shortest feasible tick sequence (n1 x first, u_a, n2 x second, u_b) as blocks [(input, ticks)], or
+        None. Of a second bang longer than ``_ARC_MARGIN`` ticks, its last ticks and ``u_b`` are left out: they are
+        planned again from the measured state, so the landing absorbs the rounding accumulated along the arc.
 
         Candidates per N: the plan's order (u1 then u2) with n1 next to t1/h, and "already on the final arc"
         (u2 for N - 2 ticks, then the free pair), which is what a state a rounding error before the curve needs.
         """
-        m, h = self.model, self.period
-        a, b = m.a, m.b
+        m, h, tm = self.model, self.period, self.tick_map
         lo = m.u_min * (1.0 + _BOUND_SLACK)
         hi = m.u_max * (1.0 + _BOUND_SLACK)
         u1, u2 = plan.controls
         gp, gv = self._gp, self._gv
-        n_min = max(1, math.ceil(plan.duration / h - 1e-9))
+        n_star = max(1, math.ceil(plan.duration / h - 1e-9))
         k1 = int(plan.switch_time / h)
-        for n in range(n_min, n_min + _EXTRA_TICKS + 1):
+        for n in range(max(1, n_star - _FEWER_TICKS), n_star + _EXTRA_TICKS + 1):
             if n == 1:  # one tick: the state must lie on the one-tick line
-                u = -arcs.arc_f(a, 0.0, xi, v, h)[1] / gv  # velocity zero after one tick
-                x_end, _ = arcs.arc_f(a, b * u, xi, v, h)
+                u = -tm.advance(xi, v, 0.0, 1)[1] / gv  # velocity zero after one tick
+                x_end, _ = tm.advance(xi, v, u, 1)
                 if lo <= u <= hi and abs(x_end) <= 1e-12 * max(1.0, abs(xi)):
-                    return self._snap(u), 0, 0
+                    return [(self._snap(u), 1)]
                 continue
             candidates = [(u1, k1, u2), (u1, k1 - 1, u2), (u1, k1 + 1, u2), (u2, n - 2, u2)]
             for first, n1, second in candidates:
                 n2 = n - 2 - n1
                 if n1 < 0 or n2 < 0:
                     continue
-                x, w = arcs.arc_f(a, b * first, xi, v, n1 * h)
-                x, w = arcs.arc_f(a, 0.0, x, w, h)
-                x, w = arcs.arc_f(a, b * second, x, w, n2 * h)
-                fx, fv = arcs.arc_f(a, 0.0, x, w, h)  # final state with u_a = u_b = 0
-                gx, gw = arcs.arc_f(a, 0.0, gp, gv, n2 * h)
-                ga_x, ga_v = arcs.arc_f(a, 0.0, gx, gw, h)  # effect of u_a on the final state
+                x, w = tm.advance(xi, v, first, n1)
+                x, w = tm.advance(x, w, 0.0, 1)
+                x, w = tm.advance(x, w, second, n2)
+                fx, fv = tm.advance(x, w, 0.0, 1)  # final state with u_a = u_b = 0
+                ga_x, ga_v = tm.propagate(gp, gv, n2 + 1)  # effect of u_a on the final state
                 det = ga_x * gv - ga_v * gp
                 if det == 0.0:
                     continue
                 u_a = (-fx * gv + fv * gp) / det
                 u_b = (-ga_x * fv + ga_v * fx) / det
                 if lo <= u_a <= hi and lo <= u_b <= hi:
-                    return (first if n1 > 0 else self._snap(u_a)), n1, n2
+                    blocks = [(first, n1)] if n1 > 0 else []
+                    blocks.append((self._snap(u_a), 1))
+                    if n2 > _ARC_MARGIN:
+                        blocks.append((second, n2 - _ARC_MARGIN))
+                    else:
+                        blocks += [(second, n2)] * (n2 > 0) + [(None, 1)]  # u_b: from the state it meets
+                    return blocks
         return None
 
     def _snap(self, u):

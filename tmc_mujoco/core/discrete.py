@@ -31,8 +31,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import InvalidParameter
-from .arcs import arc_f, phi1_f, phi2_f
+from .arcs import arc, arc_f, phi1_f, phi2_f
 
 
 @dataclass(frozen=True)
@@ -73,17 +75,27 @@ class TickMap:
         lam = math.log(self.beta)
         p1, p2 = phi1_f(lam), phi2_f(lam)
         h = self.period
-        object.__setattr__(self, "_a_eff", lam / h)
-        object.__setattr__(self, "_acc_per_w", 1.0 / (h * p1))
-        object.__setattr__(self, "_kappa", self.alpha / (h * p1))
-        object.__setattr__(self, "_drift_per_w", self.alpha * p2 / (p1 * p1))
+        drift_per_w = self.alpha * p2 / (p1 * p1)
+        self._set(a_eff=lam / h, acc_u=self.delta / (h * p1), acc_c=self.c2 / (h * p1), kappa=self.alpha / (h * p1),
+                  pos_u=self.gamma - self.delta * drift_per_w, pos_c=self.c1 - self.c2 * drift_per_w)
+
+    def _set(self, **coefficients):
+        for name, value in coefficients.items():
+            object.__setattr__(self, f"_{name}", value)
 
     @classmethod
     def zero_order_hold(cls, a: float, b: float, period: float) -> TickMap:
-        """The exact map of the continuous axis ``x2' = a*x2 + b*u`` under a zero-order hold of ``period`` [s]."""
+        """The exact map of the continuous axis ``x2' = a*x2 + b*u`` under a zero-order hold of ``period`` [s].
+
+        Its n-period form is the continuous arc itself (a' = a, A' = b*u, kappa = 1, no drift term), written so
+        rather than recovered from the six numbers: on an unstable axis the round trip ``log(exp(a*h))/h`` would
+        cost an ulp of a, amplified like e^(a*t) along a long arc.
+        """
         z = a * period
         p1, p2 = phi1_f(z), phi2_f(z)
-        return cls(period, period * p1, math.exp(z), b * period * period * p2, b * period * p1)
+        tm = cls(period, period * p1, math.exp(z), b * period * period * p2, b * period * p1)
+        tm._set(a_eff=a, acc_u=b, acc_c=0.0, kappa=1.0, pos_u=0.0, pos_c=0.0)
+        return tm
 
     @property
     def effective_drift(self) -> float:
@@ -94,15 +106,28 @@ class TickMap:
         """The state after ``n`` >= 0 periods of constant input ``u`` from ``(x, v)`` (see the module docstring)."""
         if n == 0:
             return x, v
-        w = self.delta * u + self.c2
-        dx, v_n = arc_f(self._a_eff, w * self._acc_per_w, 0.0, v, n * self.period)
-        return x + self._kappa * dx + n * (self.gamma * u + self.c1 - w * self._drift_per_w), v_n
+        dx, v_n = arc_f(self._a_eff, self._acc_u * u + self._acc_c, 0.0, v, n * self.period)
+        return x + self._kappa * dx + n * (self._pos_u * u + self._pos_c), v_n
+
+    def advance_many(self, x: float, v: float, u: float, n) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`advance` for an array ``n`` of period counts [shape (K,)]: the states along one constant input."""
+        n = np.asarray(n, dtype=float)
+        dx, v_n = arc(self._a_eff, self._acc_u * u + self._acc_c, 0.0, v, n * self.period)
+        return x + self._kappa * dx + n * (self._pos_u * u + self._pos_c), v_n
+
+    def propagate(self, x: float, v: float, n: int) -> tuple[float, float]:
+        """The linear part alone (no input, no constant term): how a state difference evolves over ``n`` periods."""
+        if n == 0:
+            return x, v
+        dx, v_n = arc_f(self._a_eff, 0.0, 0.0, v, n * self.period)
+        return x + self._kappa * dx, v_n
 
     def input_response(self, n: int) -> tuple[float, float]:
         """d(state after n periods)/du: the effect of one unit of input held for ``n`` periods, from rest."""
-        x1, v1 = self.advance(0.0, 0.0, 1.0, n)
-        x0, v0 = self.advance(0.0, 0.0, 0.0, n)
-        return x1 - x0, v1 - v0
+        if n == 0:
+            return 0.0, 0.0
+        dx, v_n = arc_f(self._a_eff, self._acc_u, 0.0, 0.0, n * self.period)
+        return self._kappa * dx + n * self._pos_u, v_n
 
 
 __all__ = ["TickMap"]

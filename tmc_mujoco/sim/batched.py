@@ -44,6 +44,9 @@ class _Rollout:
         """The full physics state after each of ``n_steps`` steps from ``d`` with its input held, ``(n_steps, ·)``."""
         mujoco.mj_getState(self.m, d, self.state, self.spec)
         mujoco.mj_getState(self.m, d, self.inputs, self.input_spec)
+        # Warnings count from this rollout on: a refused tail's warnings are not the run's (d re-steps that part).
+        for i in range(len(self.scratch.warning)):
+            self.scratch.warning[i].number = 0
         # The constraint solver's warm start is not part of the physics state; carried so that a joint at its
         # limit steps exactly as in the callback run.
         states, _ = self._rollout(self.m, self.scratch, self.state,
@@ -74,7 +77,9 @@ def _accepted(axes, tq: np.ndarray, tv: np.ndarray, horizon: int) -> int:
 def step_batched(run) -> None:
     """Step ``run`` (a :class:`tmc_mujoco.sim.run` run in progress) to its end, held-input stretches in C.
 
-    ``run`` provides ``m``, ``d``, ``n_ticks``, ``n_sub``, ``axes`` (each with ``controller`` and ``ident``),
+    ``run`` provides ``m``, ``d``, ``n_ticks``, ``n_sub``, ``period``, ``watch`` (the
+    :class:`~tmc_mujoco.sim.health.Watch` that fails the run on MuJoCo warnings and contacts), ``axes`` (each with
+    ``controller`` and ``ident``),
     ``events()`` (ticks where a reference step or disturbance edge falls), ``compute(k)`` (every controller at tick
     k, the input set and the tick recorded) and ``record_held(k, accepted, tq, tv)`` (ticks k+1 .. k+accepted-1
     reached with tick k's input held).
@@ -91,15 +96,18 @@ def step_batched(run) -> None:
         while event <= k:
             event = next(next_event)
         horizon = min([ax.controller.hold_ticks() for ax in run.axes] + [event - k, n_ticks - k, cap])
-        if horizon <= 1 or k < resume_at:
+        # A rollout does not report its contacts: where one can act on an axis, every tick is stepped and watched.
+        if horizon <= 1 or k < resume_at or run.watch.contact_possible:
             mujoco.mj_step(m, d, n_sub)
             k += 1
+            run.watch.tick(d, k)
             continue
         ticks = roll(d, horizon * n_sub)[n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
         tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
         accepted = _accepted(run.axes, tq, tv, horizon)
         run.record_held(k, accepted, tq, tv)
         if accepted == horizon:
+            run.watch.counters(roll.scratch, (k + accepted) * run.period)
             roll.resume_at_end(d, ticks[accepted - 1])
             cap, backoff = min(2 * cap, _MAX_ROLLOUT), 1
         else:  # rollout returns no warm start for an inner tick: step there (in C, no callback)
@@ -109,4 +117,6 @@ def step_batched(run) -> None:
                 backoff = min(2 * backoff, _MAX_BACKOFF)
                 resume_at = k + backoff
         k += accepted
+        run.watch.tick(d, k)
+    run.watch.counters(d, n_ticks * run.period)
     run.compute(n_ticks)

@@ -11,8 +11,11 @@ Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoc
   ``u = ctrl - hold``, so ``u in [ctrl_lo - hold, ctrl_hi - hold]``.
 
 The model must make that description exact: slide joints, one direct force actuator per joint, no springs,
-friction loss or velocity-dependent terms other than linear joint damping, and a mass matrix that does not couple
-the selected axes. Everything else is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint.
+friction loss or velocity-dependent terms other than linear joint damping, and nothing that couples a selected axis
+to another dof (the mass matrix, tendons, equality constraints, other actuators: :mod:`tmc_mujoco.sim.refusals`).
+Everything else is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint and the cause.
+
+The keyframe: a name, or None for ``home`` if the model has it, else the model's ``qpos0`` (:func:`keyframe_id`).
 
 Control addresses: since MuJoCo 4 an actuator may take several inputs (``actuator_ctrlnum``; a ``pid`` takes a
 position and a velocity setpoint), ``data.ctrl`` has ``nu = sum(ctrlnum)`` entries over ``nactuator`` actuators, and
@@ -34,11 +37,9 @@ import numpy as np
 
 from ..core.axis import AxisModel
 from ..errors import InvalidParameter, ModelError
+from .refusals import COUPLING_TOL, check_decoupled, check_representable
 
-__all__ = ["AxisIdentification", "check_decoupled", "identify_axes", "load_model"]
-
-#: Relative size of an off-diagonal mass-matrix entry above which two axes count as coupled.
-COUPLING_TOL = 1e-9
+__all__ = ["COUPLING_TOL", "AxisIdentification", "check_decoupled", "identify_axes", "keyframe_id", "load_model"]
 
 _JOINT = mujoco.mjtObj.mjOBJ_JOINT
 _ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
@@ -163,37 +164,6 @@ def _scaled_interval(lo: float, hi: float, k: float) -> tuple[float, float]:
     return (min(lo, hi), max(lo, hi))
 
 
-def check_decoupled(model: mujoco.MjModel, data: mujoco.MjData, dofs: Sequence[int], names=None) -> np.ndarray:
-    """Refuse a mass matrix that couples the given dofs.
-
-    Args:
-        model: the model.
-        data: data on which ``mj_forward`` (or at least ``mj_crb``) has run.
-        dofs: dof indices to check against each other.
-        names: labels for the dofs in the error message (default: the joint names).
-
-    Returns:
-        The dense mass matrix, shape ``(nv, nv)`` [kg].
-
-    Raises:
-        ModelError: ``|M_ij| > COUPLING_TOL * sqrt(M_ii * M_jj)`` for some pair of the dofs.
-    """
-    M = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, M)
-    if names is None:
-        names = [_name(model, _JOINT, int(model.dof_jntid[i])) for i in dofs]
-    for p, i in enumerate(dofs):
-        for q in range(p + 1, len(dofs)):
-            j = dofs[q]
-            scale = math.sqrt(abs(M[i, i] * M[j, j]))
-            if abs(M[i, j]) > COUPLING_TOL * scale:
-                raise ModelError(
-                    f"joints '{names[p]}' and '{names[q]}' are coupled by the mass matrix: M[{i},{j}] = {M[i, j]!r} kg "
-                    f"(diagonal {M[i, i]!r}, {M[j, j]!r}); the axes must be decoupled (perpendicular slide joints)"
-                )
-    return M
-
-
 def _actuator_for(model: mujoco.MjModel, jid: int, jname: str) -> int:
     joint_trn = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
     ids = [
@@ -239,8 +209,12 @@ def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) ->
     }
     for term, value in terms.items():
         if value != 0.0:
+            # A spring pulls toward springref (qpos_spring): name it, since a rest position away from 0 is what
+            # makes the force look like a constant load at the keyframe.
+            ref = float(model.qpos_spring[model.jnt_qposadr[jid]])
+            rest = f" toward springref {ref!r} m" if term.startswith("stiffness") else ""
             raise ModelError(
-                f"joint '{jname}' has {term} {value!r}; the axis model x2' = a*x2 + b*u has only linear damping"
+                f"joint '{jname}' has {term} {value!r}{rest}; the axis model x2' = a*x2 + b*u has only linear damping"
             )
 
 
@@ -290,43 +264,67 @@ def _axis_map(joints) -> dict[str, str]:
 
 
 def identify_axes(
-    model: mujoco.MjModel, joints: Mapping[str, str] | Sequence[str], keyframe: str | None = "home"
+    model: mujoco.MjModel, joints: Mapping[str, str] | Sequence[str], keyframe: str | None = None
 ) -> dict[str, AxisIdentification]:
     """Identify decoupled prismatic axes of a model.
 
     Args:
         model: the compiled model.
         joints: axis name -> joint name; a sequence of joint names means axis name == joint name.
-        keyframe: keyframe at which the mass matrix and the gravity load are evaluated (at rest, ctrl 0);
-            None for the model's reference configuration ``qpos0``.
+        keyframe: name of the keyframe at which the mass matrix and the gravity load are evaluated (at rest,
+            ctrl 0); None: ``home`` if the model has a keyframe of that name, else the model's reference
+            configuration ``qpos0`` (see :func:`keyframe_id`).
 
     Returns:
         Axis name -> :class:`AxisIdentification`, in the order given.
 
     Raises:
         ModelError: unknown keyframe or joint; a joint is not a slide joint, has spring/friction terms, has no
-            or several actuators, its actuator is not a limited direct force actuator; the mass matrix couples
-            two selected axes; the axis cannot be held at rest within its ctrl range.
+            or several actuators, its actuator is not a limited direct force actuator; a feature the axis
+            equations cannot represent (:mod:`tmc_mujoco.sim.refusals`: mass-matrix coupling to any dof, tendons,
+            equality constraints, other actuators on the joint, fluid drag); the axis cannot be held at rest
+            within its ctrl range.
     """
     axes = _axis_map(joints)
-    data = _at_rest(model, keyframe)
-    # Every joint is checked before the mass matrix, and the mass matrix before any hold.
+    kid = keyframe_id(model, keyframe)
+    data = _at_rest(model, kid)
+    # Every joint is checked before the couplings, and the couplings before any hold.
     found = [(name, jname, *_select(model, jname)) for name, jname in axes.items()]
-    M = check_decoupled(model, data, [f[3] for f in found], names=[f[1] for f in found])
+    where = "qpos0" if kid < 0 else f"keyframe '{_name(model, _KEY, kid)}'"
+    M = check_representable(model, data, [f[3] for f in found], [f[1] for f in found], where,
+                            {f[3]: f[4] for f in found})
     # Net generalized force on each dof at rest with ctrl 0 (gravity, gravcomp, constant passive loads).
     load = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
     return {name: _identify(model, name, jname, jid, dof, aid, M, load) for name, jname, jid, dof, aid in found}
 
 
-def _at_rest(model: mujoco.MjModel, keyframe: str | None) -> mujoco.MjData:
-    """Data at the keyframe (or ``qpos0``) at rest with the input off, forward dynamics computed."""
-    data = mujoco.MjData(model)
+def keyframe_id(model: mujoco.MjModel, keyframe: str | None) -> int:
+    """The keyframe a run starts from and is identified at.
+
+    Args:
+        model: the compiled model.
+        keyframe: a keyframe name; None: ``home`` if the model has it, else none.
+
+    Returns:
+        The keyframe's index, or -1 for the model's reference configuration ``qpos0`` (at rest, ctrl 0).
+
+    Raises:
+        ModelError: ``keyframe`` is a name the model does not have; the message lists the keyframes it has.
+    """
     if keyframe is None:
+        return mujoco.mj_name2id(model, _KEY, "home")
+    kid = mujoco.mj_name2id(model, _KEY, keyframe)
+    if kid < 0:
+        raise ModelError(f"keyframe '{keyframe}' not found; keyframes: {_names(model, _KEY, model.nkey)}")
+    return kid
+
+
+def _at_rest(model: mujoco.MjModel, kid: int) -> mujoco.MjData:
+    """Data at keyframe ``kid`` (or ``qpos0`` for -1) at rest with the input off, forward dynamics computed."""
+    data = mujoco.MjData(model)
+    if kid < 0:
         mujoco.mj_resetData(model, data)
     else:
-        kid = mujoco.mj_name2id(model, _KEY, keyframe)
-        if kid < 0:
-            raise ModelError(f"keyframe '{keyframe}' not found; keyframes: {_names(model, _KEY, model.nkey)}")
         mujoco.mj_resetDataKeyframe(model, data, kid)
     # The hold is the load at rest with the input off: velocity terms and the keyframe's own ctrl are removed.
     data.qvel[:] = 0.0

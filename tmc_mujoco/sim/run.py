@@ -24,7 +24,9 @@ from ..errors import InfeasibleStateError, ScenarioError
 from ..result import AxisTrace, Move, RunResult
 from ..scenario import Scenario
 from .batched import step_batched
-from .model import AxisIdentification, identify_axes, load_model
+from .health import Watch, capture_warnings
+from .model import AxisIdentification, identify_axes, keyframe_id, load_model
+from .plant import identify_tick_map
 from .scene import scene
 
 __all__ = ["MODES", "prepare", "run"]
@@ -59,7 +61,7 @@ def prepare(scenario: Scenario):
             f"{scenario.source}: control_period: {scenario.control_period!r} s is not a multiple of the model "
             f"timestep {m.opt.timestep!r} s"
         )
-    ids = identify_axes(m, {name: spec.joint for name, spec in scenario.axes.items()})
+    ids = identify_axes(m, {name: spec.joint for name, spec in scenario.axes.items()}, keyframe=scenario.keyframe)
     if scenario.synchronized:
         times = {name: [t for t, _ in spec.reference] for name, spec in scenario.axes.items()}
         first_name, first = next(iter(times.items()))
@@ -108,7 +110,8 @@ class _Run:
     :class:`RunResult`.
     """
 
-    def __init__(self, scenario: Scenario, m: mujoco.MjModel, ids: dict[str, AxisIdentification]):
+    def __init__(self, scenario: Scenario, m: mujoco.MjModel, ids: dict[str, AxisIdentification],
+                 messages: list[str] | None = None):
         self.scenario = scenario
         self.m = m
         self.period = scenario.control_period
@@ -119,6 +122,8 @@ class _Run:
         kwargs = cls.option_kwargs(scenario.options) if cls is not None else {}
         self.axes = [self._axis(name, ids[name], kwargs, n) for name in scenario.axes]
         self.d = self._initial_data()
+        # MuJoCo's warnings and contacts on the axes fail the run (messages: what capture_warnings collects).
+        self.watch = Watch(m, ids, self.period, [] if messages is None else messages)
         self.time = np.arange(n) * self.period
         self.qpos = np.empty((n, m.nq))
         self.qvel = np.empty((n, m.nv))
@@ -130,7 +135,15 @@ class _Run:
     def _axis(self, name: str, ident: AxisIdentification, kwargs: dict, n: int) -> _Axis:
         sc, period = self.scenario, self.period
         spec = sc.axes[name]
-        ctl = make_controller(sc.controller, ident.model.scaled(sc.mismatch_a, sc.mismatch_b), period, **kwargs)
+        model = ident.model.scaled(sc.mismatch_a, sc.mismatch_b)
+        cls = CONTROLLERS.get(sc.controller)
+        if cls is not None and cls.uses_tick_map:
+            # The controller plans on the map this model's integrator steps (with the scenario's model error).
+            key = keyframe_id(self.m, sc.keyframe)
+            qpos0 = self.m.key_qpos[key] if key >= 0 else self.m.qpos0
+            kwargs = kwargs | {"tick_map": identify_tick_map(self.m, ident, period, qpos0,
+                                                             damping_scale=sc.mismatch_a, gain_scale=sc.mismatch_b)}
+        ctl = make_controller(sc.controller, model, period, **kwargs)
         dists = [(_ticks(d.start, period), _ticks(d.stop, period), d.amplitude)
                  for d in sc.disturbances if d.axis == name]
         dist = np.zeros(n)
@@ -142,7 +155,7 @@ class _Run:
     def _initial_data(self) -> mujoco.MjData:
         m = self.m
         d = mujoco.MjData(m)
-        key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+        key = keyframe_id(m, self.scenario.keyframe)
         if key >= 0:
             mujoco.mj_resetDataKeyframe(m, d, key)
         for ax in self.axes:
@@ -234,6 +247,8 @@ class _Run:
                 mujoco.mj_step(m, d, n_sub)
                 if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
                     raise RuntimeError("the control callback was not called")
+                self.watch.tick(d, k + 1)
+            self.watch.counters(d, self.n_ticks * self.period)
             # The final state, with the input the controller would apply next (not applied).
             self.compute(self.n_ticks)
         finally:
@@ -287,6 +302,9 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
     Raises:
         ScenarioError: unknown mode, or what :func:`prepare` refuses.
         ModelError: the model does not load or an axis cannot be identified.
+        RunFailed: MuJoCo reported a warning during the run (the state diverged and was reset, bad accelerations, a
+            full constraint buffer, a non-finite input) or a contact acted on a selected axis
+            (:mod:`tmc_mujoco.sim.health`); MuJoCo's messages are collected, not printed or logged to a file.
     """
     if mode not in MODES:
         raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
@@ -297,12 +315,13 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
     previous = mujoco.get_mjcb_control()
     mujoco.set_mjcb_control(None)
     try:
-        m, ids = prepare(scenario)
-        r = _Run(scenario, m, ids)
-        if mode == "callback":
-            r.step_callback()
-        else:
-            step_batched(r)
+        with capture_warnings() as messages:
+            m, ids = prepare(scenario)
+            r = _Run(scenario, m, ids, messages)
+            if mode == "callback":
+                r.step_callback()
+            else:
+                step_batched(r)
         return r.result()
     finally:
         mujoco.set_mjcb_control(previous)

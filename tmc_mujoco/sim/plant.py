@@ -1,0 +1,108 @@
+"""The discrete plant MuJoCo steps for one axis, read off the compiled model by probing ``mj_step``.
+
+Every MuJoCo integrator steps a linear, decoupled slide axis by an affine map of (position, velocity, input); over
+one control period (``n_sub`` physics steps with the input held) the map keeps that shape (see
+:class:`~tmc_mujoco.core.discrete.TickMap`). Its six numbers are found from four probes of one period each, from the
+keyframe state with the axis moved slightly, and a fifth probe checks that the map is affine to rounding: a force
+that depends on the position (a spring), or one that is not linear in the velocity (dry friction, a joint limit in
+reach, a contact), fails that check and is named.
+
+Gravity is switched off in the probes and the input is measured above the hold, as the controllers see it: the
+hold cancels gravity exactly in the model's own arithmetic, up to rounding of the hold itself.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from ..core.discrete import TickMap
+from ..errors import ModelError
+from .model import AxisIdentification
+
+# Relative size of the probe offsets: small enough to stay clear of joint limits, large enough that the
+# differences keep ~13 significant digits.
+_PROBE_POS = 1e-3  # [m]
+_PROBE_VEL = 1e-2  # [m/s]
+# The fifth probe must agree with the affine prediction to this, relative to the size of the motion it predicts.
+_AFFINE_TOL = 1e-8
+
+
+def _period_map(m: mujoco.MjModel, d: mujoco.MjData, q0, ident: AxisIdentification, n_sub: int):
+    """A function (x, v, u) -> state after one period, for the axis alone, everything else at its keyframe rest."""
+    qadr, dof, cadr = ident.qpos_index, ident.dof_index, ident.ctrl_index
+
+    def step(x: float, v: float, u: float) -> np.ndarray:
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = q0
+        d.qpos[qadr] += x
+        d.qvel[dof] = v
+        d.ctrl[cadr] = u  # the hold is 0 here: gravity is off
+        mujoco.mj_step(m, d, n_sub)
+        return np.array([d.qpos[qadr] - q0[qadr], d.qvel[dof]])
+
+    return step
+
+
+def identify_tick_map(
+    model: mujoco.MjModel,
+    ident: AxisIdentification,
+    period: float,
+    qpos0,
+    *,
+    damping_scale: float = 1.0,
+    gain_scale: float = 1.0,
+) -> TickMap:
+    """The exact one-period map of ``ident``'s axis as ``model`` steps it.
+
+    Args:
+        model: the compiled model (not modified: a copy is probed).
+        ident: the axis.
+        period: the control period [s], a whole number of ``model.opt.timestep``.
+        qpos0: the configuration the run starts from (the keyframe's qpos), shape (nq,).
+        damping_scale: scale of the joint's damping in the probed copy (a model error on a).
+        gain_scale: scale of the actuator's gain in the probed copy (a model error on b).
+
+    Returns:
+        The map, in the controller's units (input above the hold).
+
+    Raises:
+        ModelError: the period's map is not affine in (position, velocity, input), or depends on the position.
+    """
+    m = copy.copy(model)
+    m.opt.gravity[:] = 0.0
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    m.dof_damping[ident.dof_index] *= damping_scale
+    m.actuator_gear[ident.actuator_index] *= gain_scale
+    d = mujoco.MjData(m)
+    n_sub = round(period / m.opt.timestep)
+    step = _period_map(m, d, np.asarray(qpos0, dtype=float), ident, n_sub)
+    lo, hi = ident.model.u_min, ident.model.u_max
+    du = min(1.0, hi / 2.0, -lo / 2.0)
+    c = step(0.0, 0.0, 0.0)
+    col_x = (step(_PROBE_POS, 0.0, 0.0) - c) / _PROBE_POS
+    col_v = (step(0.0, _PROBE_VEL, 0.0) - c) / _PROBE_VEL
+    col_u = (step(0.0, 0.0, du) - c) / du
+    probe = np.array([-0.5 * _PROBE_POS, -0.7 * _PROBE_VEL, -0.6 * du])
+    got = step(*probe)
+    want = c + col_x * probe[0] + col_v * probe[1] + col_u * probe[2]
+    scale = np.abs(col_x * probe[0]) + np.abs(col_v * probe[1]) + np.abs(col_u * probe[2]) + np.abs(c) + 1e-300
+    name = f"axis {ident.name!r} (joint {ident.joint!r})"
+    if np.any(np.abs(got - want) > _AFFINE_TOL * scale):
+        raise ModelError(
+            f"{name}: one control period is not an affine map of position, velocity and input (relative error "
+            f"{float(np.max(np.abs(got - want) / scale)):.1e}): a joint limit, contact, dry friction or actuator "
+            "dynamics acts on it; the time-optimal law needs x2' = a*x2 + b*u"
+        )
+    if abs(col_x[0] - 1.0) > _AFFINE_TOL or abs(col_x[1]) * period > _AFFINE_TOL:
+        raise ModelError(
+            f"{name}: the axis's velocity depends on its position (dv/dx = {col_x[1]:.3g} 1/s^2 per period): a "
+            "spring (joint stiffness) or another position-dependent force acts on it"
+        )
+    return TickMap(period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]),
+                   float(c[0]), float(c[1]))
+
+
+__all__ = ["identify_tick_map"]

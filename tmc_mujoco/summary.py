@@ -11,7 +11,12 @@ def _f(x):
 
 
 def summary(result: RunResult, metrics=None) -> dict:
-    """The ``simulate`` summary schema (see the README)."""
+    """The ``simulate`` summary schema (see the README).
+
+    ``status`` is ``"ok"``: a summary is written only for a run that finished; a run that failed (a MuJoCo warning,
+    a contact on an axis: :class:`~tmc_mujoco.errors.RunFailed`) writes none, so no file can be mistaken for a
+    result.
+    """
     metrics = metrics or run_metrics(result)
     axes = {}
     for name, ax in result.axes.items():
@@ -32,17 +37,17 @@ def summary(result: RunResult, metrics=None) -> dict:
             })
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
                       "u_max": ax.model.u_max, "u_hold": ax.u_hold, "moves": moves}
-    return {"scenario": result.scenario, "model": result.model_path, "controller": result.controller,
+    return {"status": "ok", "scenario": result.scenario, "model": result.model_path, "controller": result.controller,
             "timestep": result.timestep, "control_period": result.control_period, "duration": result.duration,
             "axes": axes}
 
 
 def table(result: RunResult, metrics=None) -> str:
-    """A plain-text table: one row per axis and move."""
+    """A plain-text table: one row per axis and move, and a legend of the columns."""
     metrics = metrics or run_metrics(result)
     h = result.control_period
-    head = (f"{'axis':<5} {'move':>4} {'t_start':>8} {'target':>9} {'T* [s]':>10} {'arrival':>10} "
-            f"{'arr-T* [ticks]':>14} {'final error [m]':>15} {'switches':>8}")
+    head = (f"{'axis':<5} {'move':>4} {'t_start [s]':>11} {'target [m]':>10} {'planned [s]':>11} {'arrival [s]':>11} "
+            f"{'arr-plan [ticks]':>16} {'final error [m]':>15} {'switches':>8}")
     lines = [f"scenario {result.scenario}  controller {result.controller}  control period {h * 1e3:g} ms", head]
     for name, mms in metrics.items():
         for mm in mms:
@@ -51,6 +56,15 @@ def table(result: RunResult, metrics=None) -> str:
             late = "" if mm.arrival_time is None or mm.analytic_time is None else (
                 f"{(mm.arrival_time - mm.analytic_time) / h:+.3f}")
             sw = f"{mm.switches}" + (f"+{mm.switches_after}" if mm.switches_after else "")
-            lines.append(f"{name:<5} {mm.index:>4} {mm.t_start:>8.3f} {mm.target:>9.4f} {t_star:>10} {arr:>10} "
-                         f"{late:>14} {mm.final_error[0]:>15.2e} {sw:>8}")
+            lines.append(f"{name:<5} {mm.index:>4} {mm.t_start:>11.3f} {mm.target:>10.4f} {t_star:>11} {arr:>11} "
+                         f"{late:>16} {mm.final_error[0]:>15.2e} {sw:>8}")
+    lines.append(LEGEND)
     return "\n".join(lines)
+
+
+#: The columns the table's header abbreviates; times are measured from the move's start.
+LEGEND = (
+    "planned: the planned arrival, T* from the state at t_start (T_sync in a synchronized run); arrival: the\n"
+    "time from t_start after which the axis stays at the target (position and velocity within tolerance) to the\n"
+    "move's end; final error: x1 - target at the move's end; switches: sign changes of u before arrival (+ after)"
+)

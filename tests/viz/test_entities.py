@@ -18,6 +18,19 @@ def ulp32(x):
     return np.spacing(x).astype(float)
 
 
+def s_decimal(model: AxisModel, x1, x2, target):
+    """The switching function at (x1, x2), from the 60-digit curve of ``tests/decimal_ref.py`` (not the package's
+    ``switching_function``, which the recording's curve is computed with)."""
+    from decimal_ref import D, curve
+
+    a, ap, an, tg = D(model.a), D(model.acc_pos), D(model.acc_neg), D(target)
+    out = []
+    for p, v in zip(np.atleast_1d(x1).astype(float), np.atleast_1d(x2).astype(float), strict=True):
+        g = curve(a, ap, an, D(float(v)))
+        out.append(np.inf if g is None else float(D(float(p)) - tg - g))
+    return np.array(out)
+
+
 def s_bound(model: AxisModel, x1_32, x2_32):
     """Bound on |s| of a float32-rounded point of the curve: half an ulp in each coordinate times the slope of s.
 
@@ -93,14 +106,14 @@ def test_switching_curves_and_switch_points_lie_on_s_zero(dataset, result, axis)
         mi = entities.move_indices(result.time, move)
         assert pts[:, 1].min() <= trace.velocity[mi].min() and pts[:, 1].max() >= trace.velocity[mi].max()
         x1, x2 = pts[:, 0].astype(float), pts[:, 1].astype(float)
-        s = model.switching_function(x1, x2, move.target)
+        s = s_decimal(model, x1, x2, move.target)
         bound = s_bound(model, pts[:, 0], pts[:, 1])
         assert np.all(np.abs(s) <= bound), np.max(np.abs(s) / bound)
 
         _, sw = read(dataset, f"/phase/{axis}/switch_point/move_{move.index}", "Points2D:positions")
         sw = np.asarray(sw[0][0], dtype=np.float32)
         np.testing.assert_array_equal(sw, np.asarray(move.plan.switch_state, dtype=np.float32))
-        s_sw = model.switching_function(float(sw[0]), float(sw[1]), move.target)
+        s_sw = s_decimal(model, float(sw[0]), float(sw[1]), move.target)[0]
         assert abs(s_sw) <= s_bound(model, sw[:1], sw[1:])[0]
 
         _, tg = read(dataset, f"/phase/{axis}/target/move_{move.index}", "Points2D:positions")
@@ -117,8 +130,13 @@ def test_curve_stays_inside_feasible_band():
         assert np.all((v > lo) & (v < hi))
         pts = entities.switching_curve(trace, 0.5, v)
         assert np.all(np.isfinite(pts))
-        s = model.switching_function(pts[:, 0], pts[:, 1], 0.5)
-        assert np.all(np.abs(s) <= 4 * np.spacing(np.abs(pts[:, 0]) + 1.0))
+        s = s_decimal(model, pts[:, 0], pts[:, 1], 0.5)
+        # Against the exact curve the float64 point is good to its own rounding: an ulp of x1 plus an ulp of x2
+        # times the curve's slope |dGamma/dv| = |v/(a v + A)| (~500 next to the band edge); safety factor 4.
+        acc = np.where(pts[:, 1] < 0.0, model.acc_pos, model.acc_neg)
+        slope = np.abs(pts[:, 1] / (model.a * pts[:, 1] + acc))
+        bound = 4 * (np.spacing(np.abs(pts[:, 0]) + 1.0) + slope * np.spacing(np.abs(pts[:, 1])))
+        assert np.all(np.abs(s) <= bound), np.max(np.abs(s) / bound)
 
 
 def test_events(dataset, result):

@@ -74,7 +74,8 @@ def simulate_and_write(
         plot: figure path (``.png``, ``.svg``, ``.pdf``; :mod:`tmc_mujoco.viz.figures`, the ``plot`` extra), or
             None.
         trajectory: trajectory table path (``.csv``, ``.npz``, ``.parquet``; :mod:`tmc_mujoco.export`), or None.
-        live: a :class:`~tmc_mujoco.viz.live.LiveSink` the recording is also streamed to after the run, or None.
+        live: a :class:`~tmc_mujoco.viz.live.LiveSink` the recording is also streamed to, once the outputs are
+            written, or None.
         progress: show a progress bar on standard error for the camera frames (if it is a terminal).
 
     Raises:
@@ -110,8 +111,6 @@ def simulate_and_write(
 
             write_rrd(result, rrd_tmp, metrics=metrics, decimate=decimate, camera_frames=frames(),
                       tool_path=tool_path)
-        if live is not None:
-            live.send(result, metrics, decimate=decimate, camera_frames=frames(), tool_path=tool_path)
         if plot_tmp is not None:
             from ..viz.figures import write_figure
 
@@ -126,6 +125,8 @@ def simulate_and_write(
     if to_stdout:
         sys.stdout.write(summary_text)
         sys.stdout.flush()
+    if live is not None:  # after the files are in place: a web viewer serves until Ctrl-C
+        live.send(result, metrics, decimate=decimate, camera_frames=frames(), tool_path=tool_path)
     return Outcome(result, metrics, rrd, summary, sim_seconds, to_stdout, plot, trajectory)
 
 

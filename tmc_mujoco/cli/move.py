@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import os
+
+from .common import add_figure_args, add_live_args, add_progress_arg, check_decimate, live_sink
+
 GANTRY_AXES = ("x", "y", "z")
 
 
 def register(sub) -> None:
+    from ..apps.move import SYNC_CONTROLLERS
+    from .simulate import MODES
+
     p = sub.add_parser(
         "move",
         help="one synchronized point-to-point move of the gantry: all axes arrive together at the minimum common time",
@@ -17,18 +24,34 @@ def register(sub) -> None:
         p.add_argument(axis, type=float, help=f"target {axis} [m]")
     p.add_argument("--from", dest="start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
                    help="start position [m] at rest (default: home, 0 0 0)")
+    p.add_argument("--controller", choices=SYNC_CONTROLLERS, default="exact",
+                   help="the controllers that arrive at T_sync (default exact)")
     p.add_argument("--rrd", help="recording path (default out/move.rrd)")
     p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
     p.add_argument("--summary", help="JSON summary path, - for standard output (default out/move_summary.json)")
+    p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
+    p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
+    p.add_argument("--mode", choices=MODES, default="callback",
+                   help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
+                        "with held-input stretches stepped in C")
+    add_figure_args(p)
+    add_live_args(p)
+    add_progress_arg(p)
     p.set_defaults(func=_move)
 
 
 def _move(args) -> int:
+    if args.camera:  # MuJoCo picks its GL backend when first imported
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from ..apps.move import move
     from ..apps.pipeline import print_written
-    from .simulate import output_paths
+    from .simulate import LABELS, output_paths
 
     start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
+    check_decimate(args.decimate)
     rrd, summary = output_paths(args, "move")
-    print_written(move(start, (args.x, args.y, args.z), rrd=rrd, summary=summary, labels=("--rrd", "--summary")))
+    outcome = move(start, (args.x, args.y, args.z), rrd=rrd, summary=summary, mode=args.mode, labels=LABELS,
+                   controller=args.controller, decimate=args.decimate, camera=args.camera, plot=args.plot,
+                   trajectory=args.trajectory, live=live_sink(args), progress=not args.no_progress)
+    print_written(outcome)
     return 0

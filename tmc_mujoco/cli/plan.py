@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import json
 
+from ..errors import TmcError
+
+DEFAULT_SAMPLES = 1001
+
 
 def register(sub) -> None:
     p = sub.add_parser("plan", help="exact minimum-time plan of one axis")
@@ -14,13 +18,27 @@ def register(sub) -> None:
     p.add_argument("--x0", type=float, nargs=2, required=True, metavar=("X1", "X2"), help="initial [m] [m/s]")
     p.add_argument("--target", type=float, default=0.0, help="target position [m]")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--trajectory", metavar="PATH",
+                   help="also write the open-loop plan as a table (.csv, .npz or .parquet): time, position, "
+                        "velocity, input, reference and switching function s, from 0 to T*")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help=f"samples of --trajectory, evenly spaced in [0, T*] (default {DEFAULT_SAMPLES})")
     p.set_defaults(func=_plan)
 
 
 def _plan(args) -> int:
     from ..core.axis import AxisModel
 
+    if args.samples is not None and args.trajectory is None:
+        raise TmcError("--samples N needs --trajectory PATH")
+    samples = DEFAULT_SAMPLES if args.samples is None else args.samples
+    if samples < 2:
+        raise TmcError(f"--samples must be >= 2, got {samples}")
     axis = AxisModel(args.a, args.b, args.u_max, args.u_min)
+    if args.trajectory is not None:
+        from ..export import trajectory_format
+
+        fmt = trajectory_format(args.trajectory)  # an unknown suffix or a missing extra fails before the work
     plan = axis.plan(tuple(args.x0), args.target)
     out = {
         "a": axis.a, "b": axis.b, "u_min": axis.u_min, "u_max": axis.u_max,
@@ -35,4 +53,12 @@ def _plan(args) -> int:
         print(f"switch time  {plan.switch_time:.12g} s")
         print(f"switch state x1 = {plan.switch_state[0]:.12g} m, x2 = {plan.switch_state[1]:.12g} m/s")
         print(f"controls     u = {plan.controls[0]:.12g} then u = {plan.controls[1]:.12g}")
+    if args.trajectory is not None:
+        from ..atomic import atomic_path
+        from ..export import plan_columns, write_table
+
+        with atomic_path(args.trajectory) as tmp:
+            write_table(plan_columns(plan, samples), tmp, fmt)
+        if not args.json:  # --json keeps standard output one JSON document
+            print(f"trajectory   {args.trajectory}  ({samples} samples)")
     return 0

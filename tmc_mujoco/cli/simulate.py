@@ -7,12 +7,18 @@ import re
 from pathlib import Path
 
 from ..errors import TmcError
+from .common import add_figure_args, add_live_args, add_progress_arg, check_decimate, live_sink
 
 MODES = ("callback", "batched")
+#: How errors name the outputs: the flags.
+LABELS = ("--rrd", "--summary", "--plot", "--trajectory")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("simulate", help="run a scenario headless in MuJoCo, write a .rrd and a JSON summary")
+    p = sub.add_parser("simulate", help="run a scenario headless in MuJoCo, write a .rrd and a JSON summary",
+                       epilog="exit codes: 0 done; 2 bad input (scenario, model, flags), nothing written; 3 the run "
+                              "failed (a MuJoCo warning: the state diverged and was reset; a contact on an axis), "
+                              "nothing written")
     p.add_argument("scenario", nargs="?", help="scenario TOML file (default: the bundled gantry demo)")
     p.add_argument("--scenario", dest="scenario_name", help="a bundled scenario by name (gantry, paper, ...)")
     p.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr | "
@@ -25,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--mode", choices=MODES, default="callback",
                    help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
                         "with held-input stretches stepped in C")
+    add_figure_args(p)
+    add_live_args(p)
+    add_progress_arg(p)
     p.set_defaults(func=_simulate)
 
 
@@ -56,10 +65,10 @@ def _simulate(args) -> int:
     scenario = scen.load(scen.resolve(args.scenario or args.scenario_name))
     if args.controller:
         scenario = scenario.with_controller(args.controller)
-    if args.decimate < 1:
-        raise TmcError(f"--decimate must be >= 1, got {args.decimate}")
+    check_decimate(args.decimate)
     rrd, summary = output_paths(args, file_name(scenario.name))
     outcome = simulate_and_write(scenario, rrd=rrd, summary=summary, mode=args.mode, decimate=args.decimate,
-                                 camera=args.camera, labels=("--rrd", "--summary"))
+                                 camera=args.camera, labels=LABELS, plot=args.plot, trajectory=args.trajectory,
+                                 live=live_sink(args), progress=not args.no_progress)
     print_written(outcome)
     return 0

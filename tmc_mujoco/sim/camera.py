@@ -7,11 +7,14 @@ import math
 import numpy as np
 
 from ..errors import TmcError
+from ..progress import bar
 from ..result import RunResult
 
 
-def render_frames(result: RunResult, fps: float = 30.0, width: int = 480, height: int = 360):
-    """Render the model at ``fps`` (<= 30 Hz) from ``result.qpos``.
+def render_frames(result: RunResult, fps: float = 30.0, width: int = 480, height: int = 360, *,
+                  progress: bool = False):
+    """Render the model at ``fps`` (<= 30 Hz) from ``result.qpos``; with ``progress``, a bar on standard error
+    (if it is a terminal: rendering takes seconds).
 
     Returns ``(times (K,), images (K, height, width, 3) uint8)``. Headless machines need an offscreen GL:
     ``MUJOCO_GL=egl`` (Mesa's EGL works on CPU-only machines) must be set before mujoco is first imported; the CLI
@@ -35,10 +38,11 @@ def render_frames(result: RunResult, fps: float = 30.0, width: int = 480, height
     cam.azimuth, cam.elevation, cam.distance = 135.0, -22.0, 1.1 * m.stat.extent
     cam.lookat[2] = m.stat.center[2] + 0.3 * m.stat.extent  # the moving carriages, not the floor
     images = np.empty((len(idx), height, width, 3), dtype=np.uint8)
-    with renderer:
+    with renderer, bar(len(idx), "camera frames", enabled=progress, unit="frame") as shown:
         for j, k in enumerate(idx):
             d.qpos[:] = result.qpos[k]
             mujoco.mj_forward(m, d)
             renderer.update_scene(d, camera=cam)
             images[j] = renderer.render()
+            shown.update()
     return result.time[idx], images

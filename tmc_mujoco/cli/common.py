@@ -1,0 +1,50 @@
+"""Flags shared by the commands that run a scenario: figures, trajectory tables, live viewing, progress."""
+
+from __future__ import annotations
+
+from ..errors import TmcError
+
+
+def add_figure_args(p) -> None:
+    """``--plot PATH`` and ``--trajectory PATH``."""
+    p.add_argument("--plot", metavar="PATH",
+                   help="also write a figure (.png, .svg or .pdf): per axis the phase plane with the switching "
+                        "curves, position, velocity and input; needs the plot extra (matplotlib)")
+    p.add_argument("--trajectory", metavar="PATH",
+                   help="also write the trajectory table (.csv, .npz or .parquet): time and per axis position, "
+                        "velocity, input, reference and switching function s, one row per tick")
+
+
+def add_live_args(p) -> None:
+    """``--spawn``, ``--connect [URL]``, ``--serve-web`` (at most one), as in rerun's example scripts."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--spawn", action="store_true", help="start a Rerun viewer and stream the run to it")
+    g.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
+                   help="stream the run to a running Rerun viewer: a port or rerun+http://HOST:PORT/proxy "
+                        "(default: the local viewer, rerun+http://127.0.0.1:9876/proxy)")
+    g.add_argument("--serve-web", action="store_true",
+                   help="serve the run to a web viewer from this process (http://localhost:9090) until Ctrl-C")
+
+
+def add_progress_arg(p) -> None:
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on standard error (there is none either when it is not a terminal)")
+
+
+def live_sink(args):
+    """The :class:`~tmc_mujoco.viz.live.LiveSink` the live flags ask for, or None."""
+    if not (args.spawn or args.serve_web or args.connect is not None):
+        return None
+    from ..viz.live import LiveSink, proxy_url
+
+    if args.spawn:
+        return LiveSink("spawn")
+    if args.serve_web:
+        return LiveSink("serve-web")
+    return LiveSink("connect", url=proxy_url(args.connect or None))
+
+
+def check_decimate(n: int) -> int:
+    if n < 1:
+        raise TmcError(f"--decimate must be >= 1, got {n}")
+    return n

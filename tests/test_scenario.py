@@ -30,7 +30,7 @@ def test_defaults_and_types():
     ({"duration": -1.0}, r"duration: expected a number > 0, got -1.0"),
     ({"duration": "12"}, r"duration: expected a number, got '12'"),
     ({"duration": True}, r"duration: expected a number, got True"),
-    ({"duration": 1e300}, r"duration: .* ticks; at most 1e\+08"),
+    ({"duration": 1e300}, r"duration: .* ticks; at most 6250000 \(every tick is stored, ~640 B per tick for the 3-axis gantry: 4 GB\)"),
     ({"control_period": 0.0}, r"control_period: expected a number > 0"),
     ({"control_period": 5.0}, r"control_period: 5.0 s is longer than duration = 2.0 s"),
     ({"controller": "pid"}, r"controller: unknown controller 'pid'; controllers: exact, paper"),

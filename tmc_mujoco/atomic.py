@@ -81,7 +81,13 @@ def atomic_path(path: Path | str, suffix: str = ".tmp"):
         _remove_empty(created)
         raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as exc:
+            if exc.filename is None or str(exc.filename) != str(tmp):
+                raise
+            # The block failed writing the temporary file (a full disk, say): the error is about path.
+            raise OSError(exc.errno, exc.strerror, str(path)) from exc
         try:
             # Data on disk before the rename, so a crash cannot leave a renamed but empty file.
             with open(tmp, "rb+") as f:

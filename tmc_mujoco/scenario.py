@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .control import CONTROLLERS, option_kinds
 from .errors import ScenarioError
-from .resources import bundled_scenarios
+from .resources import bundled_scenarios, models_dir
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,11 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A simulation to run. ``mismatch_a``/``mismatch_b`` scale a and b inside the controllers only."""
+    """A simulation to run. ``mismatch_a``/``mismatch_b`` scale a and b inside the controllers only.
+
+    ``keyframe`` names the model keyframe the run starts from and the axes are identified at; None: ``home`` if the
+    model has it, else the model's reference configuration ``qpos0``.
+    """
 
     name: str
     model: Path
@@ -53,6 +57,7 @@ class Scenario:
     synchronized: bool = False
     options: dict = field(default_factory=dict)
     source: str = "<dict>"
+    keyframe: str | None = None
 
     def with_controller(self, name: str) -> Scenario:
         if name not in CONTROLLERS:
@@ -60,10 +65,22 @@ class Scenario:
         return replace(self, controller=name)
 
 
-MAX_TICKS = 1e8  # a run stores every tick: 1e8 ticks of a 3-axis gantry are ~10 GB
+#: Memory a run may hold [bytes]. A run stores every tick: the 3-axis gantry's RunResult holds 504 B per tick and
+#: its run peaks at BYTES_PER_TICK (measured with tracemalloc over 12 000 ticks), so the limit is what fits the budget.
+MEMORY_BUDGET = 4e9
+BYTES_PER_TICK = 640
+MAX_TICKS = int(MEMORY_BUDGET // BYTES_PER_TICK)  # 6 250 000 ticks: 104 min at 1 ms
+#: Largest scale factor of a or b inside the controllers: beyond a factor of ten a model is not "mismatched" but
+#: another plant, and the controllers' arcs over a move overflow (|a| x 1e308 is inf).
+MAX_MISMATCH = 10.0
+#: Bounds of integer options [-], by option key: a lookup table of 2**16 points per branch is built in ~0.1 s and
+#: holds ~2 MB; 1e8 takes 106 s, 1e12 does not fit in memory.
+OPTION_INTEGER_RANGES = {"lut_size": (2, 2**16)}
+#: A time is on a control tick if it is within this many periods of one (the run's own tick rounding).
+TICK_TOLERANCE = 1e-9
 
-_TOP_KEYS = {"name", "model", "duration", "control_period", "controller", "axes", "disturbances", "mismatch",
-             "synchronized", "options"}
+_TOP_KEYS = {"name", "model", "keyframe", "duration", "control_period", "controller", "axes", "disturbances",
+             "mismatch", "synchronized", "options"}
 _AXIS_KEYS = {"joint", "initial", "reference"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
@@ -106,29 +123,57 @@ class TomlReader:
             self.fail(key, f"expected a string, got {value!r}")
         return value
 
+    def within(self, value, key, lo, hi, unit=""):
+        """``value`` if ``lo <= value <= hi``, else a one-line error naming ``key`` and the range."""
+        if not lo <= value <= hi:
+            self.fail(key, f"expected a number in [{lo!r}, {hi!r}]{unit}, got {value!r}")
+        return value
+
+    def on_tick(self, t, period, key):
+        """``t`` [s] if it falls on a control tick (a multiple of ``period``), else a one-line error naming the
+        nearest ticks: the run acts only at ticks, so an event between two would be moved or dropped silently."""
+        x = t / period
+        if abs(x - round(x)) > TICK_TOLERANCE:
+            lo, hi = math.floor(x) * period, math.ceil(x) * period
+            self.fail(key, f"{t!r} s is not on a control tick (control_period = {period!r} s); nearest ticks: "
+                           f"{lo:.12g} s and {hi:.12g} s")
+        return t
+
     def pair(self, value, key, what="[position, velocity]"):
         if not isinstance(value, list) or len(value) != 2:
             self.fail(key, f"expected {what} (two numbers), got {value!r}")
         return (self.number(value[0], f"{key}[0]"), self.number(value[1], f"{key}[1]"))
 
 
-def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str | None = None) -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML; relative model paths are relative to ``base_dir``."""
+def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", name: str | None = None, *,
+              strict_duration: bool = False) -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML; relative model paths are relative to ``base_dir``.
+
+    Reference steps and disturbance edges must fall on control ticks (the run acts only at ticks, so an event
+    between two would be moved, or dropped if two share a tick): a one-line error names the key, the value and the
+    nearest ticks. ``strict_duration``: refuse a ``duration`` that is not a whole number of control periods, as for
+    scenario files and sweep specs (1.0 s at 0.3 s would run 0.9 s); False leaves the rounding to the nearest tick to
+    the run, for a length a program computed (``move``: T_sync plus a margin).
+    """
     rd = TomlReader(source)
     rd.keys(data, _TOP_KEYS, "")
     for required in ("model", "duration", "axes"):
         if required not in data:
             rd.fail(required, "missing (required)")
-    model = Path(base_dir) / rd.string(data["model"], "model")
-    if not model.is_file():
-        rd.fail("model", f"file not found: {model}")
+    model = model_path(rd.string(data["model"], "model"), base_dir, rd)
+    keyframe = data.get("keyframe")
+    if keyframe is not None and not rd.string(keyframe, "keyframe"):
+        rd.fail("keyframe", "expected a keyframe name, got an empty string")
     duration = rd.number(data["duration"], "duration", positive=True)
     period = rd.number(data.get("control_period", 0.001), "control_period", positive=True)
     if period > duration:
         rd.fail("control_period", f"{period!r} s is longer than duration = {duration!r} s")
     if duration / period > MAX_TICKS:
         rd.fail("duration", f"{duration!r} s at control_period = {period!r} s is {duration / period:.3g} ticks; "
-                            f"at most {MAX_TICKS:.0e} (every tick is stored)")
+                            f"at most {MAX_TICKS} (every tick is stored, ~{BYTES_PER_TICK} B per tick for the "
+                            f"3-axis gantry: {MEMORY_BUDGET / 1e9:g} GB)")
+    if strict_duration:
+        rd.on_tick(duration, period, "duration")
     controller = rd.string(data.get("controller", "exact"), "controller")
     if controller not in CONTROLLERS:
         rd.fail("controller", f"unknown controller {controller!r}; controllers: {', '.join(CONTROLLERS)}")
@@ -159,6 +204,8 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
             rd.fail(f"{where}.reference", f"step times must increase strictly, got {times}")
         if times[-1] >= duration:
             rd.fail(f"{where}.reference", f"step at t = {times[-1]!r} s is not before duration = {duration!r} s")
+        for i, t in enumerate(times):
+            rd.on_tick(t, period, f"{where}.reference[{i}][0]")
         axes[ax_name] = AxisSpec(joint, initial, steps)
 
     dists = []
@@ -174,16 +221,18 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         axis = rd.string(d["axis"], f"{where}.axis")
         if axis not in axes:
             rd.fail(f"{where}.axis", f"unknown axis {axis!r}; axes: {', '.join(axes)}")
-        start = rd.number(d["start"], f"{where}.start", nonneg=True)
+        start = rd.on_tick(rd.number(d["start"], f"{where}.start", nonneg=True), period, f"{where}.start")
         stop = rd.number(d["stop"], f"{where}.stop")
         if stop <= start:
             rd.fail(f"{where}.stop", f"expected stop > start = {start!r}, got {stop!r}")
+        rd.on_tick(stop, period, f"{where}.stop")
         dists.append(Disturbance(axis, start, stop, rd.number(d["amplitude"], f"{where}.amplitude")))
 
     mism = data.get("mismatch", {})
     rd.keys(mism, _MISMATCH_KEYS, "mismatch")
-    ma = rd.number(mism.get("a", 1.0), "mismatch.a")
+    ma = rd.within(rd.number(mism.get("a", 1.0), "mismatch.a"), "mismatch.a", -MAX_MISMATCH, MAX_MISMATCH)
     mb = rd.number(mism.get("b", 1.0), "mismatch.b", positive=True)  # a sign flip is a wiring error, not a model
+    rd.within(mb, "mismatch.b", 1.0 / MAX_MISMATCH, MAX_MISMATCH)
 
     opts_t = data.get("options", {})
     rd.keys(opts_t, set(_OPTION_KEYS), "options")
@@ -192,6 +241,10 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         kind = _OPTION_KEYS[k]
         if kind == "number":
             options[k] = rd.number(v, f"options.{k}", positive=True)
+            if k in OPTION_INTEGER_RANGES:
+                lo, hi = OPTION_INTEGER_RANGES[k]
+                if options[k] != int(options[k]) or not lo <= options[k] <= hi:
+                    rd.fail(f"options.{k}", f"expected an integer in [{lo}, {hi}], got {v!r}")
         elif kind == "pair":
             options[k] = rd.pair(v, f"options.{k}", "[k1, k2]")
         elif not isinstance(v, bool):
@@ -201,7 +254,25 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
 
     scen_name = name or rd.string(data.get("name", "scenario"), "name")
     return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
-                    synchronized, options, source)
+                    synchronized, options, source, keyframe)
+
+
+def bundled_models() -> dict[str, Path]:
+    """Bundled model name (file stem) -> path."""
+    return {p.stem: p for p in sorted(models_dir().glob("*.xml"))}
+
+
+def model_path(value: str, base_dir: Path | str, rd: TomlReader) -> Path:
+    """The MJCF file a scenario's ``model`` names: a path relative to ``base_dir`` if that file exists, else a
+    bundled model by name (``cartesian3`` or ``cartesian3.xml``), so a copied bundled scenario runs anywhere."""
+    path = Path(base_dir) / value
+    if path.is_file():
+        return path
+    bundled = bundled_models()
+    stem = value.removesuffix(".xml")
+    if stem in bundled and Path(value).name == value:  # a bare name, not a path that happens to end in one
+        return bundled[stem]
+    rd.fail("model", f"file not found: {path}; bundled models: {', '.join(bundled)}")
 
 
 def read_toml(path: Path, what: str = "scenario") -> dict:
@@ -223,7 +294,8 @@ def load(path: Path | str) -> Scenario:
     path = Path(path)
     data = read_toml(path)
     name = data.get("name", path.stem)
-    return from_dict(data, path.parent, source=str(path), name=name if isinstance(name, str) else None)
+    return from_dict(data, path.parent, source=str(path), name=name if isinstance(name, str) else None,
+                     strict_duration=True)
 
 
 def resolve(path_or_name: str | None) -> Path:

@@ -17,7 +17,7 @@ from tmc_mujoco.apps import reproduce
 from tmc_mujoco.cli import main
 from tmc_mujoco.core.axis import AxisModel
 
-HORIZON = 5.5  # covers the first move's arrival (T* = 2.5 s) and the disturbance (4 < t < 5)
+HORIZON = 8.0  # the shortest accepted: the tables' 0 < t < 8, the first move's arrival and the disturbance
 BAND = 0.02  # the report's settling band (2 % of the step), restated from the paper's tables
 WINDOW_END = 8.0  # Tables 1 and 2: 0 < t < 8
 
@@ -220,24 +220,29 @@ def test_chattering_figures_recomputed(report):
 def test_comparisons_reference_paper_values(report):
     _, rep, _ = report
     for c in rep["comparisons"]:
-        assert c["agrees"] in (True, False, None)
-        if c["agrees"] is False:
-            assert c["why"]
+        # agrees? recomputed from the numbers: within 0.05 % of the paper's value (the documented band); None only
+        # where the paper gives no number
+        if c["paper"] is None:
+            assert c["agrees"] is None
+        else:
+            expected = c["ours"] is not None and abs(c["ours"] - c["paper"]) <= 5e-4 * abs(c["paper"])
+            assert c["agrees"] is expected, c
+        assert bool(c["why"]) == (c["agrees"] is False), c
     t_star = next(c for c in rep["comparisons"] if c["quantity"].startswith("minimum time"))
     # 2.5545 (the paper) vs 2.50653 (closed form): 1.9 %, far outside the 0.05 % agreement band
     assert t_star["paper"] == 2.5545 and t_star["ours"] == rep["exact"]["T_star"] and t_star["agrees"] is False
 
 
-def test_cli_short_horizon_says_never(tmp_path, capsys):
-    """1 s ends before T* = 2.5 s: no run can arrive, the report says so instead of failing."""
+@pytest.mark.parametrize(("horizon", "why"), [
+    ("2", "must be finite and in [8, 1000] s (the tables cover 0 < t < 8), got 2.0"),  # was "arrives at never s"
+    ("7.999", "must be finite and in [8, 1000] s (the tables cover 0 < t < 8), got 7.999"),
+    ("9.0005", "must be a whole number of ticks of every control period (0.001, 0.005, 0.01 s), got 9.0005"),
+])
+def test_horizon_below_the_tables_or_between_ticks_is_refused(tmp_path, capsys, horizon, why):
     out = tmp_path / "short"
-    assert main(["reproduce", "--out", str(out), "--horizon", "1", "--no-rrd", "--no-chatter"]) == 0
-    text = capsys.readouterr().out
-    assert text.startswith("T* = 2.5065") and f"report     {out / 'report.md'}" in text
-    rep = json.loads((out / "report.json").read_text())
-    assert all(r["arrival_time"] is None for r in rep["table1"] if r["run"])
-    assert rep["chattering"] == [] and not (out / "runs").exists()
-    assert "never" in (out / "report.md").read_text()
+    assert main(["reproduce", "--out", str(out), "--horizon", horizon, "--no-rrd", "--no-chatter"]) == 2
+    assert capsys.readouterr().err == f"tmc-mujoco: error: --horizon {why}\n"
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("horizon", ["0", "-1", "nan", "inf", "1e300", "1000.5"])
@@ -264,6 +269,33 @@ def test_without_the_control_extra_one_line_naming_it(tmp_path, capsys, monkeypa
 
 def test_library_names_its_parameter_not_the_flag(tmp_path):
     out = tmp_path / "o"
-    with pytest.raises(ValueError, match=r"^horizon must be finite and in \(0, 1000\] s, got 0\.0$"):
+    with pytest.raises(ValueError, match=r"^horizon must be finite and in \[8, 1000\] s "
+                                         r"\(the tables cover 0 < t < 8\), got 0\.0$"):
         reproduce.reproduce(out, horizon=0.0)
     assert not out.exists()
+
+
+def test_interrupted_reproduction_leaves_nothing(tmp_path, monkeypatch):
+    """Ctrl-C (or SIGTERM, raised as a KeyboardInterrupt) after some runs: no recording, no report, no folder."""
+    from tmc_mujoco.apps.reproduce import runner as runner_mod
+
+    calls = []
+    real = runner_mod.Runner.__call__
+
+    def interrupt_on_the_third_run(self, name, controller, **kw):
+        calls.append(name)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(self, name, controller, **kw)
+
+    monkeypatch.setattr(runner_mod.Runner, "__call__", interrupt_on_the_third_run)
+    out = tmp_path / "rep"
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.reproduce(out, horizon=8.0, chatter=False)
+    assert len(calls) == 3 and not out.exists()  # two recordings were complete: they are gone too
+    (tmp_path / "kept").mkdir()  # a folder that existed before keeps what it held, and only that
+    (tmp_path / "kept" / "mine.txt").write_text("x")
+    calls.clear()
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.reproduce(tmp_path / "kept", horizon=8.0, chatter=False)
+    assert [p.name for p in (tmp_path / "kept").iterdir()] == ["mine.txt"]

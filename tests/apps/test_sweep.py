@@ -88,7 +88,10 @@ def test_in_process_pool_and_dask_give_the_same_rows(tmp_path):
     assert [r["status"] for r in serial] == ["ok"] * 4
     for r in serial:
         assert r["arrival_minus_T_star"] == pytest.approx(r["arrival"] - r["T_star"])
-        assert -1e-9 <= r["arrival_minus_T_star"] < 0.6
+        # Not "< duration" (0.6 s, which any arrival inside the run meets): the exact law under <= 10 % / 2 %
+        # model error and a +-2 N load arrives within 10 % of T* (measured: <= 6.3 %) plus two 1 ms ticks, at rest.
+        assert -1e-9 <= r["arrival_minus_T_star"] <= 0.1 * r["T_star"] + 0.002
+        assert abs(r["final_pos_error"]) <= 1e-9
 
     pool = sweep.run_sweep(spec, workers=2, progress=False)
     assert _key(pool.rows) == _key(serial)

@@ -1,4 +1,5 @@
-"""``tmc-mujoco sweep SPEC.toml [--workers N] [--scheduler ADDRESS] [--out PATH] [--case K [--rrd PATH]]``.
+"""``tmc-mujoco sweep SPEC.toml [--workers N [--oversubscribe]] [--scheduler ADDRESS] [--out PATH] [--case-timeout S]
+[--case K [--rrd PATH]]``.
 
 The Monte-Carlo sweep of :mod:`tmc_mujoco.apps.sweep` (the SPEC schema, the seeding and the row columns are in its
 docstring) from the command line.
@@ -12,6 +13,7 @@ with a one-line error and nothing written. ``--out`` must end in ``.csv`` or ``.
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -25,7 +27,12 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="Monte-Carlo sweep of perturbed runs (process pool or Dask cluster)",
                               description=sweep.__doc__.split("\n\n")[0])
     p.add_argument("spec", help="sweep SPEC TOML file (schema: python -m pydoc tmc_mujoco.apps.sweep)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes, at most the CPU count (default: the CPU count)")
+    p.add_argument("--oversubscribe", action="store_true", help="allow --workers above the CPU count")
+    p.add_argument("--case-timeout", type=float, default=None, metavar="S",
+                   help=f"wall time [s] after which a case is a 'timeout' row (default: the SPEC's case_timeout, "
+                        f"else {sweep.CASE_TIMEOUT:g})")
     p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (workers: --nthreads 1)")
     p.add_argument("--out", help="per-case results, .csv or .parquet (default out/SPEC_cases.csv)")
     p.add_argument("--case", type=int, help="re-run only case K in this process and print its table")
@@ -39,8 +46,9 @@ def _cmd(args) -> int:
     from ..apps import sweep
 
     spec = sweep.load_spec(sweep.resolve_spec(args.spec))
-    if args.workers is not None and args.workers < 1:
-        raise InvalidParameter(f"--workers must be >= 1, got {args.workers}")
+    sweep.check_workers(args.workers, args.oversubscribe, name="--workers", override="--oversubscribe")
+    if args.case_timeout is not None and not (math.isfinite(args.case_timeout) and args.case_timeout > 0):
+        raise InvalidParameter(f"--case-timeout must be a finite number of seconds > 0, got {args.case_timeout!r}")
     if args.case is not None:
         return _one_case(sweep, spec, args)
     if args.rrd:
@@ -48,9 +56,10 @@ def _cmd(args) -> int:
     out = Path(args.out) if args.out else Path("out") / f"{spec.name}_cases.csv"
     sweep.output_format(out, name="--out")
     if args.scheduler is not None:
-        sweep.require_dask(name="--scheduler")
+        sweep.check_scheduler(args.scheduler, name="--scheduler")
     res = sweep.sweep_to_file(spec, out, workers=args.workers, scheduler=args.scheduler,
-                              progress=not args.no_progress)
+                              progress=not args.no_progress, case_timeout=args.case_timeout,
+                              oversubscribe=args.oversubscribe)
     print(sweep.summary_text(res, args.spec, out))
     if not any(r["status"] == "ok" for r in res.rows):
         statuses = sorted({r["status"] for r in res.rows})

@@ -7,6 +7,9 @@ What each entity holds: :mod:`tmc_mujoco.viz.entities` (the layout), :mod:`tmc_m
 from __future__ import annotations
 
 import contextlib
+import errno
+import os
+import re
 import warnings
 from pathlib import Path
 
@@ -68,7 +71,8 @@ def write_rrd(
         ValueError: ``decimate`` < 1; camera frames of the wrong shape or dtype; ``metrics`` missing an axis or a
             move; a geom with a malformed size, pose or color; ``body_parents`` not a tree.
         RerunWarning: Rerun rejected a value (raised rather than written as a recording that lacks data).
-        OSError: the output cannot be created or replaced (the message names ``path``).
+        OSError: the output cannot be created, written (a full disk: ENOSPC) or replaced (the message names
+            ``path``); nothing is left at ``path``.
     """
     decimate = int(decimate)
     if decimate < 1:
@@ -78,7 +82,7 @@ def write_rrd(
         metrics = run_metrics(result)
     _check_metrics(result, metrics)
     path = Path(path)
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp, _sink_errors(path, tmp):
         rec = rr.RecordingStream(application_id, recording_id=recording_id)
         try:
             rec.save(tmp)
@@ -86,7 +90,7 @@ def write_rrd(
                 # Outside strict mode Rerun turns bad input into a warning and logs a partial archetype; a recording
                 # that silently lacks data is a half-written file too, so make those warnings errors.
                 warnings.simplefilter("error", RerunWarning)
-                _log_run(rec, result, metrics, decimate, camera_frames, tool_path)
+                log_run(rec, result, metrics, decimate, camera_frames, tool_path)
             rec.flush()
         except BaseException:
             # Close the file sink before atomic_path removes the file, so nothing writes to it afterwards.
@@ -96,6 +100,38 @@ def write_rrd(
         # Closing the sink writes the footer; the file is complete only after this.
         rec.disconnect()
     return path
+
+
+# Rerun reports a failed write as a RuntimeError: "... (os error 28)" when it sees the OS error, "File-writer thread
+# shut down prematurely" when its writer thread died (a full disk mid-recording) and only the thread's end is seen.
+_OS_ERROR = re.compile(r"os error (\d+)")
+_WRITER_DIED = "File-writer thread"
+
+
+@contextlib.contextmanager
+def _sink_errors(path: Path, tmp: Path):
+    """Rerun's file-sink failures as the OSError they are, naming ``path`` (the CLI prints one line for it)."""
+    try:
+        yield
+    except RuntimeError as exc:
+        msg = str(exc)
+        m = _OS_ERROR.search(msg)
+        if m:
+            code = int(m.group(1))
+        elif _WRITER_DIED in msg:
+            code = errno.ENOSPC if _nearly_full(tmp) else errno.EIO
+        else:
+            raise
+        raise OSError(code, os.strerror(code), str(path)) from exc
+
+
+def _nearly_full(tmp: Path) -> bool:
+    """True if the file system holding ``tmp`` has less than 1 MiB free (a writer dies before it is at 0)."""
+    try:
+        st = os.statvfs(tmp.parent)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < 2**20
 
 
 def _checked_frames(camera_frames) -> tuple[np.ndarray, np.ndarray] | None:
@@ -123,7 +159,7 @@ def _check_metrics(result: RunResult, metrics: dict[str, list[MoveMetrics]]) -> 
             raise ValueError(f"metrics of axis {name!r} have {n} moves, not moves {missing} of the result")
 
 
-def _log_run(
+def log_run(
     rec: rr.RecordingStream, result: RunResult, metrics: dict, decimate: int, camera_frames, tool_path: bool
 ) -> None:
     """Everything in one stream: run properties, per axis the plots, phase plane and events, the world, the camera,

@@ -28,6 +28,7 @@ A, B, U_MAX = 1.0, 2.0, 3.0  # a [1/s], b [m/s^2 per unit of u], u_max [units of
 X0 = (-3.0, 5.0)  # ([m], [m/s])
 REFERENCE = ((0.0, 2.0), (8.0, 3.0), (12.0, 0.0))  # eq. (25): (time [s], set-point [m])
 HORIZON = 20.0  # [s]
+MIN_HORIZON = 8.0  # [s] shortest horizon: the tables' interval 0 < t < 8 simulated whole
 MAX_HORIZON = 1000.0  # [s] longest horizon: 10^6 ticks per run at 1 ms, about 50 runs
 WINDOW = (0.0, 8.0)  # the tables' interval 0 < t < 8 [s]
 DISTURBANCE = {"start": 4.0, "stop": 5.0, "amplitude": 2.0}  # torque disturbance: an external force, in units of u

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from pathlib import Path
@@ -9,13 +10,36 @@ from pathlib import Path
 import numpy as np
 
 from ... import metrics
-from ...atomic import write_json, write_text
+from ...atomic import atomic_path, json_text
 from ...core.axis import AxisModel
 from ...errors import InvalidParameter, MissingExtraError
-from .choices import AGREE_REL, BAND, BL_DELTA, LQR_AGGRESSIVE_Q, LQR_AGGRESSIVE_R, LQR_Q, LQR_R, STEADY_WINDOW
+from .choices import (
+    AGREE_REL,
+    BAND,
+    BL_DELTA,
+    CHATTER_PERIODS,
+    LQR_AGGRESSIVE_Q,
+    LQR_AGGRESSIVE_R,
+    LQR_Q,
+    LQR_R,
+    STEADY_WINDOW,
+)
 from .compare import comparisons
 from .markdown import render_markdown
-from .paper import DISTURBANCE, HORIZON, MAX_HORIZON, MISMATCH, PAPER_REPORTED, REFERENCE, U_MAX, WINDOW, X0, A, B
+from .paper import (
+    DISTURBANCE,
+    HORIZON,
+    MAX_HORIZON,
+    MIN_HORIZON,
+    MISMATCH,
+    PAPER_REPORTED,
+    REFERENCE,
+    U_MAX,
+    WINDOW,
+    X0,
+    A,
+    B,
+)
 from .runner import Runner
 from .studies import chattering, designed_lqr_gains, hypotheses, lut_study, ptos_parameters, table1, table2
 
@@ -38,13 +62,20 @@ def check_horizon(horizon, name: str = "horizon") -> float:
         name: what the error message calls it (the command line passes its flag).
 
     Raises:
-        InvalidParameter: unless ``horizon`` is a finite number in (0, MAX_HORIZON] s.
+        InvalidParameter: unless ``horizon`` is a finite number in [MIN_HORIZON, MAX_HORIZON] s (the tables cover
+            0 < t < 8: a shorter run would report the moves it cut off as never arriving) and a whole number of
+            ticks of every control period the studies use.
     """
     if isinstance(horizon, bool) or not isinstance(horizon, int | float):
         raise InvalidParameter(f"{name} must be a number of seconds, got {horizon!r}")
     h = float(horizon)
-    if not (math.isfinite(h) and 0.0 < h <= MAX_HORIZON):
-        raise InvalidParameter(f"{name} must be finite and in (0, {MAX_HORIZON:g}] s, got {h!r}")
+    if not (math.isfinite(h) and MIN_HORIZON <= h <= MAX_HORIZON):
+        raise InvalidParameter(f"{name} must be finite and in [{MIN_HORIZON:g}, {MAX_HORIZON:g}] s (the tables "
+                               f"cover 0 < t < {WINDOW[1]:g}), got {h!r}")
+    periods = sorted({0.001, *CHATTER_PERIODS})
+    if any(abs(h / p - round(h / p)) > 1e-9 for p in periods):
+        raise InvalidParameter(f"{name} must be a whole number of ticks of every control period "
+                               f"({', '.join(f'{p:g}' for p in periods)} s), got {h!r}")
     return h
 
 
@@ -64,6 +95,10 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
         MissingExtraError: without scipy/python-control, before anything is written.
         InvalidParameter: for a bad ``horizon``, before anything is written.
 
+    Every file is staged: the recordings and both reports are temporary files until the last run is done, then
+    renamed into place (``report.json`` last). An error or an interrupt (Ctrl-C, SIGTERM) removes them all, and the
+    folders this call created: nothing of an unfinished reproduction is left.
+
     ``report.json``::
 
         {"exact": {"T_star", "switch_time", "switch_state", "peak_output", "peak_time", "settling_time"},
@@ -80,9 +115,20 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
     require_control_extra()
     horizon = check_horizon(horizon)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)  # an output folder that cannot exist fails here, before any run
+    with contextlib.ExitStack() as stage:
+        # Entered first, renamed last: report.json appears only when everything else is in place; an output folder
+        # that cannot be made fails here, before any run.
+        json_tmp = stage.enter_context(atomic_path(out / "report.json"))
+        md_tmp = stage.enter_context(atomic_path(out / "report.md"))
+        report = _run_studies(Runner(out, horizon, rrd, keep=runs, stage=stage), horizon, chatter)
+        json_tmp.write_text(json_text(report))
+        md_tmp.write_text(render_markdown(report))
+    return report
+
+
+def _run_studies(runner: Runner, horizon: float, chatter: bool) -> dict:
+    """Every study run through ``runner``: the report dict, with its comparisons and run time."""
     t_start = time.perf_counter()
-    runner = Runner(out, horizon, rrd, keep=runs)
     plan = AxisModel(A, B, U_MAX).plan(X0, REFERENCE[0][1])
     t1 = table1(runner, plan)
     t2, t2b = table2(runner, t1)
@@ -108,8 +154,6 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
     report["comparisons"] = comparisons(report)
     report["runtime"] = {"runs": runner.runs, "simulation_seconds": runner.sim_seconds,
                          "total_seconds": time.perf_counter() - t_start}
-    write_json(out / "report.json", report)
-    write_text(out / "report.md", render_markdown(report))
     return report
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,7 +38,7 @@ def paper_scenario(controller: str, *, horizon: float = HORIZON, period: float =
         data["disturbances"] = [{"axis": "x", **DISTURBANCE}]
     if mismatch != 1.0:
         data["mismatch"] = {"a": mismatch, "b": mismatch}
-    return from_dict(data, source=f"<reproduce:{data['name']}>")
+    return from_dict(data, source=f"<reproduce:{data['name']}>", strict_duration=True)
 
 
 @dataclass
@@ -51,6 +52,9 @@ class Runner:
         runs: number of runs so far.
         sim_seconds: wall time spent simulating [s].
         keep: if a dict, it receives ``{run name: RunResult}`` of every run.
+        stage: if given, every recording is written to a temporary file entered into this stack
+            (:func:`~tmc_mujoco.atomic.atomic_path`), renamed into place when the stack closes without an error and
+            removed otherwise: an interrupted reproduction leaves no recording behind.
     """
 
     out: Path
@@ -59,6 +63,7 @@ class Runner:
     runs: int = 0
     sim_seconds: float = 0.0
     keep: dict | None = None
+    stage: contextlib.ExitStack | None = None
 
     def __call__(self, name: str, controller: str, **kw):
         """``(RunResult, recording path relative to out or None)`` of one run (``kw``: :func:`paper_scenario`)."""
@@ -66,7 +71,12 @@ class Runner:
 
         scen = paper_scenario(controller, horizon=self.horizon, name=name, **kw)
         rel = f"runs/{name}.rrd" if self.rrd else None
-        done = simulate_and_write(scen, rrd=None if rel is None else self.out / rel, make_table=None)
+        rrd = None if rel is None else self.out / rel
+        if rrd is not None and self.stage is not None:
+            from ...atomic import atomic_path
+
+            rrd = self.stage.enter_context(atomic_path(rrd))
+        done = simulate_and_write(scen, rrd=rrd, make_table=None)
         self.sim_seconds += done.sim_seconds
         self.runs += 1
         if self.keep is not None:

@@ -21,6 +21,7 @@ SPEC schema (TOML; every value marked RANGE is a number, or ``[lo, hi]`` drawn u
                             #   a scenario: at most scenario.MAX_TICKS control periods)
     tol_pos = 1e-6          # [m] arrival tolerance on the position error; optional
     tol_vel = 1e-6          # [m/s] arrival tolerance on the velocity; optional
+    case_timeout = 600.0    # [s] wall time after which a case that has not returned is a "timeout" row; optional
 
     [axes.x]                # one table per swept axis (an axis of the base scenario); at least one
     position = [-0.4, 0.4]  # RANGE, initial position [m] (checked against the joint range)
@@ -36,7 +37,11 @@ SPEC schema (TOML; every value marked RANGE is a number, or ``[lo, hi]`` drawn u
     axes = ["x", "z"]       # default: every swept axis
     amplitude = [-5.0, 5.0] # RANGE [units of u, e.g. N]; required in the table
     start = [0.1, 1.0]      # RANGE [s] from the start of the case; required in the table
-    duration = [0.01, 0.1]  # RANGE [s] (> 0); required in the table
+    duration = [0.01, 0.1]  # RANGE [s] (>= the control period); required in the table
+
+A pulse acts on the control ticks inside its drawn [start, stop): the scenario of a case starts it at the first
+tick at or after ``start`` and ends it at the first tick at or after ``stop`` (a scenario's events fall on ticks);
+the rows and ``--case`` show the drawn values. Durations are at least one control period, so no pulse vanishes.
 
 Axes of the base scenario without an ``[axes.NAME]`` table hold their base initial position (target = that
 position, at rest), so an unswept vertical axis does not fall.
@@ -49,10 +54,16 @@ Rows (one per case and swept axis; one row with ``axis`` empty when the case fai
 dist_stop, T_star, arrival, arrival_minus_T_star, settling, final_pos_error, final_vel_error, switches,
 switches_after, peak_control``. ``status`` is ``ok`` (arrived), ``not_arrived``, ``infeasible`` (no T* from the
 initial state), ``error`` (an exception in the case, message in ``error``) or ``crashed`` (the worker process died
-or the executor lost the task). Written to CSV or Parquet (by the file's suffix), atomically, sorted by case.
+or the executor lost the task) or ``timeout`` (no result within ``case_timeout``: a stopped or hung worker,
+killed with the rest of an own pool, whose other cases run again). Written to CSV or Parquet (by the file's
+suffix), atomically, sorted by case.
 
 Before any case runs, the SPEC is validated and case 0's scenario is built (:func:`tmc_mujoco.scenario.from_dict`):
 a mistake that would make every case fail (a duration beyond the scenario limits, say) is a one-line error.
+
+Processes: the forkserver and every worker of a local pool get a parent-death signal (:mod:`.lifeline`, Linux),
+so killing the sweep, even with SIGKILL, ends them; on an error or a signal the pool's workers are killed rather
+than waited for. A worker that dies while the pool starts costs one fresh pool; a second is a one-line error.
 
 Threads: :func:`tmc_mujoco.sim.run.run` installs MuJoCo's process-global control callback, so two runs must not overlap
 in one process. Cases in one process are serialized by a lock; run Dask workers with one thread each
@@ -70,6 +81,7 @@ from .case import (
                    CRASH_ENV,
                    FAILED,
                    SIM_MODE,
+                   STOP_ENV,
                    case_text,
                    check_case,
                    empty_row,
@@ -81,13 +93,27 @@ from .draw import case_parameters, case_scenario, case_seed
 from .output import PARQUET_NEEDS, output_format, require_parquet, sweep_to_file, write_rows, write_rows_to
 from .parse import MAX_CASES, SpecReader, bundled_sweeps, load_spec, resolve_spec, spec_from_dict
 from .report import summary_text, worst_row
-from .scheduler import PRELOAD, SweepResult, process_pool, require_dask, run_sweep, scaling, warm_up
-from .spec import AxisRanges, SweepSpec
+from .scheduler import (
+                   PRELOAD,
+                   WARMUP_CRASH_ENV,
+                   SweepResult,
+                   check_scheduler,
+                   check_workers,
+                   cpu_limit,
+                   kill_pool,
+                   process_pool,
+                   require_dask,
+                   run_sweep,
+                   scaling,
+                   warm_up,
+)
+from .spec import CASE_TIMEOUT, AxisRanges, SweepSpec
 
 __all__ = [
-    "COLUMNS", "CRASH_ENV", "FAILED", "MAX_CASES", "PARQUET_NEEDS", "PRELOAD", "SIM_MODE", "AxisRanges", "SpecReader",
-    "SweepResult", "SweepSpec", "bundled_sweeps", "case_parameters", "case_scenario", "case_seed", "case_text",
-    "check_case", "empty_row", "load_spec", "output_format", "process_pool", "replay_case", "require_dask",
+    "CASE_TIMEOUT", "COLUMNS", "CRASH_ENV", "FAILED", "MAX_CASES", "PARQUET_NEEDS", "PRELOAD", "SIM_MODE", "STOP_ENV",
+    "WARMUP_CRASH_ENV", "AxisRanges", "SpecReader", "SweepResult", "SweepSpec", "bundled_sweeps", "case_parameters",
+    "case_scenario", "case_seed", "case_text", "check_case", "check_scheduler", "check_workers", "cpu_limit",
+    "empty_row", "kill_pool", "load_spec", "output_format", "process_pool", "replay_case", "require_dask",
     "require_parquet", "resolve_spec", "run_case", "run_cases", "run_sweep", "scaling", "spec_from_dict",
     "summary_text", "sweep_to_file", "warm_up", "worst_row", "write_rows", "write_rows_to",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 
@@ -12,11 +13,13 @@ from .spec import SweepSpec
 
 #: Environment variable naming a case index whose worker process exits abruptly (tests the crash guard).
 CRASH_ENV = "TMC_SWEEP_CRASH_CASE"
+#: Environment variable naming a case index whose worker process stops itself with SIGSTOP (tests the case timeout).
+STOP_ENV = "TMC_SWEEP_STOP_CASE"
 
 COLUMNS = ("case", "case_seed", "axis", "move", "status", "error", "x0", "v0", "target", "mismatch_a", "mismatch_b",
            "dist_amplitude", "dist_start", "dist_stop", "T_star", "arrival", "arrival_minus_T_star", "settling",
            "final_pos_error", "final_vel_error", "switches", "switches_after", "peak_control")
-FAILED = ("not_arrived", "infeasible", "error", "crashed")
+FAILED = ("not_arrived", "infeasible", "error", "crashed", "timeout")
 
 _RUN_LOCK = threading.Lock()
 # Cases run in the batched mode: the same result as the callback run, bitwise (tested in test_sim); faster where
@@ -31,15 +34,18 @@ def empty_row(case: int, seed: int, **kw) -> dict:
     return row
 
 
-def run_case(spec: SweepSpec, case: int, crash: str | None = None) -> list[dict]:
+def run_case(spec: SweepSpec, case: int, crash: str | None = None, stop: str | None = None) -> list[dict]:
     """Run case ``case``: its rows. Never raises: an exception becomes one ``error`` row with the case's seed.
 
     ``crash``: the value of :data:`CRASH_ENV` in the submitting process; if it names this case, the process exits
-    abruptly (as on a segfault or an OOM kill), to test the executor's crash guard.
+    abruptly (as on a segfault or an OOM kill), to test the executor's crash guard. ``stop``: likewise for
+    :data:`STOP_ENV`; the process stops itself (SIGSTOP), to test the case timeout.
     """
     seed = case_seed(spec.seed, case)
     if crash is not None and crash == str(case):
         os._exit(17)
+    if stop is not None and stop == str(case):
+        os.kill(os.getpid(), signal.SIGSTOP)
     try:
         from ...metrics import run_metrics
         from ...sim.run import run
@@ -74,11 +80,11 @@ def _axis_row(case: int, seed: int, name: str, q: dict, p: dict, mm) -> dict:
     )
 
 
-def run_cases(spec: SweepSpec, cases, crash=None) -> list[dict]:
+def run_cases(spec: SweepSpec, cases, crash=None, stop=None) -> list[dict]:
     """The rows of several cases, one after the other (one executor task)."""
     out = []
     for k in cases:
-        out.extend(run_case(spec, k, crash))
+        out.extend(run_case(spec, k, crash, stop))
     return out
 
 

@@ -6,6 +6,8 @@ only on ``(SPEC, k)``: whichever executor runs it, in whatever order.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .spec import SweepSpec
@@ -14,6 +16,15 @@ from .spec import SweepSpec
 def case_seed(seed: int, case: int) -> int:
     """The 63-bit seed of case ``case``: a function of ``(seed, case)`` only."""
     return int(np.random.SeedSequence([seed, case]).generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def on_tick(t: float, period: float) -> float:
+    """The first control tick at or after ``t`` [s]: where the run starts or ends a pulse drawn at ``t``.
+
+    Draws are continuous, a scenario's events fall on ticks: a pulse drawn on [start, stop) acts on the ticks in it,
+    which are the ticks from ``on_tick(start)`` to ``on_tick(stop)``, so the case's physics is the draw's.
+    """
+    return math.ceil(t / period - 1e-9) * period
 
 
 def case_parameters(spec: SweepSpec, case: int) -> dict:
@@ -42,6 +53,7 @@ def case_scenario(spec: SweepSpec, case: int, source: str | None = None):
 
     p = case_parameters(spec, case)
     bd = spec.base_data
+    h = bd["control_period"]
     axes = {}
     for name, joint in bd["joints"].items():
         if name in p["axes"]:
@@ -57,9 +69,11 @@ def case_scenario(spec: SweepSpec, case: int, source: str | None = None):
         "control_period": bd["control_period"],
         "controller": spec.controller,
         "axes": axes,
-        "disturbances": [{"axis": n, **d} for n, d in p["disturbances"].items() if d["amplitude"] != 0.0],
+        "disturbances": [{"axis": n, "amplitude": d["amplitude"], "start": on_tick(d["start"], h),
+                          "stop": on_tick(d["stop"], h)}
+                         for n, d in p["disturbances"].items() if d["amplitude"] != 0.0],
         "mismatch": {"a": p["mismatch_a"], "b": p["mismatch_b"]},
         "options": bd["options"],
     }
     source = f"{spec.source}#case{case}" if source is None else source
-    return from_dict(data, "/", source=source, name=data["name"]), p
+    return from_dict(data, "/", source=source, name=data["name"], strict_duration=True), p

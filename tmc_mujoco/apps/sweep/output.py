@@ -74,7 +74,8 @@ def write_rows_to(rows: list[dict], tmp: Path, fmt: str) -> None:
 
 
 def sweep_to_file(spec: SweepSpec, out: Path | str, *, workers: int | None = None, scheduler: str | None = None,
-                  progress: bool = True) -> SweepResult:
+                  progress: bool = True, case_timeout: float | None = None,
+                  oversubscribe: bool = False) -> SweepResult:
     """Run every case of ``spec`` and write the rows to ``out``.
 
     ``out`` is created (as a temporary file beside it) before the first case runs, so an output that cannot be
@@ -91,6 +92,7 @@ def sweep_to_file(spec: SweepSpec, out: Path | str, *, workers: int | None = Non
     if fmt == "parquet":
         require_parquet()
     with atomic_path(out) as tmp:
-        res = run_sweep(spec, workers=workers, scheduler=scheduler, progress=progress)
+        res = run_sweep(spec, workers=workers, scheduler=scheduler, progress=progress, case_timeout=case_timeout,
+                        oversubscribe=oversubscribe)
         write_rows_to(res.rows, tmp, fmt)
     return res

@@ -7,14 +7,14 @@ from pathlib import Path
 from ...errors import TmcError
 from ...scenario import TomlReader
 from .draw import case_scenario
-from .spec import AxisRanges, SweepSpec
+from .spec import CASE_TIMEOUT, AxisRanges, SweepSpec
 
 #: Most cases a SPEC may ask for: every row is held in memory until the results are written (about 1.3 kB a row,
 #: measured; one row per case and swept axis, so 10**6 three-axis cases hold about 4 GB).
 MAX_CASES = 10**6
 
-_TOP_KEYS = {"base", "n_cases", "seed", "controller", "duration", "tol_pos", "tol_vel", "axes", "mismatch",
-             "disturbance"}
+_TOP_KEYS = {"base", "n_cases", "seed", "controller", "duration", "tol_pos", "tol_vel", "case_timeout", "axes",
+             "mismatch", "disturbance"}
 _AXIS_KEYS = {"position", "velocity", "target"}
 _MISMATCH_KEYS = {"a", "b"}
 _DIST_KEYS = {"axes", "amplitude", "start", "duration"}
@@ -103,9 +103,11 @@ def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>
     duration = rd.number(data.get("duration", base.duration), "duration", positive=True)
     tol_pos = rd.number(data.get("tol_pos", 1e-6), "tol_pos", positive=True)
     tol_vel = rd.number(data.get("tol_vel", 1e-6), "tol_vel", positive=True)
+    case_timeout = rd.number(data.get("case_timeout", CASE_TIMEOUT), "case_timeout", positive=True)
     axes = _axes(rd, data["axes"], base, ids)
     ma, mb = _mismatch(rd, data.get("mismatch", {}))
-    d_axes, d_amp, d_start, d_dur = _disturbance(rd, data.get("disturbance"), tuple(a.name for a in axes))
+    d_axes, d_amp, d_start, d_dur = _disturbance(rd, data.get("disturbance"), tuple(a.name for a in axes),
+                                                 base.control_period)
     base_data = {
         "model": str(base.model),
         "control_period": base.control_period,
@@ -114,7 +116,7 @@ def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>
         "options": {k: _plain(v) for k, v in base.options.items()},
     }
     spec = SweepSpec(source, name, str(base_path), n_cases, seed, controller, duration, tol_pos, tol_vel,
-                     tuple(axes), ma, mb, d_axes, d_amp, d_start, d_dur, base_data)
+                     tuple(axes), ma, mb, d_axes, d_amp, d_start, d_dur, base_data, case_timeout)
     # Every case is built by scenario.from_dict: what it refuses for case 0 (e.g. a duration of more ticks than a
     # scenario may have) it would refuse for every case, so it is an error in the SPEC, named by its key.
     case_scenario(spec, 0, source=source)
@@ -170,15 +172,23 @@ def _axes(rd: SpecReader, axes_t, base, ids) -> list[AxisRanges]:
 def _mismatch(rd: SpecReader, mism) -> tuple[tuple[float, float], tuple[float, float]]:
     """The ``[mismatch]`` ranges of a and b (default 1; the b range must not contain 0)."""
     rd.keys(mism, _MISMATCH_KEYS, "mismatch")
+    from ...scenario import MAX_MISMATCH
+
     ma = rd.range(mism.get("a", 1.0), "mismatch.a")
     mb = rd.range(mism.get("b", 1.0), "mismatch.b")
     if mb[0] <= 0.0 <= mb[1]:
         rd.fail("mismatch.b", f"the range [{mb[0]!r}, {mb[1]!r}] must not contain 0 (b scale factor)")
+    # Every draw becomes a scenario's mismatch: its limits hold for the whole range, not only for case 0's draw.
+    for i, x in enumerate(ma):
+        rd.within(x, f"mismatch.a[{i}]", -MAX_MISMATCH, MAX_MISMATCH)
+    for i, x in enumerate(mb):
+        rd.within(x, f"mismatch.b[{i}]", 1.0 / MAX_MISMATCH, MAX_MISMATCH)
     return ma, mb
 
 
-def _disturbance(rd: SpecReader, dist, swept: tuple[str, ...]):
-    """``(axes, amplitude, start, duration)`` of the ``[disturbance]`` table (no table: no axes)."""
+def _disturbance(rd: SpecReader, dist, swept: tuple[str, ...], period: float):
+    """``(axes, amplitude, start, duration)`` of the ``[disturbance]`` table (no table: no axes); a pulse shorter
+    than the control ``period`` [s] may fall between two ticks and vanish, so durations are at least one period."""
     if dist is None:
         return (), (0.0, 0.0), (0.0, 0.0), (1.0, 1.0)
     rd.keys(dist, _DIST_KEYS, "disturbance")
@@ -191,6 +201,9 @@ def _disturbance(rd: SpecReader, dist, swept: tuple[str, ...]):
     for a in d_axes:
         if a not in swept:
             rd.fail("disturbance.axes", f"unknown or unswept axis {a!r}; swept axes: {', '.join(swept)}")
+    duration = rd.range(dist["duration"], "disturbance.duration", positive=True)
+    if duration[0] < period:
+        rd.fail("disturbance.duration", f"expected at least the control period {period!r} s (a shorter pulse may "
+                                        f"fall between two ticks and vanish), got {duration[0]!r} s")
     return (tuple(d_axes), rd.range(dist["amplitude"], "disturbance.amplitude"),
-            rd.range(dist["start"], "disturbance.start", nonneg=True),
-            rd.range(dist["duration"], "disturbance.duration", positive=True))
+            rd.range(dist["start"], "disturbance.start", nonneg=True), duration)

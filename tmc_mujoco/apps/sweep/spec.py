@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: [s] default longest wall time of one case: ~1000 times a 2.5 s gantry case; a case taking longer is stuck.
+CASE_TIMEOUT = 600.0
+
 
 @dataclass(frozen=True)
 class AxisRanges:
@@ -44,6 +47,7 @@ class SweepSpec:
         dist_start: range of the pulse start [s] from the start of the case.
         dist_duration: range of the pulse duration [s].
         base_data: the base scenario's fields needed to build a case (model path, period, joints, holds, options).
+        case_timeout: [s] wall time after which a case that has not returned becomes a ``timeout`` row.
     """
 
     source: str
@@ -63,6 +67,7 @@ class SweepSpec:
     dist_start: tuple[float, float]
     dist_duration: tuple[float, float]
     base_data: dict
+    case_timeout: float = CASE_TIMEOUT
 
     @property
     def axis_names(self) -> tuple[str, ...]:

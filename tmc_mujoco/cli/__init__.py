@@ -1,4 +1,9 @@
-"""``tmc-mujoco``: plan | simulate | reproduce | bench | sweep | move."""
+"""``tmc-mujoco``: plan | simulate | reproduce | bench | sweep | move.
+
+exit codes: 0 done; 1 sweep: results written but no case succeeded; 2 bad input (scenario, model, flags, outputs),
+nothing written; 3 the run failed (MuJoCo reported a warning, e.g. the state diverged and was reset, or a contact
+acted on an axis), nothing written; 130 interrupted; 128+N terminated by signal N.
+"""
 
 from __future__ import annotations
 
@@ -7,18 +12,26 @@ import re
 import signal
 import sys
 
-from ..errors import TmcError
+from ..errors import RunFailed, TmcError
 
 # argparse takes "-1e-3" for a flag: its own test admits only plain decimals as negative numbers.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.I)
+# Help texts come partly from docstrings: their reST markup (``x``, :func:`~a.b`) is shown as plain text.
+_RST_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+_RST_LITERAL = re.compile(r"``([^`]+)``")
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2), no usage dump, and negative numbers in any float notation."""
+    """argparse with one-line errors (exit 2), no usage dump, negative numbers in any float notation, no
+    abbreviated flags (``--no`` is not taken for ``--no-rrd``), and help as plain text."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def format_help(self):
+        return _RST_LITERAL.sub(r"\1", _RST_ROLE.sub(r"\1", super().format_help()))
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -43,9 +56,12 @@ def _handle_termination() -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
     from . import move, plan, simulate
 
-    p = _Parser(prog="tmc-mujoco", description=__doc__)
+    description, exit_codes = __doc__.strip().split("\n\n")
+    p = _Parser(prog="tmc-mujoco", description=description, epilog=exit_codes)
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for module in (plan, simulate, *_extensions(), move):
         module.register(sub)
@@ -66,6 +82,9 @@ def main(argv=None) -> int:
     _handle_termination()
     try:
         return args.func(args)
+    except RunFailed as exc:  # the run itself went wrong, not its input: told apart by the exit code
+        print(f"tmc-mujoco: error: {exc}", file=sys.stderr)
+        return 3
     except TmcError as exc:
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)
         return 2

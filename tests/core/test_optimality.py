@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tmc_mujoco import AxisModel
+from tmc_mujoco import AxisModel, InvalidParameter
 
 
 def _random_case(rng):
@@ -36,7 +36,10 @@ def _cases(n, seed):
     out = []
     while len(out) < n:
         axis, x0, target = _random_case(rng)
-        p = axis.plan(x0, target)
+        try:
+            p = axis.plan(x0, target)
+        except InvalidParameter:  # a*T* beyond 709.78 (refused): excluded by the bound below anyway
+            continue
         if p.duration == 0.0 or abs(axis.a) * p.duration > (4.0 if axis.a > 0 else 40.0):
             continue
         out.append((axis, p))
@@ -86,10 +89,19 @@ def test_open_loop_plans_reach_target_and_state_at_matches():
 
 
 def test_vectorized_min_time_matches_integration_cases():
-    """min_time over all the integrated cases at once (one call per axis) equals the plans' durations."""
+    """min_time (the vectorized path) is the time at which the bang-bang, integrated by solve_ivp, reaches the
+    target: u1 for the switch time, then u2 until min_time's T. An error dT in T leaves a velocity error ~|A2| dT."""
     for axis, p in _cases(60, seed=99):
-        T = axis.min_time(np.array([p.x0[0]]), np.array([p.x0[1]]), p.target)
-        assert T[0] == pytest.approx(p.duration, rel=1e-13)
+        T = float(axis.min_time(np.array([p.x0[0]]), np.array([p.x0[1]]), p.target)[0])
+        y = np.array([p.x0[0] - p.target, p.x0[1]])
+        for u, dur in zip(p.controls, (p.switch_time, T - p.switch_time), strict=True):
+            if dur > 0.0:
+                sol = solve_ivp(_rhs(axis.a, axis.b * u), (0.0, dur), y, method="DOP853", rtol=1e-12, atol=1e-14)
+                assert sol.success
+                y = sol.y[:, -1]
+        peak_x = max(abs(p.x0[0] - p.target), abs(p.switch_state[0] - p.target))
+        peak_v = max(abs(p.x0[1]), abs(p.switch_state[1]))
+        assert abs(y[0]) <= 1e-8 * peak_x and abs(y[1]) <= 1e-8 * peak_v, (axis, p, T, y)
 
 
 # --- direct optimal control ---------------------------------------------------------------------------------------

@@ -83,7 +83,8 @@ def test_random_plans_end_at_targets_at_t_sync(seed):
     rng = np.random.default_rng(1000 + seed)
     axes, x0s, targets = random_case(rng)
     sp = plan_synchronized(axes, x0s, targets)
-    assert sp.t_sync == max(sp.own_times)
+    # T_sync independently: the slowest axis's own minimum time, each planned alone
+    assert sp.t_sync == max(axis.plan(x0, target).duration for axis, x0, target in zip(axes, x0s, targets, strict=True))
     assert sp.own_times[sp.slowest] == sp.t_sync and sp.scales[sp.slowest] == 1.0
     for axis, x0, target, own, lam, plan in zip(axes, x0s, targets, sp.own_times, sp.scales, sp.plans, strict=True):
         assert own == axis.plan(x0, target).duration
@@ -202,6 +203,9 @@ def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
     models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
     sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
     assert move_app.GANTRY_AXES[sp.slowest] == slowest
+    # T_sync independently of plan_synchronized: the max of the axes' own T*, each planned alone
+    t_sync = max(m.plan((s, 0.0), t).duration for m, s, t in zip(models, start, targets, strict=True))
+    assert sp.t_sync == t_sync
     result = run(move_app.move_scenario(start, targets, sp.t_sync))
     metrics = run_metrics(result)
     h = result.control_period
@@ -214,7 +218,7 @@ def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
         if sp.plans[i].duration == 0.0:  # holds at its target
             assert mm.arrival_time == 0.0 and np.all(u == 0.0)
             continue
-        assert abs(mm.arrival_time - sp.t_sync) <= 2 * h, (name, mm.arrival_time, sp.t_sync)
+        assert abs(mm.arrival_time - t_sync) <= 2 * h, (name, mm.arrival_time, t_sync)
         if name == slowest:
             assert abs(mm.arrival_time - trace.moves[0].plan.duration) <= 2 * h  # its own T*
         else:
@@ -363,6 +367,12 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
     n_moves = len(axes["x"]["moves"])
     for k in range(n_moves):
         moves = [axes[n]["moves"][k] for n in move_app.GANTRY_AXES]
+        # each axis's own T* planned here from the summary's model and move, not read from the summary
+        for n, mv in zip(move_app.GANTRY_AXES, moves, strict=True):
+            ax = axes[n]
+            own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"]).plan(tuple(mv["x0"]), mv["target"]).duration
+            assert mv["own_time"] == pytest.approx(own, rel=1e-12, abs=1e-15), (n, k)
+            mv["own_time"] = own
         t_sync = max(mv["own_time"] for mv in moves)
         for mv in moves:
             if mv["own_time"] <= sync.HOLD_FRACTION * t_sync:

@@ -2,12 +2,39 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
+
+_PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody>"
+          "</mujoco>'); r = mujoco.Renderer(m, 8, 8); r.update_scene(mujoco.MjData(m)); r.render()")
+
+
+@functools.cache
+def _egl_unavailable() -> str | None:
+    """Why offscreen EGL rendering does not work here (None if it does), probed once in a fresh process."""
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    try:
+        proc = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, env=env, timeout=120)
+    except subprocess.TimeoutExpired:
+        return "the EGL probe timed out"
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+        return lines[-1] if lines else f"exit status {proc.returncode}"
+    return None
+
+
+@pytest.fixture(autouse=True)
+def _needs_egl():
+    reason = _egl_unavailable()
+    if reason is not None:
+        pytest.skip(f"offscreen EGL rendering unavailable (MUJOCO_GL=egl): {reason}")
 
 SCRIPT = r"""
 import sys

@@ -21,6 +21,8 @@ class Move:
         plan: the exact plan from ``x0`` under the true axis model (None if x0 is infeasible).
         planned_time: in a synchronized run, the arrival the controllers planned for this move (T_sync, or the
             axis's own negligible T* if it holds); None otherwise.
+        final_approach: the controller handed this move to its final approach (the exact law met a plant unlike
+            its model and entered a limit cycle; see :class:`~tmc_mujoco.control.exact.ExactSampled`).
     """
 
     index: int
@@ -30,6 +32,7 @@ class Move:
     target: float
     plan: MinTimePlan | None
     planned_time: float | None = None
+    final_approach: bool = False
 
 
 @dataclass(frozen=True)

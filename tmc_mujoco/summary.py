@@ -21,7 +21,7 @@ def summary(result: RunResult, metrics=None) -> dict:
     axes = {}
     for name, ax in result.axes.items():
         moves = []
-        for mm in metrics[name]:
+        for mm, move in zip(metrics[name], ax.moves, strict=True):
             moves.append({
                 "t_start": mm.t_start,
                 "x0": [float(mm.x0[0]), float(mm.x0[1])],
@@ -34,6 +34,7 @@ def summary(result: RunResult, metrics=None) -> dict:
                 "switches_after_arrival": mm.switches_after,
                 "peak_output": mm.peak_output,
                 "peak_control": mm.peak_control,
+                "final_approach": move.final_approach,
             })
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
                       "u_max": ax.model.u_max, "u_hold": ax.u_hold, "moves": moves}

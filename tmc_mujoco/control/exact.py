@@ -31,19 +31,21 @@ _FOLLOW_TOL = 1e-12
 _ARC_MARGIN = 1
 # On the plant it plans on the law changes the sign of u at most twice per move (the switch, and possibly the landing
 # tick); a disturbance or a small model error adds a re-plan or two, each with its own switch. More changes than this
-# mean a limit cycle (the plant is not the map it plans on): the law then hands the rest of the move to a
-# final approach that tolerates it, PTOS on the same model with the braking curve discounted to APPROACH_ALPHA and a
+# mean a limit cycle (the plant is not the map it plans on): the law then hands the rest of the move to a final
+# approach that tolerates it, PTOS on the same model with the braking curve discounted to APPROACH_ALPHA and a
 # velocity loop of APPROACH_K2_TICKS/h, wide enough that a gain off by a factor 2 either way stays stable.
 _MAX_SIGN_CHANGES = 6
-# Before that, as soon as a tick's velocity departs from the map's prediction, the law fits the plant's velocity map
-# v+ = beta*v + delta*u + c2 to the last _FIT_TICKS ticks it saw (least squares in beta and delta) and, if that map
-# explains every one of them to _FIT_TOL of the input's effect (a disturbance does not fit a constant map), plans on it
-# from then on: a model error in a or b is measured rather than endured, and the penalty shrinks with the error.
+APPROACH_ALPHA = 0.5
+APPROACH_K2_TICKS = 0.05
+# Before that, when a re-plan follows a tick whose velocity was not the map's prediction, the law fits the velocity
+# map v+ = beta*v + delta*u + c to the last _FIT_TICKS ticks it saw (least squares). If those ticks hold two inputs
+# (with one, a gain error and a constant load cannot be told apart), c is the map's own (no load acted) and the fit
+# explains every tick to _FIT_TOL of the input's effect, the law plans on the fitted map from then on: a model error
+# in a or b is measured rather than endured, and the penalty shrinks with the error. Once per controller: a later
+# departure is a disturbance, which the re-plans absorb.
 _FIT_TICKS = 32
 _FIT_MIN_TICKS = 12
 _FIT_TOL = 1e-7
-APPROACH_ALPHA = 0.5
-APPROACH_K2_TICKS = 0.05
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
 # How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
@@ -79,8 +81,14 @@ class ExactSampled(AxisController):
     5. If no such sequence is found within a few ticks of T* (not seen in tests; it would take a state far off the
        plan), the law falls back to the tick that ends on the switching curve, then rides it with u2.
 
-    The result arrives within two ticks of T*, the sign of u changes at most twice (the switch, and possibly the
-    landing tick), and it is silent at rest.
+    A tick sequence, once planned, is followed block by block while the state is where the map puts it, through the
+    switching tick and into the second bang; the last ticks before the landing are planned again from the measured
+    state, and the landing tick's input is the one that stops the axis from the state it meets.
+
+    On the plant it plans on, the result arrives within two ticks of T*, the sign of u changes at most twice (the
+    switch, and possibly the landing tick), and it is silent at rest. Under model error the law refits its map from
+    the ticks it has seen (see ``_FIT_TICKS``) and, should it still enter a limit cycle, hands the move to a PTOS
+    final approach (:attr:`approach_engaged`); neither happens on the plant it plans on.
     """
 
     name = "exact"

@@ -127,10 +127,17 @@ class _Run:
         self.time = np.arange(n) * self.period
         self.qpos = np.empty((n, m.nq))
         self.qvel = np.empty((n, m.nv))
-        self.ctrl = np.empty((n, m.nu))
-        self.sig = {ax.name: {k: np.empty(n) for k in ("x", "v", "u", "ref")} for ax in self.axes}
+        self.u = np.empty((n, len(self.axes)))  # each axis's input above its hold [units of u]
+        self._ctrl0 = self.d.ctrl.copy()  # inputs the run does not set (other actuators) keep these values
         self._move_idx = {ax.name: -1 for ax in self.axes}
         self._moves = {ax.name: [] for ax in self.axes}  # (tick, x0, target, planned arrival) per started move
+        self._targets = {ax.name: [] for ax in self.axes}  # (tick, the controller's target from then on [m])
+        # The ticks computed one by one, and their states and inputs: Python lists, appended to during the run and
+        # put into the arrays above once, after it (a numpy row or scalar write per tick costs more than the rest
+        # of the bookkeeping together).
+        self._ticks_done, self._q_rows, self._v_rows, self._u_rows = [], [], [], []
+        self._last_u = [0.0] * len(self.axes)
+        self.compute = self._make_compute()
 
     def _axis(self, name: str, ident: AxisIdentification, kwargs: dict, n: int) -> _Axis:
         sc, period = self.scenario, self.period
@@ -185,31 +192,51 @@ class _Run:
                                    [x0 for _, x0, _ in starting], [t for _, _, t in starting])
             scales, planned = sp.scales, sp.arrival_times
         for (ax, x0, target), scale, when in zip(starting, scales, planned, strict=True):
+            self._approach[ax.name].append(getattr(ax.controller, "approach_engaged", False))  # the move that ends
             ax.controller.set_target(target, bound_scale=scale)
             self._moves[ax.name].append((k, x0, target, when))
+            self._targets[ax.name].append((k, ax.controller.target))
 
-    def compute(self, k: int) -> None:
-        """Tick k: start the moves due, call every controller on the tick's state, set the inputs, record."""
-        self._start_moves(k)
-        d, sig = self.d, self.sig
-        for ax in self.axes:
-            ident = ax.ident
-            x1 = float(d.qpos[ident.qpos_index])
-            x2 = float(d.qvel[ident.dof_index])
-            u = ax.controller(x1, x2)
-            d.ctrl[ident.ctrl_index] = u + ident.hold
-            # The disturbance is an external force on the joint, not part of the actuator's input: the motor's
-            # limits bound the controller, not the load.
-            d.qfrc_applied[ident.dof_index] = ident.gear * ax.dist[k]
-            s = sig[ax.name]
-            s["x"][k], s["v"][k], s["u"][k], s["ref"][k] = x1, x2, u, ax.controller.target
-        self.qpos[k] = d.qpos
-        self.qvel[k] = d.qvel
-        self.ctrl[k] = d.ctrl
+    def _make_compute(self):
+        """``compute(k)``, the work of tick k: at an event tick (a reference step or a disturbance edge) start the
+        moves due and set the loads; then call every controller on the tick's state, set the inputs and record.
+
+        A closure over the arrays and the axes' indices, so that a tick costs the controllers' calls and little else:
+        the state is read as two lists, the loads and targets change only at events, and what can be derived from
+        the recorded state and inputs (ctrl, the references, the switching function) is computed after the run.
+        """
+        d = self.d
+        qpos, qvel, ctrl, qfrc = d.qpos, d.qvel, d.ctrl, d.qfrc_applied  # views into d, valid while it lives
+        axes = [(ax.controller, ax.ident.qpos_index, ax.ident.dof_index, ax.ident.ctrl_index, ax.ident.hold)
+                for ax in self.axes]
+        events = set(self.events())
+        done, q_rows, v_rows, u_rows = self._ticks_done, self._q_rows, self._v_rows, self._u_rows
+
+        def compute(k: int) -> None:
+            if k in events:
+                self._start_moves(k)
+                for ax in self.axes:
+                    # The disturbance is an external force on the joint, not part of the actuator's input: the
+                    # motor's limits bound the controller, not the load.
+                    qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
+            q, v = qpos.tolist(), qvel.tolist()
+            us = []
+            for ctl, iq, iv, ic, hold in axes:
+                u = ctl(q[iq], v[iv])
+                ctrl[ic] = u + hold
+                us.append(u)
+            done.append(k)
+            q_rows.append(q)
+            v_rows.append(v)
+            u_rows.append(us)
+            self._last_u = us
+
+        return compute
 
     def events(self) -> list[int]:
-        """Ticks at which a reference step starts or a disturbance begins or ends, sorted, each once."""
-        return sorted({k for ax in self.axes for k in ax.move_ticks}
+        """Tick 0 and the ticks at which a reference step starts or a disturbance begins or ends, sorted, each
+        once."""
+        return sorted({0} | {k for ax in self.axes for k in ax.move_ticks}
                       | {k for ax in self.axes for k0, k1, _ in ax.disturbances for k in (k0, k1)})
 
     def record_held(self, k: int, accepted: int, tq: np.ndarray, tv: np.ndarray) -> None:
@@ -218,14 +245,9 @@ class _Run:
         span = slice(k + 1, k + accepted)
         self.qpos[span] = tq[: accepted - 1]
         self.qvel[span] = tv[: accepted - 1]
-        self.ctrl[span] = self.d.ctrl
+        self.u[span] = self._last_u
         for ax in self.axes:
-            x = tq[: accepted - 1, ax.ident.qpos_index]
-            v = tv[: accepted - 1, ax.ident.dof_index]
-            ax.controller.observe(x, v)
-            sg = self.sig[ax.name]
-            sg["x"][span], sg["v"][span] = x, v
-            sg["u"][span], sg["ref"][span] = sg["u"][k], sg["ref"][k]
+            ax.controller.observe(tq[: accepted - 1, ax.ident.qpos_index], tv[: accepted - 1, ax.ident.dof_index])
 
     # --- stepping --------------------------------------------------------------------------------------------------
     def step_callback(self) -> None:
@@ -263,13 +285,14 @@ class _Run:
             s["s"] = planner.switching_function(true.a, true.acc_pos, true.acc_neg, s["x"] - s["ref"], s["v"])
         mv = []
         starts = self._moves[ax.name]
+        approach = [*self._approach[ax.name][1:], getattr(ax.controller, "approach_engaged", False)]
         for i, (k0, x0, target, planned) in enumerate(starts):
             k1 = starts[i + 1][0] if i + 1 < len(starts) else self.n_ticks
             try:
                 plan = true.plan(x0, target)
             except InfeasibleStateError:
                 plan = None
-            mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned))
+            mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i]))
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, s["x"], s["v"], s["u"], s["dist"], s["ref"],
                          s["s"], tuple(mv))
 

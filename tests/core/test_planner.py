@@ -504,7 +504,9 @@ def test_x0_on_the_curve_single_arc():
     assert p.switch_time == 0.0
     assert p.controls[0] == p.controls[1] == 1.0
     assert p.duration == pytest.approx(1.0, rel=1e-15)
-    # a != 0: a point of the curve computed by the 50-digit reference (paper eq. 14), rounded to double
+    # a != 0: a point of the curve computed by the 50-digit reference (paper eq. 14), rounded to double. Rounded,
+    # it lies up to half an ulp off the curve: T* is that state's own (the reference's), the branch's input is
+    # applied for all but a sliver of the plan, and T* is the time along the branch to ~sqrt(eps).
     for a, b, u_max, u_min, v in [
         (-2.0, 1.0, 3.0, None, 2.5),
         (1.0, 2.0, 3.0, None, -4.0),
@@ -516,12 +518,14 @@ def test_x0_on_the_curve_single_arc():
             x = float(_curve(Decimal(a), Decimal(ap), Decimal(an), Decimal(v)))
         for target in (0.0, 1.25):
             p = axis.plan((x + target, v), target)
-            assert p.switch_time == 0.0
-            assert p.controls[0] == p.controls[1]
+            xi = (x + target) - target
+            assert xi - (x + target) == -target  # exact: the reference sees the planner's state
+            t1, t2, *_ = _ref_solve(a, ap, an, xi, v)
+            assert p.duration == pytest.approx(t1 + t2, rel=1e-9)
             acc = ap if v < 0 else an
-            assert p.controls[0] == pytest.approx(acc / b, rel=1e-15)
+            assert float(p.control_at(0.5 * p.duration)) == pytest.approx(acc / b, rel=1e-15)
             # time along the branch: -(1/a) ln(1 + a v/A)
-            assert p.duration == pytest.approx(-math.log1p(a * v / acc) / a, rel=1e-13)
+            assert p.duration == pytest.approx(-math.log1p(a * v / acc) / a, rel=1e-7)
 
 
 @pytest.mark.parametrize("axis", [AxisModel(0.0, 1.0, 1.0), AxisModel(-1.0, -2.0, 3.0, -1.0), AxisModel(2.0, 1.0, 1.0)])
@@ -654,9 +658,10 @@ def problems(draw, symmetric=None):
     u_min = -u_max if sym else -u_max * draw(st.floats(0.1, 10.0))
     axis = AxisModel(a, b, u_max, u_min)
     target = 0.0 if symmetric else draw(st.floats(-10.0, 10.0))
-    x1 = draw(st.floats(-50.0, 50.0)) + target
+    # (no magnitudes below 1e-100: T* under ~1e-154 s is refused, durations enter the solver squared)
+    x1 = draw(st.floats(-50.0, 50.0).filter(lambda z: z == 0.0 or abs(z) > 1e-100)) + target
     lo, hi = axis.velocity_bounds
-    f = draw(st.floats(-0.98, 0.98))
+    f = draw(st.floats(-0.98, 0.98).filter(lambda z: z == 0.0 or abs(z) > 1e-100))
     # (a tiny but positive: the band is finite but wider than a double, so hi - lo overflows)
     v = f * 20.0 if not np.isfinite(hi - lo) else 0.5 * (lo + hi) + 0.5 * f * (hi - lo)
     return axis, (x1, float(np.clip(v, -50.0, 50.0))), target

@@ -174,3 +174,108 @@ ARRAY_OPS = SimpleNamespace(
     phi1=phi1, phi2=phi2, psi=psi, log1p_ratio=log1p_ratio,
     sqrt=np.sqrt, exp=np.exp, log=np.log, log1p=np.log1p, maximum=np.maximum,
 )
+
+
+# --- double-double evaluation of the switching curve ---------------------------------------------------------------
+# Next to the curve T* depends on s = xi - Gamma(v) like sqrt(|s|) (the side that must overshoot), so a rounding
+# error of one ulp in Gamma moves T* by ~sqrt(eps) ~ 1e-8 relative. There the curve is evaluated as an unevaluated
+# sum hi + lo of two floats (error-free transformations without fma: Dekker's split and product, Knuth's sum),
+# good to ~1e-22 relative; this costs ~20 us and runs only for states that close to the curve.
+_SPLIT = 134217729.0  # 2^27 + 1
+_LN2_HI = 6.93147180369123816490e-01  # ln 2 with 21 trailing zero bits: k*_LN2_HI is exact for |k| < 2^11
+_LN2_LO = 1.90821492927058770002e-10
+_EXP_HALVINGS = 10
+# Terms k = 4..21 of psi's series, divided by w^4: the first omitted one is below 0.05^22/24 = 1e-30.
+_PSI_TAIL_C = tuple((-1.0) ** k / (k + 2) for k in range(21, 3, -1))
+
+
+def two_sum(x: float, y: float) -> tuple[float, float]:
+    """``(s, e)`` with ``s = fl(x + y)`` and ``s + e == x + y`` exactly."""
+    s = x + y
+    yy = s - x
+    return s, (x - (s - yy)) + (y - yy)
+
+
+def _split(x: float) -> tuple[float, float]:
+    c = _SPLIT * x
+    hi = c - (c - x)
+    return hi, x - hi
+
+
+def two_prod(x: float, y: float) -> tuple[float, float]:
+    """``(p, e)`` with ``p = fl(x*y)`` and ``p + e == x*y`` exactly (|x|, |y| below 2^996, no underflow)."""
+    p = x * y
+    xh, xl = _split(x)
+    yh, yl = _split(y)
+    return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+
+
+def dd_add(x, y):
+    """Sum of two double-doubles ``(hi, lo)``."""
+    s, e = two_sum(x[0], y[0])
+    e += x[1] + y[1]
+    hi = s + e
+    return hi, e - (hi - s)
+
+
+def dd_mul(x, y):
+    """Product of two double-doubles."""
+    p, e = two_prod(x[0], y[0])
+    e += x[0] * y[1] + x[1] * y[0]
+    hi = p + e
+    return hi, e - (hi - p)
+
+
+def dd_div(x, y):
+    """Quotient of two double-doubles (two correction steps)."""
+    q1 = x[0] / y[0]
+    r = dd_add(x, dd_mul((-q1, 0.0), y))
+    q2 = r[0] / y[0]
+    r = dd_add(r, dd_mul((-q2, 0.0), y))
+    return dd_add(two_sum(q1, q2), (r[0] / y[0], 0.0))
+
+
+def _dd_exp(x: float):
+    """``e^x`` for a float ``|x| <= 709`` as a double-double, ~1e-22 relative."""
+    k = round(x / _LN2_HI)
+    p, pe = two_prod(k, _LN2_LO)
+    r = dd_add((x - k * _LN2_HI, 0.0), (-p, -pe))  # x - k*_LN2_HI is exact (Sterbenz)
+    r = (math.ldexp(r[0], -_EXP_HALVINGS), math.ldexp(r[1], -_EXP_HALVINGS))  # |r| < 3.4e-4
+    h = r[0]
+    tail = h * h * h * (1.0 / 6.0 + h * (1.0 / 24.0 + h * (1.0 / 120.0 + h / 720.0)))
+    e = dd_add(dd_add(r, dd_mul(r, (0.5 * r[0], 0.5 * r[1]))), (tail, 0.0))  # expm1(r)
+    for _ in range(_EXP_HALVINGS):  # expm1(2y) = 2 expm1(y) + expm1(y)^2
+        e = dd_add((2.0 * e[0], 2.0 * e[1]), dd_mul(e, e))
+    one = dd_add((1.0, 0.0), e)
+    return math.ldexp(one[0], k), math.ldexp(one[1], k)
+
+
+def dd_log1p(w):
+    """``log1p(w)`` of a double-double ``w > -1``: the float log1p corrected by one Newton step on ``e^y = 1 + w``."""
+    u = dd_add((1.0, 0.0), w)
+    y0 = math.log1p(w[0]) if u[0] > 0.5 else math.log(u[0]) + u[1] / u[0]
+    d = dd_add(dd_mul(u, _dd_exp(-y0)), (-1.0, 0.0))  # u*e^(-y0) - 1, ~1e-16
+    return two_sum(y0, d[0] + d[1] - 0.5 * d[0] * d[0])
+
+
+def curve_position_dd(a: float, acc: float, v: float):
+    """The curve's branch of input ``acc`` at velocity ``v``, ``v^2/A * psi(a*v/A)``, as a double-double.
+
+    The caller keeps ``1 + a*v/acc > 0``. Series for ``|w| < 0.05`` (its first four terms in double-double, the
+    rest in float), ``(A/a^2)*(w - log1p(w))`` above.
+    """
+    q = dd_div(two_prod(v, v), (acc, 0.0))  # v^2/A
+    if a == 0.0:
+        return (0.5 * q[0], 0.5 * q[1])
+    w = dd_div(two_prod(a, v), (acc, 0.0))
+    if abs(w[0]) < _SERIES_CUTOFF:
+        h = w[0]
+        w2 = dd_mul(w, w)
+        # 1/2 - w/3 + w^2/4 - w^3/5 in double-double, the rest (below 4e-6 of the value) in float
+        ps = dd_add((0.5, 0.0), dd_div((-w[0], -w[1]), (3.0, 0.0)))
+        ps = dd_add(ps, dd_mul(w2, dd_add((0.25, 0.0), dd_div((-w[0], -w[1]), (5.0, 0.0)))))
+        ps = dd_add(ps, (h**4 * _horner_f(_PSI_TAIL_C, h), 0.0))
+        return dd_mul(q, ps)
+    lg = dd_log1p(w)
+    diff = dd_add(w, (-lg[0], -lg[1]))
+    return dd_div(dd_div(dd_mul(diff, (acc, 0.0)), (a, 0.0)), (a, 0.0))

@@ -3,12 +3,22 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, planner
+
+# Representable ranges (the README's "Known limits"). Durations enter the solver squared (K(t2) ~ t2^2, T^2 ~ |xi|/|A|,
+# (v/A)^2), so T* must lie between ~sqrt(DBL_MIN) and ~sqrt(DBL_MAX) (2^-8 of it, room for the O(1) factors); the
+# axis's length scale |A|/a^2 must be a normal float. On an unstable axis e^(a*t) overflows beyond a*t = ln(DBL_MAX).
+_TINY = sys.float_info.min
+_T_MIN = math.sqrt(_TINY)
+_T_MAX = math.sqrt(sys.float_info.max) * 2.0**-8
+_T_MAX_SQ = _T_MAX * _T_MAX
+_LOG_HUGE = math.log(sys.float_info.max)
 
 
 def _finite(name: str, value) -> float:
@@ -49,6 +59,21 @@ class AxisModel:
             raise InvalidParameter(f"u_max must be > 0, got {u_max!r}")
         if u_min >= 0.0:
             raise InvalidParameter(f"u_min must be < 0 (the hold input 0 must lie inside the bounds), got {u_min!r}")
+        for name, u in (("u_max", u_max), ("u_min", u_min)):
+            acc = abs(b * u)
+            if not _TINY <= acc <= sys.float_info.max:
+                raise InvalidParameter(
+                    f"|b*{name}| = {acc!r} m/s^2 (b = {b!r}, {name} = {u!r}) "
+                    f"{'overflows' if acc > 1.0 else 'underflows'}; |b*u_max| and |b*u_min| must lie in "
+                    f"[{_TINY:.4g}, {sys.float_info.max:.4g}] m/s^2"
+                )
+        acc_min = min(abs(b * u_max), abs(b * u_min))
+        if a != 0.0 and acc_min / abs(a) / abs(a) < _TINY:
+            # the axis's length scale |b*u|/a^2 (every position in the arcs is a multiple of it) would be subnormal
+            raise InvalidParameter(
+                f"a = {a!r} 1/s is too large for |b*u| = {acc_min!r} m/s^2: the length scale |b*u|/a^2 underflows; "
+                f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(_TINY) * 0.999999:.6g} 1/s"
+            )
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "u_max", u_max)
@@ -118,16 +143,42 @@ class AxisModel:
 
     # --- minimum time -----------------------------------------------------------------------------------------
     def min_time(self, x1, x2, target=0.0):
-        """Minimum time T* [s] to the target at rest, vectorized; inf where infeasible, nan where an input is nan."""
-        xi = np.asarray(x1, dtype=float) - np.asarray(target, dtype=float)
-        sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2)
-        return sol.duration
+        """Minimum time T* [s] to the target at rest, vectorized; inf where infeasible, nan where an input is nan.
+
+        Raises:
+            InvalidParameter: a finite state whose T* lies outside the representable range (see :meth:`plan`).
+        """
+        x1 = np.asarray(x1, dtype=float)
+        target = np.asarray(target, dtype=float)
+        xi = x1 - target
+        xi_lo = None
+        if np.any(target != 0.0):  # the rounding error of x1 - target (as arcs.two_sum), which counts next to the curve
+            back = xi - x1
+            xi_lo = (x1 - (xi - back)) + (-target - back)
+        x2 = np.asarray(x2, dtype=float)
+        xi_b, v_b = np.broadcast_arrays(xi, x2)
+        finite = np.isfinite(xi_b) & np.isfinite(v_b)
+        with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
+            low, high = self._duration_scale(np.abs(xi_b), np.abs(v_b))
+            sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
+            t = sol.duration
+            at_target = (xi_b == 0.0) & (v_b == 0.0)
+            bad = finite & sol.feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
+        if bad.any():
+            i = int(np.flatnonzero(bad.ravel())[0])
+            self._refuse(f"state {i} ({float(xi_b.ravel()[i])!r} m from the target, {float(v_b.ravel()[i])!r} m/s)",
+                         float(low.ravel()[i]), max(float(high.ravel()[i]), float(np.ravel(t)[i])))
+        return t
 
     def plan(self, x0, target=0.0) -> MinTimePlan:
         """The exact time-optimal plan from ``x0 = (x1, x2)`` to ``(target, 0)``.
 
+        Representable: T* between ~1.5e-154 s and ~5e151 s (durations enter the solver squared). On an unstable
+        axis a plan with ``a*T* > 709.78`` is exact but cannot be run forward in double precision (see
+        :meth:`check_horizon`).
+
         Raises:
-            InvalidParameter: x0 or target is not finite, or x0 is not a pair.
+            InvalidParameter: x0 or target is not finite, x0 is not a pair, or T* is outside the representable range.
             InfeasibleStateError: a > 0 and x2 is outside :attr:`velocity_bounds`.
         """
         try:
@@ -143,14 +194,59 @@ class AxisModel:
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
                 f"of an unstable axis (a = {self.a!r} > 0)"
             )
-        t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, x1 - target, x2)
+        xi, xi_lo = arcs.two_sum(x1, -target)
+        axi, av = abs(xi), abs(x2)
+        p, n = self.acc_pos, -self.acc_neg
+        lo, hi = (p, n) if p <= n else (n, p)
+        # the sizes of _duration_scale, inline: plan() is on the per-tick path
+        if not ((axi / hi >= _TINY or av / hi >= _T_MIN or (axi == 0.0 and av == 0.0))
+                and axi / lo <= _T_MAX_SQ and av / lo <= _T_MAX and abs(self.a) * axi / lo <= _T_MAX):
+            self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", *self._duration_scale(axi, av))
+        t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
         plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
-        if not (math.isfinite(plan.duration) and all(map(math.isfinite, plan.switch_state))):
-            raise InvalidParameter(
-                f"x0 = ({x1!r}, {x2!r}) with target {target!r} is too large to plan in double precision "
-                "(squares of the state overflow)"
-            )
+        if not (plan.duration <= _T_MAX and all(map(math.isfinite, plan.switch_state))):
+            self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan
+
+    @property
+    def horizon(self) -> float:
+        """Longest time [s] over which the arcs can be run forward in double precision: ``ln(DBL_MAX)/a`` on an
+        unstable axis (``e^(a*t)`` overflows beyond it), inf otherwise."""
+        return _LOG_HUGE / self.a if self.a > 0.0 else math.inf
+
+    def check_horizon(self, duration: float, what: str = "T*") -> None:
+        """Refuse running this axis forward for ``duration`` [s] when ``e^(a*duration)`` overflows (a > 0).
+
+        A plan is exact beyond that (it is evaluated backward from the target), but a simulation or a controller
+        that propagates the state forward over it overflows.
+
+        Raises:
+            InvalidParameter: ``a*duration > ln(DBL_MAX) = 709.78``; the message names ``what``.
+        """
+        if self.a > 0.0 and not self.a * duration <= _LOG_HUGE:
+            raise InvalidParameter(
+                f"a*{what} = {self.a * duration:.6g} ({what} = {duration:.6g} s, a = {self.a!r} 1/s) exceeds "
+                f"ln(DBL_MAX) = {_LOG_HUGE:.2f}: the unstable axis's e^(a*t) overflows double precision when run "
+                f"forward; at most {self.horizon:.6g} s (a nearer target, or less negative damping)"
+            )
+
+    def _duration_scale(self, xi, v):
+        """``(low, high)`` [s]: the sizes T* enters the solver with, for ``|xi|`` [m] and ``|v|`` [m/s] (floats or
+        arrays): ``sqrt(|xi|/|A|)``, ``|v|/|A|`` and (cruise, hover) ``|a|*|xi|/|A|``, for the larger and the
+        smaller acceleration magnitude ``|A|``."""
+        p, n = self.acc_pos, -self.acc_neg
+        lo, hi = (p, n) if p <= n else (n, p)
+        low = np.maximum((xi / hi) ** 0.5, v / hi) if isinstance(xi, np.ndarray) else max((xi / hi) ** 0.5, v / hi)
+        high_parts = ((xi / lo) ** 0.5, v / lo, abs(self.a) * (xi / lo))
+        high = np.maximum.reduce(high_parts) if isinstance(xi, np.ndarray) else max(high_parts)
+        return low, high
+
+    def _refuse(self, what: str, low: float, high: float):
+        found = f"T* ~ {high:.3g} s, too large" if not high <= _T_MAX else f"T* ~ {low:.3g} s, too small"
+        raise InvalidParameter(
+            f"{what}: {found} to plan in double precision (durations from {_T_MIN:.2g} s to {_T_MAX:.2g} s are "
+            "representable: they enter the solver squared)"
+        )
 
 
 @dataclass(frozen=True)

@@ -41,9 +41,13 @@ import numpy as np
 from . import arcs, roots
 from .arcs import ARRAY_OPS, SCALAR_OPS, phi1
 
-_EPS = np.finfo(float).eps
-# A state whose switching function is within this many ulps of its scale is treated as lying on the curve.
-_ON_CURVE_ULPS = 32.0
+# Next to the curve T* moves like sqrt(|s|) on the side that must overshoot, so a float s (error ~ eps*scale, and
+# ~ eps*scale/(1 + w) near the band edge of an unstable axis, w = a*v/A of the branch) is recomputed in double-double
+# below this relative size: above it, its error moves T* by less than ~1e-11 relative.
+_NEAR_REL = 2.0**-26
+# A double-double s this small (relative) is the curve itself, to the evaluation's accuracy (~1e-20): such a state is
+# on the curve (the single arc, switch_time == 0); taking it so moves T* by at most ~sqrt(2^-64) = 2e-10 relative.
+_ON_CURVE_REL = 2.0**-64
 
 
 def curve_position(a: float, a_pos: float, a_neg: float, v):
@@ -90,7 +94,11 @@ def _k_terms(ops, a, r, t2):
 
 
 def _final_arc_target(ops, xi, v, acc1, w1):
-    """``-G`` of the module docstring (>= 0): the value K takes at the final-arc duration."""
+    """``-G`` of the module docstring (>= 0): the value K takes at the final-arc duration.
+
+    When A1 is the input of the curve's branch at v, ``G = s/A1``: next to the curve the solvers use that form,
+    with s in double-double, since this one inherits the float error of Gamma.
+    """
     return ops.maximum(-(xi / acc1 - (v / acc1) ** 2 * ops.psi(w1)), 0.0)
 
 
@@ -208,12 +216,14 @@ class Solution:
         return self.t1 + self.t2
 
 
-def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
+def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     """Arc durations of the minimum-time solution from ``(xi, v)`` to the origin.
 
     Args:
         a: drift [1/s]; ``a_pos > 0 > a_neg``: extreme accelerations [m/s^2].
         xi, v: position error [m] and velocity [m/s], broadcastable arrays.
+        xi_lo: optional low part [m] of the position error (``xi + xi_lo`` exactly ``x1 - target``, from
+            :func:`arcs.two_sum`), broadcastable to ``xi``; it matters only next to the switching curve.
 
     Returns:
         A :class:`Solution`; infeasible states have ``feasible == False`` and inf durations, nan inputs give nan.
@@ -225,20 +235,27 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     xi = xi.ravel()
     v = v.ravel()
 
+    feasible = in_band(a, a_pos, a_neg, v) & np.isfinite(xi) & np.isfinite(v)
+    nan_in = np.isnan(xi) | np.isnan(v)
     gamma = curve_position(a, a_pos, a_neg, v)
-    with np.errstate(invalid="ignore"):
+    acc_b = np.where(v < 0.0, a_pos, a_neg)  # the input of the curve's branch at v
+    with np.errstate(invalid="ignore", divide="ignore"):
         s = xi - gamma
-    scale = np.maximum(np.abs(xi), np.abs(gamma))
-    on_curve = np.abs(s) <= _ON_CURVE_ULPS * _EPS * scale
+        scale = np.maximum(np.abs(xi), np.abs(gamma))
+        near = feasible & (np.abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
+    idx = np.flatnonzero(near)
+    lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
+    for i in idx:
+        s[i] = _refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
+    on_curve = near & (np.abs(s) <= _ON_CURVE_REL * scale)
     right = s > 0.0
     acc1 = np.where(right, a_neg, a_pos)
     acc2 = np.where(right, a_pos, a_neg)
     # States on the curve take the single arc of their branch.
     acc2 = np.where(on_curve, np.where(v > 0.0, a_neg, a_pos), acc2)
     acc1 = np.where(on_curve, acc2, acc1)
-
-    feasible = in_band(a, a_pos, a_neg, v) & np.isfinite(xi) & np.isfinite(v)
-    nan_in = np.isnan(xi) | np.isnan(v)
+    # Refined states whose first input is their branch's have -G = -s/A1 (see _final_arc_target), from the accurate s.
+    refined_target = np.where(near & (acc1 == acc_b), np.maximum(-s / acc1, 0.0), np.nan)
 
     t1 = np.zeros_like(xi)
     t2 = np.zeros_like(xi)
@@ -262,7 +279,10 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
 
     idx = np.flatnonzero(case1)
     if idx.size:
-        t2[idx] = _case1_final_time(a, r[idx], xi[idx], v[idx], acc1[idx], w1[idx], symmetric)
+        with np.errstate(invalid="ignore"):
+            target = _final_arc_target(ARRAY_OPS, xi[idx], v[idx], acc1[idx], w1[idx])
+        target = np.where(np.isnan(refined_target[idx]), target, refined_target[idx])
+        t2[idx] = _case1_final_time(a, r[idx], target, symmetric)
     idx = np.flatnonzero(case2)
     if idx.size:  # only a < 0
         t2[idx] = _case2_final_time(a, r[idx], xi[idx], acc1[idx], w1[idx], symmetric)
@@ -281,10 +301,9 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v) -> Solution:
     )
 
 
-def _case1_final_time(a, rr, xi, v, acc1, w1, symmetric):
-    """Final-arc durations t2 [s] of states below the first input's terminal velocity (``1 + a*v/A1 > 0``)."""
-    with np.errstate(invalid="ignore"):
-        target = _final_arc_target(ARRAY_OPS, xi, v, acc1, w1)
+def _case1_final_time(a, rr, target, symmetric):
+    """Final-arc durations t2 [s] of states below the first input's terminal velocity (``1 + a*v/A1 > 0``), from
+    the values ``-G`` [s^2] that K takes at them."""
     root_target = np.sqrt(target)
     guess = _double_integrator_time(ARRAY_OPS, target, rr)
     if a > 0.0:
@@ -377,19 +396,38 @@ def switching_function_f(a: float, a_pos: float, a_neg: float, xi: float, v: flo
     return xi - curve_position_f(a, a_pos, a_neg, v)
 
 
-def solve_one(a: float, a_pos: float, a_neg: float, xi: float, v: float) -> tuple[float, float, float, float]:
+def _refined_s(a: float, acc_b: float, xi: float, xi_lo: float, v: float) -> float:
+    """``s = (xi + xi_lo) - Gamma(v)`` [m] with the curve in double-double (:func:`arcs.curve_position_dd`)."""
+    g_hi, g_lo = arcs.curve_position_dd(a, acc_b, v)
+    hi, lo = arcs.two_sum(xi, -g_hi)
+    s = hi + (lo + (xi_lo - g_lo))
+    return s if math.isfinite(s) else xi - g_hi  # |Gamma| beyond 2^996: the float value
+
+
+def solve_one(
+    a: float, a_pos: float, a_neg: float, xi: float, v: float, xi_lo: float = 0.0
+) -> tuple[float, float, float, float]:
     """``(t1, t2, acc1, acc2)`` for one feasible, finite state; see :func:`solve`. The caller checks feasibility."""
     ops = SCALAR_OPS
-    gamma = curve_position_f(a, a_pos, a_neg, v)
+    acc_b = a_pos if v < 0.0 else a_neg
+    w_b = a * v / acc_b
+    gamma = _branch_position(ops, v, acc_b, w_b)
     s = xi - gamma
-    if abs(s) <= _ON_CURVE_ULPS * _EPS * max(abs(xi), abs(gamma)):
-        acc2 = a_neg if v > 0.0 else a_pos
-        return 0.0, _on_curve_time(ops, a, v, acc2), acc2, acc2
+    scale = max(abs(xi), abs(gamma))
+    refined = abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b))
+    if refined:
+        s = _refined_s(a, acc_b, xi, xi_lo, v)
+        if abs(s) <= _ON_CURVE_REL * scale:
+            acc2 = a_neg if v > 0.0 else a_pos
+            return 0.0, _on_curve_time(ops, a, v, acc2), acc2, acc2
     acc1, acc2 = (a_neg, a_pos) if s > 0.0 else (a_pos, a_neg)
     r = -acc2 / acc1
     w1 = a * v / acc1
     if w1 > -1.0:
-        target = _final_arc_target(ops, xi, v, acc1, w1)
+        if refined and acc1 == acc_b:  # -G = -s/A1 there (see _final_arc_target), from the accurate s
+            target = max(-s / acc1, 0.0)
+        else:
+            target = _final_arc_target(ops, xi, v, acc1, w1)
         guess = _double_integrator_time(ops, target, r)
         if a == 0.0 or target == 0.0:
             t2 = guess

@@ -24,6 +24,13 @@ acceleration A', its displacement scaled by kappa, plus a constant drift per per
 (``beta = e^(ah)``, ``alpha = h*phi1(ah)``, ``delta = b*h*phi1(ah)``, ``gamma = b*h^2*phi2(ah)``) kappa = 1, a' = a,
 A' = b*u and the drift term vanishes: the continuous arc. The series of phi1 and phi2 keep beta -> 1 (a -> 0) on the
 same code path without cancellation.
+
+Coulomb friction. A dry friction force of ``coulomb`` input units (the friction force over the actuator's gain) acts
+like the input offset ``-sigma*friction_offset`` while the velocity keeps its sign sigma (``friction_offset`` has the
+sign of delta, so it always opposes the motion): each tick is still the affine map above, with ``u - sigma*offset``
+in place of u (:meth:`TickMap.sliding`). :meth:`TickMap.advance` follows the sign: where the velocity reaches 0 within
+the horizon it stops there (the crossing instant from the effective arc, exact for the zero-order hold of the
+continuous axis), sticks if ``|u| <= coulomb``, and otherwise slides on with the other sign.
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
-from .arcs import arc, arc_f, phi1_f, phi2_f
+from .arcs import arc, arc_f, log1p_ratio_f, phi1_f, phi2_f
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,7 @@ class TickMap:
         gamma: dx+/du [m per unit of u].
         delta: dv+/du [m/s per unit of u], nonzero.
         c1, c2: the state-independent part [m], [m/s] (rounding of the gravity hold, say).
+        coulomb: dry friction in input units (>= 0), not part of the six numbers above (see the module docstring).
     """
 
     period: float
@@ -57,9 +65,10 @@ class TickMap:
     delta: float
     c1: float = 0.0
     c2: float = 0.0
+    coulomb: float = 0.0
 
     def __post_init__(self):
-        for name in ("period", "alpha", "beta", "gamma", "delta", "c1", "c2"):
+        for name in ("period", "alpha", "beta", "gamma", "delta", "c1", "c2", "coulomb"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InvalidParameter(f"tick map {name} must be a finite number, got {value!r}")
@@ -72,6 +81,8 @@ class TickMap:
             )
         if self.delta == 0.0:
             raise InvalidParameter("tick map delta = dv+/du must be nonzero: the input does not move the axis")
+        if self.coulomb < 0.0:
+            raise InvalidParameter(f"tick map coulomb must be >= 0 (input units), got {self.coulomb!r}")
         lam = math.log(self.beta)
         p1, p2 = phi1_f(lam), phi2_f(lam)
         h = self.period
@@ -84,7 +95,7 @@ class TickMap:
             object.__setattr__(self, f"_{name}", value)
 
     @classmethod
-    def zero_order_hold(cls, a: float, b: float, period: float) -> TickMap:
+    def zero_order_hold(cls, a: float, b: float, period: float, coulomb: float = 0.0) -> TickMap:
         """The exact map of the continuous axis ``x2' = a*x2 + b*u`` under a zero-order hold of ``period`` [s].
 
         Its n-period form is the continuous arc itself (a' = a, A' = b*u, kappa = 1, no drift term), written so
@@ -93,7 +104,7 @@ class TickMap:
         """
         z = a * period
         p1, p2 = phi1_f(z), phi2_f(z)
-        tm = cls(period, period * p1, math.exp(z), b * period * period * p2, b * period * p1)
+        tm = cls(period, period * p1, math.exp(z), b * period * period * p2, b * period * p1, coulomb=coulomb)
         tm._set(a_eff=a, acc_u=b, acc_c=0.0, kappa=1.0, pos_u=0.0, pos_c=0.0)
         return tm
 
@@ -102,16 +113,59 @@ class TickMap:
         """a' = log(beta)/h [1/s]: the drift of the continuous axis whose velocity decays as this map's does."""
         return self._a_eff
 
+    @property
+    def friction_offset(self) -> float:
+        """The friction as an input offset, with delta's sign: sliding with velocity sign sigma, the input acts as
+        ``u - sigma*friction_offset``."""
+        return math.copysign(self.coulomb, self.delta)
+
     def advance(self, x: float, v: float, u: float, n: int) -> tuple[float, float]:
-        """The state after ``n`` >= 0 periods of constant input ``u`` from ``(x, v)`` (see the module docstring)."""
+        """The state after ``n`` >= 0 periods of constant input ``u`` from ``(x, v)`` (see the module docstring);
+        with friction the velocity's sign is followed through 0."""
         if n == 0:
             return x, v
+        if self.coulomb != 0.0:
+            return self._advance_friction(x, v, u, float(n))
         dx, v_n = arc_f(self._a_eff, self._acc_u * u + self._acc_c, 0.0, v, n * self.period)
         return x + self._kappa * dx + n * (self._pos_u * u + self._pos_c), v_n
+
+    def sliding(self, x: float, v: float, u: float, n, sigma: float) -> tuple[float, float]:
+        """The affine map of ``n`` periods while sliding with velocity sign ``sigma`` (no check that it does)."""
+        ue = u - sigma * self.friction_offset
+        dx, v_n = arc_f(self._a_eff, self._acc_u * ue + self._acc_c, 0.0, v, n * self.period)
+        return x + self._kappa * dx + n * (self._pos_u * ue + self._pos_c), v_n
+
+    def _advance_friction(self, x: float, v: float, u: float, n: float) -> tuple[float, float]:
+        for _ in range(3):  # at most: slide to rest, then slide on (constant input: v is monotone in between)
+            if v == 0.0:
+                if abs(u) <= self.coulomb:
+                    return x, 0.0  # stuck: the friction takes the input
+                sigma = math.copysign(1.0, self.delta * u)
+            else:
+                sigma = math.copysign(1.0, v)
+            x_n, v_n = self.sliding(x, v, u, n, sigma)
+            if v_n * sigma >= 0.0:
+                return x_n, v_n
+            acc = self._acc_u * (u - sigma * self.friction_offset) + self._acc_c
+            den = acc + self._a_eff * v
+            tau = -v / den * log1p_ratio_f(-self._a_eff * v / den)  # the instant v reaches 0 on the effective arc
+            n0 = min(tau / self.period, n)
+            x, _ = self.sliding(x, v, u, n0, sigma)
+            v, n = 0.0, n - n0
+        return x, v
+
+    def hold_input(self, v: float) -> float:
+        """The input that keeps the velocity ``v`` for one period (a cruise): ``((1 - beta)*v - c2)/delta``, plus
+        the friction offset of v's sign."""
+        sigma = (v > 0.0) - (v < 0.0)
+        return ((1.0 - self.beta) * v - self.c2) / self.delta + sigma * self.friction_offset
 
     def advance_many(self, x: float, v: float, u: float, n) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`advance` for an array ``n`` of period counts [shape (K,)]: the states along one constant input."""
         n = np.asarray(n, dtype=float)
+        if self.coulomb != 0.0:  # the sign is followed state by state
+            states = np.array([self.advance(x, v, u, k) for k in n.tolist()]).reshape(n.shape + (2,))
+            return states[..., 0], states[..., 1]
         dx, v_n = arc(self._a_eff, self._acc_u * u + self._acc_c, 0.0, v, n * self.period)
         return x + self._kappa * dx + n * (self._pos_u * u + self._pos_c), v_n
 
@@ -130,4 +184,68 @@ class TickMap:
         return self._kappa * dx + n * self._pos_u, v_n
 
 
-__all__ = ["TickMap"]
+
+
+def min_ticks(tm: TickMap, u_min: float, u_max: float, x0: tuple[float, float], target: float,
+              n_guess: int, k1_guess: int | None = None, extra: int = 8) -> int | None:
+    """The fewest periods N in which some inputs u_k in [u_min, u_max] take ``x0`` exactly to ``(target, 0)``.
+
+    A state difference of a 2-dimensional map reached in N periods is met by inputs of which at most two are not at a
+    bound (a vertex of the feasible set in input space has at least N - 2 active bounds); the optimum is bang-bang with
+    one switch, so the candidates are ``n1`` periods of one bound, a free input, ``N - 2 - n1`` periods of the other
+    bound and a free input, for either order of the bounds. ``n1`` is searched next to ``k1_guess`` (within 3) over
+    the whole range of N first, and over all values only if that finds nothing.
+
+    Args:
+        tm: the plant's one-period map.
+        u_min, u_max: the input bounds.
+        x0: the start ([m], [m/s]).
+        target: the set-point [m].
+        n_guess: where to start looking (e.g. ceil(T*/h) of the continuous axis); N is searched from
+            ``n_guess - extra`` to ``n_guess + extra``.
+        k1_guess: the switch period to try first (e.g. the continuous switch time / h).
+        extra: the half-width of the search in N.
+
+    Returns:
+        N, or None if none in the searched range lands.
+    """
+    xi, v = x0[0] - target, x0[1]
+    if xi == 0.0 and v == 0.0:
+        return 0
+    gp, gv = tm.input_response(1)
+    slack = 1e-9 * max(abs(u_min), abs(u_max))
+
+    def lands(first, n1, second, n):
+        n2 = n - 2 - n1
+        x, w = tm.advance(xi, v, first, n1)
+        x, w = tm.advance(x, w, 0.0, 1)
+        x, w = tm.advance(x, w, second, n2)
+        fx, fv = tm.advance(x, w, 0.0, 1)
+        ga_x, ga_v = tm.propagate(gp, gv, n2 + 1)
+        det = ga_x * gv - ga_v * gp
+        if det == 0.0:
+            return False
+        u_a = (-fx * gv + fv * gp) / det
+        u_b = (-ga_x * fv + ga_v * fx) / det
+        return u_min - slack <= u_a <= u_max + slack and u_min - slack <= u_b <= u_max + slack
+
+    def n1_range(n, near):
+        if not near:
+            return range(0, n - 1)
+        return range(max(0, k1_guess - 3), min(n - 2, k1_guess + 3) + 1) if k1_guess is not None else range(0)
+
+    for near in (True, False):  # next to the continuous switch first: the full scan is the rare case
+        for n in range(max(1, n_guess - extra), n_guess + extra + 1):
+            if n == 1:
+                u = -tm.advance(xi, v, 0.0, 1)[1] / gv
+                x_end = tm.advance(xi, v, u, 1)[0]
+                if u_min - slack <= u <= u_max + slack and abs(x_end) <= 1e-12 * max(1.0, abs(xi)):
+                    return 1
+                continue
+            for first, second in ((u_max, u_min), (u_min, u_max)):
+                if any(lands(first, n1, second, n) for n1 in n1_range(n, near)):
+                    return n
+    return None
+
+
+__all__ = ["TickMap", "min_ticks"]

@@ -1,6 +1,7 @@
 """Exact minimum-time control of Cartesian (gantry) robots, simulated in MuJoCo and recorded to Rerun.
 
-The public API. Planning (``AxisModel``, ``MinTimePlan``, ``plan_synchronized``, ``SyncPlan``) needs numpy only;
+The public API. Planning (``AxisModel``, ``MinTimePlan``, ``plan_synchronized``, ``SyncPlan``, ``plan_line``,
+``LinePlan``, ``plan_path``, ``PathPlan``) needs numpy only;
 ``run`` imports MuJoCo and ``write_rrd`` imports Rerun when first used, so ``import tmc_mujoco`` stays light.
 
 A run, end to end::
@@ -16,6 +17,8 @@ A run, end to end::
 from importlib.metadata import PackageNotFoundError, version
 
 from .core.axis import AxisModel, MinTimePlan
+from .core.line import LineArc, LinePlan, plan_line
+from .core.path import PathPlan, plan_path
 from .core.sync import SyncPlan, plan_synchronized
 from .errors import (
     InfeasibleStateError,
@@ -48,7 +51,7 @@ def load_scenario(path_or_name: str | None = None) -> Scenario:
 def __getattr__(name: str):
     # run and write_rrd pull in MuJoCo and Rerun: imported on first use only.
     if name == "run":
-        from .sim.run import run
+        from .sim.path_run import run  # the ordinary run, or a path run for a scenario with [path]
 
         return run
     if name == "write_rrd":
@@ -62,9 +65,12 @@ __all__ = [
     "AxisModel",
     "InfeasibleStateError",
     "InvalidParameter",
+    "LineArc",
+    "LinePlan",
     "MinTimePlan",
     "MissingExtraError",
     "ModelError",
+    "PathPlan",
     "RunFailed",
     "RunResult",
     "Scenario",
@@ -74,6 +80,8 @@ __all__ = [
     "TmcError",
     "__version__",
     "load_scenario",
+    "plan_line",
+    "plan_path",
     "plan_synchronized",
     "run",
     "run_metrics",

@@ -94,3 +94,5 @@ class RunResult:
     body_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
     body_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
     geoms: tuple[GeomInfo, ...] = ()
+    #: A path run's plan, tool path and deviation (:class:`~tmc_mujoco.sim.path_run.PathTrace`); None otherwise.
+    path: object | None = None

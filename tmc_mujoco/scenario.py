@@ -38,6 +38,21 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class PathSpec:
+    """A path move (``[path]``): the axes follow the exact polyline plan through ``waypoints`` from ``start``.
+
+    Attributes:
+        waypoints: points [m], one coordinate per axis in the order of the ``[axes]`` tables; at least two.
+        start: time of the move's start [s], on a tick.
+        mode: ``"line"`` (straight segments, at rest at each corner).
+    """
+
+    waypoints: tuple[tuple[float, ...], ...]
+    start: float = 0.0
+    mode: str = "line"
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A simulation to run. ``mismatch_a``/``mismatch_b`` scale a and b inside the controllers only.
 
@@ -58,6 +73,7 @@ class Scenario:
     options: dict = field(default_factory=dict)
     source: str = "<dict>"
     keyframe: str | None = None
+    path: PathSpec | None = None
 
     def with_controller(self, name: str) -> Scenario:
         if name not in CONTROLLERS:
@@ -80,7 +96,9 @@ OPTION_INTEGER_RANGES = {"lut_size": (2, 2**16)}
 TICK_TOLERANCE = 1e-9
 
 _TOP_KEYS = {"name", "model", "keyframe", "duration", "control_period", "controller", "axes", "disturbances",
-             "mismatch", "synchronized", "options"}
+             "mismatch", "synchronized", "options", "path"}
+_PATH_KEYS = {"waypoints", "start", "mode"}
+PATH_MODES = ("line",)
 _AXIS_KEYS = {"joint", "initial", "reference"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
@@ -192,6 +210,8 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         joint = rd.string(spec.get("joint", ax_name), f"{where}.joint")
         initial = rd.pair(spec.get("initial", [0.0, 0.0]), f"{where}.initial")
         ref = spec.get("reference")
+        if ref is None and "path" in data and isinstance(data["path"], dict):
+            ref = [[0.0, 0.0]]  # a path scenario: the per-axis target is the last waypoint (set below)
         if ref is None:
             rd.fail(f"{where}.reference", "missing (required): a list of [time s, set-point m] steps")
         if not isinstance(ref, list) or not ref:
@@ -252,9 +272,46 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         else:
             options[k] = v
 
+    path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
+    if path is not None:  # the axes start at the first waypoint; each axis's move ends at the last one
+        axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0),
+                            ((0.0, path.waypoints[-1][i]),) if "reference" not in axes_t[n] else a.reference)
+                for i, (n, a) in enumerate(axes.items())}
     scen_name = name or rd.string(data.get("name", "scenario"), "name")
     return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
-                    synchronized, options, source, keyframe)
+                    synchronized, options, source, keyframe, path)
+
+
+def _path_spec(rd: TomlReader, data: dict, axes_t: dict, axes: dict, period: float, duration: float) -> PathSpec:
+    """The ``[path]`` table: waypoints (one coordinate per axis), a start on a tick, the mode."""
+    t = data["path"]
+    if not isinstance(t, dict):
+        rd.fail("path", f"expected a table [path], got {t!r}")
+    rd.keys(t, _PATH_KEYS, "path")
+    raw = t.get("waypoints")
+    if not isinstance(raw, list) or len(raw) < 2:
+        rd.fail("path.waypoints", f"expected at least two points [[x, y, z], ...], got {raw!r}")
+    pts = []
+    for i, p in enumerate(raw):
+        if not isinstance(p, list) or len(p) != len(axes):
+            rd.fail(f"path.waypoints[{i}]", f"expected {len(axes)} coordinates (one per axis: {', '.join(axes)}), "
+                                            f"got {p!r}")
+        pts.append(tuple(rd.number(x, f"path.waypoints[{i}]") for x in p))
+        if i and pts[i] == pts[i - 1]:
+            rd.fail(f"path.waypoints[{i}]", f"repeats the previous point {pts[i]!r}")
+    start = rd.on_tick(rd.number(t.get("start", 0.0), "path.start", nonneg=True), period, "path.start")
+    if start >= duration:
+        rd.fail("path.start", f"{start!r} s is not before duration = {duration!r} s")
+    mode = rd.string(t.get("mode", "line"), "path.mode")
+    if mode not in PATH_MODES:
+        rd.fail("path.mode", f"unknown mode {mode!r}; modes: {', '.join(PATH_MODES)}")
+    if data.get("synchronized", False):
+        rd.fail("synchronized", "a path scenario moves the axes together already; remove synchronized = true")
+    for i, (n, spec) in enumerate(axes.items()):
+        if "initial" in axes_t[n] and spec.initial != (pts[0][i], 0.0):
+            rd.fail(f"axes.{n}.initial", f"a path starts at rest at waypoints[0]: expected [{pts[0][i]!r}, 0.0], "
+                                         f"got {list(spec.initial)!r}")
+    return PathSpec(tuple(pts), start, mode)
 
 
 def bundled_models() -> dict[str, Path]:

@@ -106,19 +106,8 @@ def simulate_and_write(
         frames = _camera_frames(result, camera, progress)
         if make_table is not None:
             print(make_table(result, metrics), file=out)
-        if rrd_tmp is not None:
-            from ..viz.recording import write_rrd
-
-            write_rrd(result, rrd_tmp, metrics=metrics, decimate=decimate, camera_frames=frames(),
-                      tool_path=tool_path)
-        if plot_tmp is not None:
-            from ..viz.figures import write_figure
-
-            write_figure(result, plot_tmp, metrics, fmt=plot_fmt)
-        if trajectory_tmp is not None:
-            from ..export import run_columns, write_table
-
-            write_table(run_columns(result), trajectory_tmp, table_fmt)
+        _write_files(result, metrics, (rrd_tmp, plot_tmp, trajectory_tmp), (plot_fmt, table_fmt),
+                     dict(decimate=decimate, camera_frames=frames, tool_path=tool_path))
         summary_text = json_text(make_summary(result, metrics)) if to_stdout or summary_tmp is not None else None
         if summary_tmp is not None:
             summary_tmp.write_text(summary_text)
@@ -128,6 +117,24 @@ def simulate_and_write(
     if live is not None:  # after the files are in place: a web viewer serves until Ctrl-C
         live.send(result, metrics, decimate=decimate, camera_frames=frames(), tool_path=tool_path)
     return Outcome(result, metrics, rrd, summary, sim_seconds, to_stdout, plot, trajectory)
+
+
+def _write_files(result: RunResult, metrics: dict, paths: tuple, formats: tuple, rec: dict) -> None:
+    """The recording, the figure and the trajectory table, each where its (staged) path is not None."""
+    rrd, plot, trajectory = paths
+    if rrd is not None:
+        from ..viz.recording import write_rrd
+
+        write_rrd(result, rrd, metrics=metrics, decimate=rec["decimate"], camera_frames=rec["camera_frames"](),
+                  tool_path=rec["tool_path"])
+    if plot is not None:
+        from ..viz.figures import write_figure
+
+        write_figure(result, plot, metrics, fmt=formats[0])
+    if trajectory is not None:
+        from ..export import run_columns, write_table
+
+        write_table(run_columns(result), trajectory, formats[1])
 
 
 def _formats(plot: Path | None, trajectory: Path | None) -> tuple[str | None, str | None]:

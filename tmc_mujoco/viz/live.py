@@ -21,7 +21,7 @@ from rerun.error_utils import RerunWarning
 
 from ..errors import InvalidParameter
 from ..result import RunResult
-from .recording import _check_metrics, _checked_frames, log_run
+from .recording import check_metrics, checked_frames, log_run
 
 #: The sink kinds.
 KINDS = ("spawn", "connect", "serve-web")
@@ -85,8 +85,8 @@ class LiveSink:
         decimate = int(decimate)
         if decimate < 1:
             raise ValueError(f"decimate must be >= 1, got {decimate}")
-        camera_frames = _checked_frames(camera_frames)
-        _check_metrics(result, metrics)
+        camera_frames = checked_frames(camera_frames)
+        check_metrics(result, metrics)
         rec = rr.RecordingStream(application_id)
         served = self._open(rec)
         try:

@@ -77,10 +77,10 @@ def write_rrd(
     decimate = int(decimate)
     if decimate < 1:
         raise ValueError(f"decimate must be >= 1, got {decimate}")
-    camera_frames = _checked_frames(camera_frames)
+    camera_frames = checked_frames(camera_frames)
     if metrics is None:
         metrics = run_metrics(result)
-    _check_metrics(result, metrics)
+    check_metrics(result, metrics)
     path = Path(path)
     with atomic_path(path) as tmp, _sink_errors(path, tmp):
         rec = rr.RecordingStream(application_id, recording_id=recording_id)
@@ -134,7 +134,7 @@ def _nearly_full(tmp: Path) -> bool:
     return st.f_bavail * st.f_frsize < 2**20
 
 
-def _checked_frames(camera_frames) -> tuple[np.ndarray, np.ndarray] | None:
+def checked_frames(camera_frames) -> tuple[np.ndarray, np.ndarray] | None:
     """``(times (K,) float [s], images (K, H, W, 3) uint8)``, or None; a ValueError names what is wrong."""
     if camera_frames is None:
         return None
@@ -148,7 +148,7 @@ def _checked_frames(camera_frames) -> tuple[np.ndarray, np.ndarray] | None:
     return cam_t.astype(float), cam_img
 
 
-def _check_metrics(result: RunResult, metrics: dict[str, list[MoveMetrics]]) -> None:
+def check_metrics(result: RunResult, metrics: dict[str, list[MoveMetrics]]) -> None:
     """Fail before any file is made if ``metrics`` lacks an axis or a move of ``result``."""
     for name, trace in result.axes.items():
         if name not in metrics:

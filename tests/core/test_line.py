@@ -1,0 +1,233 @@
+"""plan_line and plan_path against independent references: the single-axis T* (one moving axis, or equal drifts
+with the combined bound), the double integrator's cruise closed form, and event-driven integration of the envelope
+ODEs (scipy)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import tmc_mujoco as tmc
+from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, plan_line, plan_path
+
+integrate = pytest.importorskip("scipy.integrate")
+optimize = pytest.importorskip("scipy.optimize")
+
+
+def _bounds(axes, d):
+    """(a_i, lo_i, hi_i) along unit d, written from the axis equations (not from the code under test)."""
+    out = []
+    for ax, di in zip(axes, d, strict=True):
+        if di != 0.0:
+            e = sorted((ax.b * ax.u_max / di, ax.b * ax.u_min / di))
+            out.append((ax.a, e[0], e[1]))
+    return out
+
+
+def reference_time(axes, start, goal, v_cap=math.inf):
+    """Minimum time by event-driven integration: accelerate on min_i(a_i v + hi_i) until the state meets the braking
+    curve s = L - D(v) (D by quadrature of v/(-Lo(v))), or the cap, then brake (time by quadrature)."""
+    delta = np.subtract(goal, start)
+    length = float(np.linalg.norm(delta))
+    b = _bounds(axes, delta / length)
+
+    def up(v):
+        return min(a * v + hi for a, _, hi in b)
+
+    def lo(v):
+        return max(a * v + lo_ for a, lo_, _ in b)
+
+    def dist_brake(v):
+        return integrate.quad(lambda w: w / -lo(w), 0.0, v, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+
+    def time_brake(v):
+        return integrate.quad(lambda w: 1.0 / -lo(w), 0.0, v, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+
+    def meet(t, y):
+        return y[0] + dist_brake(y[1]) - length
+
+    meet.terminal, meet.direction = True, 1
+
+    def capped(t, y):
+        return y[1] - v_cap
+
+    capped.terminal = True
+    sol = integrate.solve_ivp(lambda t, y: [y[1], up(y[1])], (0.0, 1e6), [0.0, 0.0], events=[meet, capped],
+                              rtol=1e-12, atol=1e-15, method="DOP853")
+    if sol.t_events[0].size:
+        t_sw, v_sw = sol.t_events[0][0], sol.y_events[0][0][1]
+        return t_sw + time_brake(v_sw)
+    t_c, s_c = sol.t_events[1][0], sol.y_events[1][0][0]
+    return t_c + (length - s_c - dist_brake(v_cap)) / v_cap + time_brake(v_cap)
+
+
+def _axis(rng, a_range=(-3.0, 1.0)):
+    a = float(rng.uniform(*a_range))
+    b = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 3.0))
+    u_max = float(rng.uniform(0.5, 2.0))
+    return AxisModel(a, b, u_max, -float(rng.uniform(0.5, 2.0)))
+
+
+@pytest.mark.parametrize("a", [-3.0, -0.5, 0.0, 1e-9, 0.7, 1.0])
+@pytest.mark.parametrize("length", [1e-3, 0.4, 2.0, 30.0])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_one_axis_equals_single_axis_time(a, length, sign):
+    ax = AxisModel(a, 2.0, 3.0, -1.5)
+    if a > 0.0 and a * length > 20.0:
+        pytest.skip("far beyond an unstable axis's band: both are exact but e^(aT) overflows")
+    want = ax.plan((0.0, 0.0), sign * length).duration
+    plan = plan_line([ax], [0.0], [sign * length])
+    assert plan.duration == pytest.approx(want, rel=1e-12)
+    # a held second axis (d = 0) bounds nothing
+    plan2 = plan_line([ax, AxisModel(-1.0, 1.0, 1e-3)], [0.0, 0.25], [sign * length, 0.25])
+    assert plan2.duration == pytest.approx(want, rel=1e-12)
+    assert plan2.state_at(plan2.duration / 3)[1, 0] == 0.25
+
+
+def test_equal_drift_is_one_axis_with_the_combined_bound():
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        a = float(rng.uniform(-2.0, 0.5))
+        axes = [AxisModel(a, ax.b, ax.u_max, ax.u_min) for ax in (_axis(rng) for _ in range(3))]
+        goal = rng.uniform(-1.0, 1.0, 3)
+        length = float(np.linalg.norm(goal))
+        b = _bounds(axes, goal / length)
+        combined = AxisModel(a, 1.0, min(hi for _, _, hi in b), max(lo for _, lo, _ in b))
+        want = combined.plan((0.0, 0.0), length).duration
+        assert plan_line(axes, [0.0] * 3, goal).duration == pytest.approx(want, rel=1e-12)
+
+
+def test_double_integrator_closed_form():
+    # a = 0, the x axis binds accelerating, y braking: T = sqrt(2L(1/A + 1/B)) with A, B the combined bounds
+    x, y = AxisModel(0.0, 1.0, 1.0, -4.0), AxisModel(0.0, 1.0, 3.0, -0.5)
+    d = np.array([0.6, 0.8])
+    acc = min(1.0 / 0.6, 3.0 / 0.8)
+    dec = min(4.0 / 0.6, 0.5 / 0.8)
+    plan = plan_line([x, y], [0.0, 0.0], 2.0 * d)
+    assert plan.duration == pytest.approx(math.sqrt(2 * 2.0 * (1 / acc + 1 / dec)), rel=1e-14)
+    assert [(arc.kind, arc.axis) for arc in plan.arcs] == [("accelerate", 0), ("brake", 1)]
+
+
+def test_random_lines_against_event_driven_integration():
+    rng = np.random.default_rng(7)
+    for _ in range(25):
+        axes = [_axis(rng) for _ in range(3)]
+        start = rng.uniform(-0.5, 0.5, 3)
+        goal = start + rng.uniform(-1.0, 1.0, 3)
+        plan = plan_line(axes, start, goal)
+        assert plan.duration == pytest.approx(reference_time(axes, start, goal), rel=1e-8)
+
+
+@dataclass(frozen=True)
+class _Capped:
+    """An axis with a velocity cap, as AxisModel will have (duck-typed: plan_line reads ``v_max`` if present)."""
+
+    a: float
+    b: float
+    u_max: float
+    u_min: float
+    v_max: float
+
+    @property
+    def acc_pos(self):
+        return max(self.b * self.u_max, self.b * self.u_min)
+
+    @property
+    def acc_neg(self):
+        return min(self.b * self.u_max, self.b * self.u_min)
+
+
+def test_velocity_cap_cruise():
+    ax = _Capped(0.0, 1.0, 2.0, -1.0, 0.5)
+    plan = plan_line([ax], [0.0], [3.0])
+    want = 3.0 / 0.5 + 0.5 / 2 * (1 / 2.0 + 1 / 1.0)  # L/v + v/2 (1/A + 1/B)
+    assert plan.duration == pytest.approx(want, rel=1e-14)
+    assert plan.v_peak == 0.5 and [a.kind for a in plan.arcs] == ["accelerate", "cruise", "brake"]
+    damped = [_Capped(-1.0, 1.0, 2.0, -1.0, 0.8), _Capped(-0.3, 2.0, 1.0, -1.0, 2.0)]
+    plan = plan_line(damped, [0.0, 0.0], [2.0, 1.0])
+    d = np.array([2.0, 1.0]) / math.sqrt(5.0)
+    assert plan.duration == pytest.approx(reference_time(damped, [0, 0], [2, 1], min(0.8 / d[0], 2.0 / d[1])),
+                                          rel=1e-8)
+
+
+@pytest.mark.parametrize("length", [5.0, 50.0, 500.0])
+def test_lingering_at_terminal_speed_and_brake_limit(length):
+    # damped: the accelerating arc cruises at its terminal speed for most of a long move
+    ax = AxisModel(-2.0, 1.0, 1.0)
+    assert plan_line([ax], [0.0], [length]).duration == pytest.approx(ax.plan((0.0, 0.0), length).duration,
+                                                                      rel=1e-13)
+    # unstable with weak braking: near the band edge the braking arc hovers below -lo/a
+    un = AxisModel(1.0, 1.0, 3.0, -1.0)
+    far = 0.999999 * length / 500.0 * 3
+    assert plan_line([un], [0.0], [far]).duration == pytest.approx(un.plan((0.0, 0.0), far).duration, rel=1e-12)
+
+
+def test_state_on_the_line_and_at_the_goal():
+    rng = np.random.default_rng(11)
+    axes = [_axis(rng) for _ in range(3)]
+    start, goal = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.4, -0.1])
+    plan = plan_line(axes, start, goal)
+    t = np.linspace(0.0, plan.duration, 2001)
+    st = plan.state_at(t)
+    assert st.shape == (2001, 3, 2)
+    d = (goal - start) / np.linalg.norm(goal - start)
+    rel = st[..., 0] - start
+    perp = rel - (rel @ d)[:, None] * d
+    assert np.abs(perp).max() < 1e-15
+    assert np.array_equal(st[-1, :, 0], goal) and np.array_equal(st[-1, :, 1], np.zeros(3))
+    assert np.array_equal(plan.state_at(plan.duration + 1.0)[:, 0], goal)
+    # speeds are the derivative of the positions, inputs within bounds, one axis on a bound
+    mid = 0.5 * (t[1:] + t[:-1])
+    fd = np.diff(st[..., 0], axis=0) / np.diff(t)[:, None]
+    assert np.abs(fd - plan.state_at(mid)[..., 1]).max() < 1e-5
+    u = plan.control_at(mid)
+    lo, hi = np.array([ax.u_min for ax in axes]), np.array([ax.u_max for ax in axes])
+    on = np.isclose(u, lo, rtol=1e-9, atol=0) | np.isclose(u, hi, rtol=1e-9, atol=0)
+    assert on.any(axis=1).all()
+
+
+def test_v0_replans():
+    ax = AxisModel(-1.0, 1.0, 2.0)
+    full = plan_line([ax], [0.0], [2.0])
+    t = 0.3
+    s, v, _ = full.path_at(t)
+    rest = plan_line([ax], [s], [2.0], v0=v)
+    assert rest.duration == pytest.approx(full.duration - t, rel=1e-12)
+    with pytest.raises(InfeasibleStateError, match="needs .* m to stop"):
+        plan_line([ax], [1.99], [2.0], v0=v)
+
+
+def test_errors():
+    ax = AxisModel(-1.0, 1.0, 1.0)
+    with pytest.raises(InvalidParameter, match="one coordinate per axis"):
+        plan_line([ax, ax], [0.0], [1.0, 1.0])
+    with pytest.raises(InvalidParameter, match="finite"):
+        plan_line([ax], [0.0], [math.nan])
+    with pytest.raises(InvalidParameter, match="v0"):
+        plan_line([ax], [0.0], [1.0], v0=-1.0)
+    with pytest.raises(InfeasibleStateError, match="highest admissible"):
+        plan_line([ax], [0.0], [1.0], v0=2.0)
+    assert plan_line([ax], [1.0], [1.0]).duration == 0.0
+    with pytest.raises(InvalidParameter, match="at least two"):
+        plan_path([ax], [[0.0]])
+    with pytest.raises(InvalidParameter, match="repeats"):
+        plan_path([ax], [[0.0], [1.0], [1.0]])
+    with pytest.raises(InvalidParameter, match="coordinates"):
+        plan_path([ax], [[0.0], [1.0, 2.0]])
+
+
+def test_path_sums_segments_and_stops_at_corners():
+    rng = np.random.default_rng(5)
+    axes = [_axis(rng) for _ in range(3)]
+    pts = [[0.0, 0.0, 0.0], [0.3, 0.1, 0.0], [0.3, -0.2, 0.2], [0.0, 0.0, 0.0]]
+    path = plan_path(axes, pts)
+    want = sum(plan_line(axes, p, q).duration for p, q in zip(pts, pts[1:], strict=False))
+    assert path.duration == pytest.approx(want, rel=1e-15)
+    corners = path.state_at(np.array(path.starts[1:]))
+    assert np.allclose(corners[..., 0], pts[1:-1], rtol=0, atol=1e-15)
+    assert np.abs(corners[..., 1]).max() < 1e-15
+    assert np.array_equal(path.state_at(path.duration)[:, 0], pts[-1])
+    assert tmc.PathPlan is type(path)

@@ -1,0 +1,94 @@
+"""Waypoint moves: a polyline that stops at each corner, each segment the exact time-optimal line.
+
+A sharp corner needs zero path speed (the direction changes discontinuously and no axis can change its velocity
+instantly), so the minimum time through a polyline that stops at its corners is the sum of the segments' rest-to-rest
+line times, and each segment is a :class:`~tmc_mujoco.core.line.LinePlan`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidParameter
+from .line import LinePlan, plan_line
+
+
+@dataclass(frozen=True)
+class PathPlan:
+    """Consecutive line plans, each from rest to rest.
+
+    Attributes:
+        waypoints: the corners [m], shape (n_points, n_axes) as tuples.
+        segments: one :class:`LinePlan` per pair of consecutive waypoints.
+        starts: start time [s] of each segment.
+    """
+
+    waypoints: tuple[tuple[float, ...], ...]
+    segments: tuple[LinePlan, ...]
+    starts: tuple[float, ...]
+
+    @property
+    def duration(self) -> float:
+        """T [s]: the sum of the segments' minimum times."""
+        return self.starts[-1] + self.segments[-1].duration
+
+    def segment_at(self, t: float) -> int:
+        """Index of the segment running at time ``t`` [s] (the last one from its start on)."""
+        k = 0
+        while k + 1 < len(self.segments) and t >= self.starts[k + 1]:
+            k += 1
+        return k
+
+    def state_at(self, t):
+        """Per-axis position [m] and velocity [m/s] at time(s) ``t`` [s]; shape ``t.shape + (n_axes, 2)``."""
+        t = np.asarray(t, dtype=float)
+        out = np.empty(t.shape + (len(self.waypoints[0]), 2))
+        out[...] = self.segments[0].state_at(np.minimum(t, 0.0))
+        for k, (seg, t0) in enumerate(zip(self.segments, self.starts, strict=True)):
+            sel = t >= t0
+            if k + 1 < len(self.segments):
+                sel = sel & (t < self.starts[k + 1])
+            if sel.any():
+                out[sel] = seg.state_at(t[sel] - t0)
+        return out
+
+
+def plan_path(axes: Sequence, waypoints) -> PathPlan:
+    """The time-optimal polyline move through ``waypoints``, at rest at each of them.
+
+    Args:
+        axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate.
+        waypoints: at least two points [m], shape (n_points, n_axes); consecutive points must differ.
+
+    Returns:
+        A :class:`PathPlan`.
+
+    Raises:
+        InvalidParameter: fewer than two waypoints, a point with the wrong number of coordinates or not finite, or
+            two consecutive points equal.
+    """
+    axes = tuple(axes)
+    try:
+        pts = tuple(tuple(float(x) for x in p) for p in waypoints)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"waypoints must be a sequence of points [m], got {waypoints!r}") from None
+    if len(pts) < 2:
+        raise InvalidParameter(f"a path needs at least two waypoints, got {len(pts)}")
+    for k, p in enumerate(pts):
+        if len(p) != len(axes):
+            raise InvalidParameter(f"waypoints[{k}] has {len(p)} coordinates, expected one per axis ({len(axes)})")
+        if not all(map(math.isfinite, p)):
+            raise InvalidParameter(f"waypoints[{k}] must be finite, got {p!r}")
+        if k and p == pts[k - 1]:
+            raise InvalidParameter(f"waypoints[{k}] repeats waypoints[{k - 1}] = {p!r}: a segment needs two points")
+    segments, starts, t = [], [], 0.0
+    for p, q in zip(pts, pts[1:], strict=False):
+        seg = plan_line(axes, p, q)
+        segments.append(seg)
+        starts.append(t)
+        t += seg.duration
+    return PathPlan(pts, tuple(segments), tuple(starts))

@@ -1,0 +1,187 @@
+"""A path run: every axis driven by one :class:`~tmc_mujoco.control.path.PathController` from the control callback.
+
+The run is the ordinary one (:mod:`tmc_mujoco.sim.run`: the same model, identification, disturbances, health
+checks and result) with two differences: one controller computes the inputs of all axes together, and the physics is
+stepped one step at a time so the tool's distance from the path is measured after every physics step, not only at
+ticks. Callback mode only: the path controller's output changes every tick, so there is no held stretch to batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from ..control.path import PathController, held_deviation_bound
+from ..core.path import PathPlan, plan_path
+from ..errors import ScenarioError
+from .health import capture_warnings
+from .model import keyframe_id
+from .plant import identify_tick_map
+from .run import MODES, _Run, prepare
+from .run import run as run_axes
+
+
+@dataclass(frozen=True)
+class PathTrace:
+    """What a path run adds to its :class:`~tmc_mujoco.result.RunResult`.
+
+    Attributes:
+        plan: the plan on the plant's own models (``t_line = plan.duration``).
+        controller_plan: the plan the controller tracked (on its models: they differ under model error).
+        t_start: start of the move [s].
+        step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
+            shape (M, n_axes).
+        deviation: the tool's distance from the polyline at every physics step [m], shape (M,).
+        max_deviation: its maximum [m]; held_bound: the bound under a held input [m]
+            (:func:`~tmc_mujoco.control.path.held_deviation_bound`).
+        replans: how often the controller re-planned from the projected state (a bound was exceeded).
+    """
+
+    plan: PathPlan
+    controller_plan: PathPlan
+    t_start: float
+    step_time: np.ndarray
+    step_pos: np.ndarray
+    deviation: np.ndarray
+    max_deviation: float
+    held_bound: float
+    replans: int
+
+
+def polyline_distance(points: np.ndarray, waypoints) -> np.ndarray:
+    """Distance [m] of each point (shape (M, n)) from the polyline through ``waypoints`` (shape (K, n))."""
+    w = np.asarray(waypoints, dtype=float)
+    best = np.full(len(points), np.inf)
+    for p, q in zip(w, w[1:], strict=False):
+        seg = q - p
+        lam = np.clip((points - p) @ seg / (seg @ seg), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - p - lam[:, None] * seg, axis=1))
+    return best
+
+
+BOUND_MARGIN_TICKS = 1.0  # [ticks] of arrival spent on the controller's headroom
+MAX_MARGIN = 0.02  # at most 2 % of the bounds
+
+
+class PathRun(_Run):
+    """A :class:`~tmc_mujoco.sim.run._Run` whose axes follow one path plan (see the module docstring)."""
+
+    def __init__(self, scenario, m, ids, messages=None):
+        super().__init__(scenario, m, ids, messages)
+        spec = scenario.path
+        self.t_start = spec.start
+        key = keyframe_id(m, scenario.keyframe)
+        qpos0 = m.key_qpos[key] if key >= 0 else m.qpos0
+        models = [ax.controller.base_model for ax in self.axes]
+        maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
+                                  gain_scale=scenario.mismatch_b) for ax in self.axes]
+        self.true_plan = plan_path([ax.ident.model for ax in self.axes], spec.waypoints)
+        # The controller tracks the plan of slightly narrowed bounds: a plan switches its bang between two ticks,
+        # which a zero-order hold reproduces only with a little headroom on the binding axis. BOUND_MARGIN_TICKS
+        # ticks of it cost about that many ticks of arrival (T grows like lambda^-1/2).
+        t_ctl = plan_path(models, spec.waypoints).duration
+        self.margin = min(MAX_MARGIN, 2.0 * BOUND_MARGIN_TICKS * self.period / t_ctl) if t_ctl > 0.0 else 0.0
+        self.ctl_plan = plan_path([mm.scaled(bound_scale=1.0 - self.margin) for mm in models], spec.waypoints)
+        self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start)
+        n_steps = self.n_ticks * self.n_sub + 1
+        self.step_pos = np.empty((n_steps, len(self.axes)))
+
+    def _make_compute(self):
+        """``compute(k)``: at an event tick the moves due and the loads (as the ordinary run), then the path
+        controller's inputs for every axis from the tick's state, recorded as the ordinary run records them."""
+        d = self.d
+        qpos, qvel, ctrl, qfrc = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        idx = [(ax.ident.qpos_index, ax.ident.dof_index, ax.ident.ctrl_index, ax.ident.hold) for ax in self.axes]
+        events = set(self.events())
+        period = self.period
+
+        def compute(k: int) -> None:
+            if k in events:
+                self._start_moves(k)
+                for ax in self.axes:
+                    qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
+            q, v = qpos.tolist(), qvel.tolist()
+            us = self.path_ctl(k * period, [q[i[0]] for i in idx], [v[i[1]] for i in idx])
+            for (_, _, ic, hold), u in zip(idx, us, strict=True):
+                ctrl[ic] = u + hold
+                self._u_flat.append(u)
+            self._ticks_done.append(k)
+            self._q_flat.extend(q)
+            self._v_flat.extend(v)
+
+        return compute
+
+    def _record_step(self, j: int) -> None:
+        self.step_pos[j] = [self.d.qpos[ax.ident.qpos_index] for ax in self.axes]
+
+    def step_callback(self) -> None:
+        """Every tick from the MuJoCo control callback, the physics one step at a time (the tool recorded after
+        each)."""
+        m, d, n_sub, compute = self.m, self.d, self.n_sub, self.compute
+        tick = {"k": 0, "armed": False}
+
+        def callback(_m, _d):
+            if tick["armed"]:
+                tick["armed"] = False
+                compute(tick["k"])
+
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(callback)
+        try:
+            self._record_step(0)
+            for k in range(self.n_ticks):
+                tick["k"] = k
+                tick["armed"] = True
+                for j in range(n_sub):
+                    mujoco.mj_step(m, d)
+                    self._record_step(k * n_sub + j + 1)
+                if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
+                    raise RuntimeError("the control callback was not called")
+                self.watch.tick(d, k + 1)
+            self.watch.counters(d, self.n_ticks * self.period)
+            self.compute(self.n_ticks)
+        finally:
+            mujoco.set_mjcb_control(previous)
+
+    def _trace(self, j, ax):
+        tr = super()._trace(j, ax)
+        # per-axis moves as today, with the path's planned arrival
+        arrival = self.t_start + self.true_plan.duration
+        return replace(tr, moves=tuple(replace(mv, planned_time=arrival) for mv in tr.moves))
+
+    def result(self):
+        """The :class:`~tmc_mujoco.result.RunResult` with its :class:`PathTrace` as ``path``."""
+        return replace(super().result(), path=self.path_trace())
+
+    def path_trace(self) -> PathTrace:
+        step_time = np.arange(len(self.step_pos)) * float(self.m.opt.timestep)
+        dev = polyline_distance(self.step_pos, self.scenario.path.waypoints)
+        return PathTrace(self.true_plan, self.ctl_plan, self.t_start, step_time, self.step_pos.copy(), dev,
+                         float(dev.max()), held_deviation_bound(self.ctl_plan, self.path_ctl.models, self.period),
+                         self.path_ctl.replans)
+
+
+def run(scenario, *, controller: str | None = None, mode: str = "callback"):
+    """:func:`tmc_mujoco.sim.run.run`, and for a scenario with a ``[path]`` the path run (callback mode only).
+
+    Raises:
+        ScenarioError: a path scenario with ``mode`` other than ``"callback"``; what the ordinary run raises.
+    """
+    if scenario.path is None:
+        return run_axes(scenario, controller=controller, mode=mode)
+    if mode not in MODES:
+        raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
+    if mode != "callback":
+        raise ScenarioError(f"{scenario.source}: a path move runs in callback mode only, not {mode!r}")
+    previous = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    try:
+        with capture_warnings() as messages:
+            m, ids = prepare(scenario)
+            r = PathRun(scenario, m, ids, messages)
+            r.step_callback()
+        return r.result()
+    finally:
+        mujoco.set_mjcb_control(previous)

@@ -1,8 +1,10 @@
 """`tmc-mujoco reproduce` on a short horizon: the exact numbers from hand-derived closed forms and an independent
 scipy shooting solve, every MuJoCo row recomputed from its own run, the recordings, and the one-line errors."""
 
+import contextlib
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +16,7 @@ from scipy.optimize import brentq, least_squares
 
 from tmc_mujoco import metrics
 from tmc_mujoco.apps import reproduce
+from tmc_mujoco.apps.reproduce import figures as rp_figures
 from tmc_mujoco.cli import main
 from tmc_mujoco.core.axis import AxisModel
 
@@ -93,6 +96,27 @@ def test_files_written_and_every_recording_verifies(report):
     res = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", *map(str, rrds)],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
+
+
+FIGURES = ["chattering.png", "phase_portrait.png", "responses.png", "table2.png"]
+
+
+def test_figures_written_linked_and_drawn_from_the_runs(report, tmp_path):
+    from matplotlib.image import imread
+
+    out, _, runs = report
+    assert sorted(p.name for p in (out / "figures").iterdir()) == FIGURES  # no temporary left beside them
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", (out / "report.md").read_text())
+    assert sorted(links) == [f"figures/{name}" for name in FIGURES]  # each linked once, relative to report.md
+    for name in FIGURES:
+        img = imread(out / "figures" / name)
+        assert img.ndim == 3 and min(img.shape[:2]) > 300 and img.std() > 0.05, name  # a picture, not a blank
+    # Drawn from the runs and nothing else: the same runs give the same bytes.
+    with contextlib.ExitStack() as stage:
+        again = rp_figures.write_figures(runs, tmp_path, stage)
+    assert [f.path for f in again] == links
+    for name in FIGURES:
+        assert (tmp_path / "figures" / name).read_bytes() == (out / "figures" / name).read_bytes(), name
 
 
 def test_schema(report):
@@ -299,3 +323,24 @@ def test_interrupted_reproduction_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         reproduce.reproduce(tmp_path / "kept", horizon=8.0, chatter=False)
     assert [p.name for p in (tmp_path / "kept").iterdir()] == ["mine.txt"]
+
+
+def test_interrupted_while_drawing_the_figures_leaves_nothing(tmp_path, monkeypatch):
+    """Every run done and recorded, the first figure drawn, Ctrl-C on the second: no figure, report or recording."""
+    from tmc_mujoco.viz import figures as vf
+
+    drawn = []
+    real = vf.save
+
+    def interrupt_on_the_second(fig, path, fmt, **kw):
+        drawn.append(path)
+        if len(drawn) == 2:
+            raise KeyboardInterrupt
+        return real(fig, path, fmt, **kw)
+
+    monkeypatch.setattr(vf, "save", interrupt_on_the_second)
+    out = tmp_path / "rep"
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.reproduce(out, horizon=8.0, chatter=False)
+    assert len(drawn) == 2 and not drawn[0].exists()  # the first figure was complete: it is gone too
+    assert not out.exists()

@@ -1,5 +1,6 @@
-"""Static figures of a run (PNG, SVG, PDF): per axis the phase plane and the time responses. The only matplotlib
-importer of the package; matplotlib is the optional ``plot`` extra.
+"""Static figures (PNG, SVG, PDF): of a run, per axis the phase plane and the time responses; of several runs of one
+axis, the paper's figures as ``reproduce`` redraws them. The only matplotlib importer of the package; matplotlib is
+the optional ``plot`` extra.
 
 matplotlib is used through its object-oriented API (``Figure`` with the Agg canvas), never through ``pyplot``: no
 global figure state, no GUI backend chosen behind the caller's back, safe in worker processes.
@@ -11,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import planner
 from ..errors import MissingExtraError
-from ..metrics import run_metrics
+from ..metrics import run_metrics, sign_changes
 from ..result import AxisTrace, RunResult
 from .curves import curve_velocities, move_indices, switching_curve
 
@@ -160,3 +162,210 @@ def write_figure(result: RunResult, path: Path | str, metrics: dict | None = Non
     """:func:`run_figure` written to ``path``; the format from ``fmt`` or else the suffix of ``path``."""
     fmt = fmt or figure_format(path)
     return save(run_figure(result, metrics, title=title), path, fmt)
+
+
+# --- the paper's figures, redrawn from runs of one axis (``reproduce``) ----------------------------------------------
+# Each takes RunResults keyed by a legend label and draws their first axis; the caller chooses the runs, so these
+# know nothing of the reproduction's study names.
+_CYCLE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+
+
+def _first_axis(result: RunResult) -> AxisTrace:
+    return next(iter(result.axes.values()))
+
+
+def _in_window(time: np.ndarray, window: tuple[float, float] | None) -> np.ndarray:
+    """Mask of the samples in ``[start, stop)`` [s] (all if None): the tick at ``stop`` is the next move's first,
+    where the reference and the input jump, so it is left out (1e-9 s of slack for the ticks' rounding)."""
+    if window is None:
+        return np.ones(time.shape, dtype=bool)
+    return (time >= window[0] - 1e-9) & (time < window[1] - 1e-9)
+
+
+def truncated_curve(trace: AxisTrace, target: float, v: np.ndarray) -> np.ndarray:
+    """The series-truncated switching curve (the paper's eq. 21 for ``|a| << 1``) through ``(target, 0)``.
+
+    Truncating ``log(1 + z)`` after its quadratic term leaves the curve of the same bounds with ``a = 0``, so it is
+    the planner's curve at ``a = 0``: ``x1 = target + x2**2 / (2 A)``, ``A`` the braking acceleration of the branch.
+
+    Returns:
+        Points ``(x1 [m], x2 [m/s])``, shape (M, 2).
+    """
+    m = trace.model
+    x1 = target + planner.curve_position(0.0, m.acc_pos, m.acc_neg, np.asarray(v, dtype=float))
+    return np.stack([x1, np.asarray(v, dtype=float)], axis=-1)
+
+
+def phase_portrait_figure(runs: dict[str, RunResult], *, window: tuple[float, float] | None = None,
+                          title: str | None = None):
+    """The paper's phase portrait (Fig. 6) with the exact and the series-truncated switching curves (Fig. 3, eq. 21).
+
+    Left: each run's path (x1, x2) inside ``window``, both curves through the first move's target, the planned
+    switch point, start and target. Right: the exact curve minus the truncated one against x2, the error the
+    truncation introduces.
+
+    Args:
+        runs: legend label -> run; the first run's first move gives the curves, switch point and target.
+        window: the time interval drawn [s] (default: the whole run).
+        title: the figure's title.
+    """
+    Figure = figure_class()
+    fig = Figure(figsize=(13.0, 5.2), layout="constrained")
+    ax, ax_err = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1]})
+    first = _first_axis(next(iter(runs.values())))
+    move = first.moves[0]
+    xs, vs = [], []
+    for i, (color, (label, result)) in enumerate(zip(_CYCLE, runs.items(), strict=False)):
+        trace = _first_axis(result)
+        keep = _in_window(np.asarray(result.time, dtype=float), window)
+        x1, x2 = np.asarray(trace.position)[keep], np.asarray(trace.velocity)[keep]
+        # Laws that share the first arc overlap: the first run is drawn on top, the others dashed beneath it.
+        ax.plot(x1, x2, color=color, lw=1.6 if i == 0 else 1.2, ls="-" if i == 0 else (0, (5, 2 + i)),
+                zorder=3 if i == 0 else 2, label=label)
+        xs.append(x1)
+        vs.append(x2)
+    v_all = np.concatenate(vs)
+    for i, v in enumerate(curve_velocities(first, v_all)):
+        exact = switching_curve(first, move.target, v)
+        trunc = truncated_curve(first, move.target, v)
+        ax.plot(exact[:, 0], exact[:, 1], color=_CURVE, lw=1.0, ls="--", **({"label": "exact curve (23)"}
+                                                                             if i == 0 else {}))
+        ax.plot(trunc[:, 0], trunc[:, 1], color="0.35", lw=1.0, ls=":", **({"label": "truncated series (21)"}
+                                                                            if i == 0 else {}))
+        # Over the velocities the runs visit only: toward the edge of an unstable axis's band the exact curve
+        # runs off to infinity and the error with it.
+        seen = (v >= v_all.min()) & (v <= v_all.max())
+        ax_err.plot(v[seen], exact[seen, 0] - trunc[seen, 0], color=_CURVE, lw=1.2)
+    ax.plot([move.x0[0]], [move.x0[1]], "o", color="k", ms=5, label="start")
+    if move.plan is not None:
+        sw = move.plan.switch_state
+        ax.plot([sw[0]], [sw[1]], "D", color=_SWITCH, ms=5, label="switch (exact plan)")
+    ax.plot([move.target], [0.0], "*", color=_REFERENCE, ms=10, label="target")
+    ax.set_xlim(*_span(np.concatenate([*xs, [move.target]])))
+    ax.set_ylim(*_span(np.concatenate(vs)))
+    ax.axhline(0.0, color="0.7", lw=0.6)
+    ax.set_xlabel("x1 [m]")
+    ax.set_ylabel("x2 [m/s]")
+    ax.set_title("phase plane", fontsize=10)
+    ax.legend(fontsize=8, loc="best")
+    ax_err.axhline(0.0, color="0.7", lw=0.6)
+    ax_err.set_xlabel("x2 [m/s] (the velocities visited)")
+    ax_err.set_ylabel("exact − truncated curve, x1 [m]")
+    ax_err.set_title("error of the series truncation", fontsize=10)
+    fig.suptitle(title or "phase portrait")
+    return fig
+
+
+def responses_figure(runs: dict[str, RunResult], *, window: tuple[float, float] | None = None,
+                     title: str | None = None):
+    """State and input responses (the paper's Figs. 4, 5 and 7): output with the reference, velocity, input u and
+    switching function s against time, one line per run; the first run's planned minimum time is marked.
+
+    Args:
+        runs: legend label -> run (first axis of each).
+        window: the time interval drawn [s] (default: the whole run).
+        title: the figure's title.
+    """
+    Figure = figure_class()
+    fig = Figure(figsize=(12.0, 10.0), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    for i, (color, (label, result)) in enumerate(zip(_CYCLE, runs.items(), strict=False)):
+        trace = _first_axis(result)
+        t = np.asarray(result.time, dtype=float)
+        keep = _in_window(t, window)
+        if i == 0:
+            axes[0].step(t[keep], np.asarray(trace.reference)[keep], where="post", color="0.4", lw=1.0, ls="--",
+                         label="reference")
+            move = trace.moves[0]
+            if move.plan is not None:
+                for ax in axes:
+                    ax.axvline(move.t_start + move.plan.duration, color="0.6", lw=0.7, ls=":")
+        axes[0].plot(t[keep], np.asarray(trace.position)[keep], color=color, lw=1.2, label=label)
+        axes[1].plot(t[keep], np.asarray(trace.velocity)[keep], color=color, lw=1.2)
+        axes[2].step(t[keep], np.asarray(trace.control)[keep], where="post", color=color, lw=1.0)
+        axes[3].plot(t[keep], np.asarray(trace.switching)[keep], color=color, lw=1.0)
+    for ax, label in zip(axes, ("output x1 [m]", "velocity x2 [m/s]", "input u [units of u]",
+                                "switching function s [m]"), strict=True):
+        ax.set_ylabel(label)
+        ax.axhline(0.0, color="0.85", lw=0.6)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("time [s]  (dotted: the exact minimum time of the first move)")
+    fig.suptitle(title or "responses")
+    return fig
+
+
+def chattering_figure(runs: dict[str, dict[float, RunResult]], *, window: tuple[float, float] | None = None,
+                      title: str | None = None):
+    """The input u(t) of each law (rows) at each control period (columns), titled with its sign changes in
+    ``window``: chattering reads as a filled band.
+
+    Args:
+        runs: law label -> {control period [s]: run}.
+        window: the time interval drawn and counted [s] (default: the whole run).
+        title: the figure's title.
+    """
+    Figure = figure_class()
+    periods = sorted({p for by_period in runs.values() for p in by_period})
+    fig = Figure(figsize=(4.3 * len(periods), 1.55 * len(runs) + 0.8), layout="constrained")
+    grid = fig.subplots(len(runs), len(periods), squeeze=False, sharex=True, sharey=True)
+    for row, (label, by_period) in zip(grid, runs.items(), strict=True):
+        for ax, period in zip(row, periods, strict=True):
+            result = by_period.get(period)
+            if result is None:
+                ax.set_visible(False)
+                continue
+            trace = _first_axis(result)
+            t = np.asarray(result.time, dtype=float)
+            # The last sample is the final time, not a held input (as in the tables' counts).
+            keep = _in_window(t, window) & (np.arange(t.size) < t.size - 1)
+            u = np.asarray(trace.control)[keep]
+            ax.step(t[keep], u, where="post", color=_CONTROL, lw=0.6)
+            ax.set_title(f"{label}, {period * 1e3:g} ms: {sign_changes(u)} sign changes", fontsize=8)
+    for ax in grid[:, 0]:
+        ax.set_ylabel("u")
+    for ax in grid[-1, :]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title or "chattering")
+    return fig
+
+
+def robustness_figure(groups: dict[str, dict[str, RunResult]], *, shade: tuple[float, float] | None = None,
+                      window: tuple[float, float] | None = None, title: str | None = None):
+    """Output and input under disturbance and model error (the paper's Figs. 8 and 9): one column per law, one
+    line per case, the disturbance interval shaded.
+
+    Args:
+        groups: law label -> {case label: run}; the first two cases are drawn solid, the others dashed.
+        shade: the interval the disturbance acts on [s], or None.
+        window: the time interval drawn [s] (default: the whole run).
+        title: the figure's title.
+    """
+    Figure = figure_class()
+    fig = Figure(figsize=(6.5 * len(groups), 7.0), layout="constrained")
+    grid = fig.subplots(2, len(groups), squeeze=False, sharex=True)
+    for col, (law, cases) in enumerate(groups.items()):
+        ax_x, ax_u = grid[:, col]
+        for i, (color, (case, result)) in enumerate(zip(_CYCLE, cases.items(), strict=False)):
+            trace = _first_axis(result)
+            t = np.asarray(result.time, dtype=float)
+            keep = _in_window(t, window)
+            if i == 0:
+                ax_x.step(t[keep], np.asarray(trace.reference)[keep], where="post", color="0.4", lw=1.0, ls="--",
+                          label="reference")
+            # The first two cases solid on top, the others dashed beneath: where a case coincides with one of them
+            # (a disturbance acting after arrival), the dashed line hides instead of the solid one.
+            style = {"lw": 1.4, "zorder": 3} if i < 2 else {"lw": 1.0, "ls": (0, (4, 2)), "zorder": 2}
+            ax_x.plot(t[keep], np.asarray(trace.position)[keep], color=color, label=case, **style)
+            ax_u.step(t[keep], np.asarray(trace.control)[keep], where="post", color=color, label=case,
+                      **{**style, "lw": style["lw"] * 0.7})
+        for ax in (ax_x, ax_u):
+            if shade is not None:
+                ax.axvspan(*shade, color="0.9", zorder=0)
+        ax_x.set_title(f"{law}: output", fontsize=10)
+        ax_u.set_title(f"{law}: input", fontsize=10)
+        ax_x.set_ylabel("output x1 [m]")
+        ax_u.set_ylabel("input u [units of u]")
+        ax_u.set_xlabel("time [s]" + ("  (grey: the disturbance)" if shade is not None else ""))
+        ax_x.legend(fontsize=8, loc="best")
+    fig.suptitle(title or "robustness")
+    return fig

@@ -222,7 +222,25 @@ def _lookup_table(rep: dict) -> list[str]:
     return L
 
 
-def render_markdown(rep: dict) -> str:
-    """``report.md`` from the report dict of :func:`~.report.reproduce`."""
-    sections = (_intro, _exact, _table1, _table2, _agreement, _chattering, _lookup_table)
-    return "\n".join(line for section in sections for line in section(rep))
+def _figures(figures) -> list[str]:
+    """Each figure linked with its caption; one line saying there are none when they were not drawn."""
+    if figures is None:
+        return ["## Figures", "", "Not drawn: this report was made with the figures off (`figures=False`; on the "
+                "command line `--no-figures`).", ""]
+    L = ["## Figures", "", "Redrawn from this reproduction's MuJoCo runs (`figures/`).", ""]
+    for f in figures:
+        L += [f"![{f.path}]({f.path})", "", f.caption, ""]
+    return L
+
+
+def render_markdown(rep: dict, figures=None) -> str:
+    """``report.md`` from the report dict of :func:`~.report.reproduce`.
+
+    Args:
+        rep: the report dict.
+        figures: the :class:`~.figures.FigureFile` list drawn for it, linked after the findings; None if the
+            figures were not drawn (the report then says so in one line).
+    """
+    lines = [line for section in (_intro, _exact) for line in section(rep)] + _figures(figures)
+    sections = (_table1, _table2, _agreement, _chattering, _lookup_table)
+    return "\n".join(lines + [line for section in sections for line in section(rep)])

@@ -25,6 +25,7 @@ from .choices import (
     STEADY_WINDOW,
 )
 from .compare import comparisons
+from .figures import require_plot_extra, write_figures
 from .markdown import render_markdown
 from .paper import (
     DISTURBANCE,
@@ -41,7 +42,16 @@ from .paper import (
     B,
 )
 from .runner import Runner
-from .studies import chattering, designed_lqr_gains, hypotheses, lut_study, ptos_parameters, table1, table2
+from .studies import (
+    chattering,
+    designed_lqr_gains,
+    hypotheses,
+    lut_study,
+    planned_runs,
+    ptos_parameters,
+    table1,
+    table2,
+)
 
 
 def require_control_extra() -> None:
@@ -79,9 +89,17 @@ def check_horizon(horizon, name: str = "horizon") -> float:
     return h
 
 
+def check_decimate(decimate, name: str = "decimate") -> int:
+    """``decimate`` as an int >= 1, else :class:`InvalidParameter` (``name``: what the message calls it)."""
+    if isinstance(decimate, bool) or not isinstance(decimate, int) or decimate < 1:
+        raise InvalidParameter(f"{name} must be a whole number >= 1, got {decimate!r}")
+    return decimate
+
+
 def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rrd: bool = True,
-              chatter: bool = True, runs: dict | None = None) -> dict:
-    """Run everything, write ``report.json``, ``report.md`` and the recordings; return the report dict.
+              chatter: bool = True, runs: dict | None = None, figures: bool = True, decimate: int = 1,
+              progress: bool = False) -> dict:
+    """Run everything, write ``report.json``, ``report.md``, the figures and the recordings; return the report dict.
 
     Args:
         out: output folder.
@@ -90,14 +108,19 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
         chatter: run the chattering study.
         runs: if a dict, it receives every MuJoCo run, ``{run name: RunResult}`` (a row's run name is the stem of
             its ``rrd``).
+        figures: draw the paper's figures from the runs to ``figures/*.png`` (matplotlib, the ``plot`` extra),
+            linked from ``report.md``; False: a report without figures, which says so in one line.
+        decimate: keep every N-th tick in the recordings' plots (the tables and figures use every tick).
+        progress: a progress bar on standard error, one step per run (only if it is a terminal).
 
     Raises:
-        MissingExtraError: without scipy/python-control, before anything is written.
-        InvalidParameter: for a bad ``horizon``, before anything is written.
+        MissingExtraError: without scipy/python-control, or with ``figures`` and without matplotlib, before
+            anything is written.
+        InvalidParameter: for a bad ``horizon`` or ``decimate``, before anything is written.
 
-    Every file is staged: the recordings and both reports are temporary files until the last run is done, then
-    renamed into place (``report.json`` last). An error or an interrupt (Ctrl-C, SIGTERM) removes them all, and the
-    folders this call created: nothing of an unfinished reproduction is left.
+    Every file is staged: the recordings, the figures and both reports are temporary files until the last figure is
+    drawn, then renamed into place (``report.json`` last). An error or an interrupt (Ctrl-C, SIGTERM) removes them
+    all, and the folders this call created: nothing of an unfinished reproduction is left.
 
     ``report.json``::
 
@@ -112,17 +135,26 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
     move's start, None if never; ``run`` is the MuJoCo run's name, None for a row computed without MuJoCo;
     ``clamped_ticks`` counts the ticks where the commanded |u| exceeded u_max, so the actuator clipped it).
     """
+    from ...progress import bar
+
     require_control_extra()
+    if figures:
+        require_plot_extra()
     horizon = check_horizon(horizon)
+    decimate = check_decimate(decimate)
     out = Path(out)
+    keep = runs if runs is not None else ({} if figures else None)
     with contextlib.ExitStack() as stage:
         # Entered first, renamed last: report.json appears only when everything else is in place; an output folder
         # that cannot be made fails here, before any run.
         json_tmp = stage.enter_context(atomic_path(out / "report.json"))
         md_tmp = stage.enter_context(atomic_path(out / "report.md"))
-        report = _run_studies(Runner(out, horizon, rrd, keep=runs, stage=stage), horizon, chatter)
+        with bar(planned_runs(chatter), "reproduce", enabled=progress, unit="run") as shown:
+            runner = Runner(out, horizon, rrd, keep=keep, stage=stage, decimate=decimate, bar=shown)
+            report = _run_studies(runner, horizon, chatter)
+        drawn = write_figures(keep, out, stage) if figures else None
         json_tmp.write_text(json_text(report))
-        md_tmp.write_text(render_markdown(report))
+        md_tmp.write_text(render_markdown(report, drawn))
     return report
 
 

@@ -55,6 +55,9 @@ class Runner:
         stage: if given, every recording is written to a temporary file entered into this stack
             (:func:`~tmc_mujoco.atomic.atomic_path`), renamed into place when the stack closes without an error and
             removed otherwise: an interrupted reproduction leaves no recording behind.
+        decimate: keep every N-th tick in the recordings' plots (the metrics always use every tick).
+        bar: a progress bar (:func:`tmc_mujoco.progress.bar`) advanced by one per run, showing the run's name, or
+            None.
     """
 
     out: Path
@@ -64,6 +67,8 @@ class Runner:
     sim_seconds: float = 0.0
     keep: dict | None = None
     stage: contextlib.ExitStack | None = None
+    decimate: int = 1
+    bar: object | None = None
 
     def __call__(self, name: str, controller: str, **kw):
         """``(RunResult, recording path relative to out or None)`` of one run (``kw``: :func:`paper_scenario`)."""
@@ -76,9 +81,13 @@ class Runner:
             from ...atomic import atomic_path
 
             rrd = self.stage.enter_context(atomic_path(rrd))
-        done = simulate_and_write(scen, rrd=rrd, make_table=None)
+        if self.bar is not None:
+            self.bar.set_postfix_str(name, refresh=False)
+        done = simulate_and_write(scen, rrd=rrd, make_table=None, decimate=self.decimate)
         self.sim_seconds += done.sim_seconds
         self.runs += 1
+        if self.bar is not None:
+            self.bar.update(1)
         if self.keep is not None:
             self.keep[name] = done.result
         return done.result, rel

@@ -39,10 +39,15 @@ def designed_lqr_gains(q=LQR_Q, r=LQR_R) -> tuple[float, float]:
     return float(K[0, 0]), float(K[0, 1])
 
 
-def table1(runner: Runner, plan) -> list[dict]:
-    """Table 1 rows: the exact plan, the paper's law, the exact sampled law and the LQR variants (one run each)."""
-    rows = [exact_plan_row(plan)]
-    for method, ctl, opts in (
+# Table 2's laws (method, controller, options) and cases (case, disturbed, mismatch factor); "uncertain" is the
+# paper's case, the other two the breakdown of its two effects.
+TABLE2_LAWS = (("paper-law", "paper-tanh", {"tanh_k": 100.0}), ("exact-sampled", "exact", {}))
+TABLE2_CASES = (("uncertain", True, MISMATCH), ("disturbance-only", True, 1.0), ("mismatch-only", False, MISMATCH))
+
+
+def table1_runs() -> tuple[tuple[str, str, dict], ...]:
+    """Table 1's MuJoCo runs: (method, controller, options); the LQR gains are designed here (python-control)."""
+    return (
         ("paper-law", "paper-tanh", {"tanh_k": 100.0}),
         ("exact-sampled", "exact", {}),
         ("lqr-eq27", "lqr", {"lqr_gains": PAPER_EQ27_GAINS, "lqr_saturate": False}),
@@ -50,7 +55,19 @@ def table1(runner: Runner, plan) -> list[dict]:
         ("lqr-designed", "lqr", {"lqr_gains": designed_lqr_gains(), "lqr_saturate": True}),
         ("lqr-designed-aggressive", "lqr", {"lqr_gains": designed_lqr_gains(LQR_AGGRESSIVE_Q, LQR_AGGRESSIVE_R),
                                             "lqr_saturate": True}),
-    ):
+    )
+
+
+def planned_runs(chatter: bool) -> int:
+    """How many MuJoCo runs the studies make (the progress bar's total), counted from the same lists they run."""
+    n = len(table1_runs()) + len(TABLE2_LAWS) * len(TABLE2_CASES) + len(LUT_RUNS)
+    return n + (len(chatter_variants()) * len(CHATTER_PERIODS) if chatter else 0)
+
+
+def table1(runner: Runner, plan) -> list[dict]:
+    """Table 1 rows: the exact plan, the paper's law, the exact sampled law and the LQR variants (one run each)."""
+    rows = [exact_plan_row(plan)]
+    for method, ctl, opts in table1_runs():
         result, rel = runner(f"table1_{method}", ctl, options=opts)
         extra = {"controller": ctl}
         if ctl == "lqr":
@@ -65,18 +82,17 @@ def table2(runner: Runner, t1_rows: list[dict]) -> tuple[list[dict], list[dict]]
     """Rows (nominal = the Table 1 runs, uncertain = disturbance + mismatch) and a breakdown of the two effects."""
     by = {r["method"]: r for r in t1_rows}
     rows, breakdown = [], []
-    for method, ctl, opts in (("paper-law", "paper-tanh", {"tanh_k": 100.0}), ("exact-sampled", "exact", {})):
+    for method, ctl, opts in TABLE2_LAWS:
         rows.append({**by[method], "case": "nominal"})
-        for case, dist, mism in (("uncertain", True, MISMATCH), ("disturbance-only", True, 1.0),
-                                 ("mismatch-only", False, MISMATCH)):
+        for case, dist, mism in TABLE2_CASES:
             result, rel = runner(f"table2_{method}_{case}", ctl, options=opts, disturbance=dist, mismatch=mism)
             row = {**run_row(result, method, rel, controller=ctl), "case": case}
             (rows if case == "uncertain" else breakdown).append(row)
     return rows, breakdown
 
 
-def chattering(runner: Runner) -> list[dict]:
-    """Chattering rows: every reading of the paper's law, PTOS and the exact law at each control period."""
+def chatter_variants() -> list[tuple[str, str, dict, str]]:
+    """The chattering study's laws: (variant, controller, options, what it is)."""
     variants = [("paper-sgn", "paper", {}, "eq. (24): -u_max sgn(s), sgn(x2) on s == 0")]
     for k in TANH_KS:
         variants.append((f"paper-tanh-k{k:g}", "paper-tanh", {"tanh_k": k},
@@ -89,9 +105,14 @@ def chattering(runner: Runner) -> list[dict]:
     variants.append(("ptos", "ptos", {"ptos_alpha": PTOS_ALPHA, "ptos_k2": PTOS_K2},
                      f"PTOS, alpha = {PTOS_ALPHA:g}, k2 = {PTOS_K2:g} 1/s"))
     variants.append(("exact-sampled", "exact", {}, "exact sampled law"))
+    return variants
+
+
+def chattering(runner: Runner) -> list[dict]:
+    """Chattering rows: every reading of the paper's law, PTOS and the exact law at each control period."""
     rows = []
     for period in CHATTER_PERIODS:
-        for name, ctl, opts, law in variants:
+        for name, ctl, opts, law in chatter_variants():
             result, rel = runner(f"chatter_{name}_{period * 1e3:g}ms", ctl, period=period, options=opts)
             rows.append(chatter_row(result, name, law, rel))
     return rows

@@ -108,7 +108,7 @@ def case_text(spec: SweepSpec, case: int) -> str:
     return "\n".join(lines)
 
 
-def replay_case(spec: SweepSpec, case: int, rrd=None, out=None):
+def replay_case(spec: SweepSpec, case: int, rrd=None, out=None, live=None):
     """Re-run case ``case`` alone, through the pipeline: print what it draws and its table, write ``rrd``.
 
     Args:
@@ -116,6 +116,8 @@ def replay_case(spec: SweepSpec, case: int, rrd=None, out=None):
         case: the case index, in [0, n_cases).
         rrd: recording path, or None for none.
         out: text stream (default stdout).
+        live: a :class:`~tmc_mujoco.viz.live.LiveSink` the case's recording is also streamed to (after ``rrd`` is
+            written), or None.
 
     Returns:
         The pipeline's :class:`~tmc_mujoco.apps.pipeline.Outcome`.
@@ -126,5 +128,5 @@ def replay_case(spec: SweepSpec, case: int, rrd=None, out=None):
     out = sys.stdout if out is None else out
     scenario, _ = case_scenario(spec, case)
     print(case_text(spec, case), file=out)
-    return simulate_and_write(scenario, rrd=rrd, mode=SIM_MODE, out=out,
+    return simulate_and_write(scenario, rrd=rrd, mode=SIM_MODE, out=out, live=live,
                               metric_options={"tol_pos": spec.tol_pos, "tol_vel": spec.tol_vel})

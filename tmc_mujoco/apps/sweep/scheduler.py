@@ -17,6 +17,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from ...errors import InvalidParameter, TmcError
+from ...progress import bar as progress_bar
 from .case import CRASH_ENV, STOP_ENV, empty_row, run_cases
 from .draw import case_seed
 from .lifeline import worker_init
@@ -189,7 +190,8 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, scheduler: str | N
             ``executor``.
         scheduler: a Dask scheduler address (``tcp://host:8786``); the cases run on that cluster.
         executor: any ``concurrent.futures.Executor`` to use as is (not shut down here).
-        progress: show a tqdm progress bar on stderr (if tqdm is installed).
+        progress: show a progress bar on standard error (:func:`tmc_mujoco.progress.bar`: only if it is a
+            terminal).
         chunk: cases per task (amortizes per-task overhead on very short cases).
         case_timeout: [s] wall time per case after which it becomes a ``timeout`` row (default: the spec's).
         oversubscribe: allow more workers than CPUs.
@@ -203,14 +205,7 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, scheduler: str | N
         raise InvalidParameter(f"case_timeout must be > 0 s, got {case_timeout!r}")
     cases = list(range(spec.n_cases)) if cases is None else list(cases)
     executor, n_workers, own_pool, kind, client = _open_executor(workers, scheduler, executor, oversubscribe)
-    bar = None
-    if progress:
-        try:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(cases), unit="case", desc=spec.name, leave=False)
-        except ImportError:  # pragma: no cover - tqdm is in the sweep extra
-            bar = None
+    bar = progress_bar(len(cases), spec.name, enabled=progress, unit="case")
     rows: list[dict] = []
     clean = False
     try:
@@ -221,8 +216,7 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, scheduler: str | N
         wall = time.perf_counter() - t0
         clean = True
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
         if own_pool and clean:
             executor.shutdown(wait=True, cancel_futures=True)
         elif own_pool:  # an error or a signal: the cases still running are not waited for

@@ -40,3 +40,16 @@ def test_readme_first_python_example_runs(tmp_path):
     first = proc.stdout.splitlines()[0].split()
     # T* of the paper's example from its closed form (see tests/apps/test_reproduce.py): 2.50652513...
     assert float(first[0]) == pytest.approx(2.5065251304613447, abs=1e-9)
+
+
+def test_every_package_folder_is_installed():
+    """pyproject.toml lists the packages by hand (models/, scenarios/ and sweeps/ are mapped into the package):
+    a new folder under tmc_mujoco/ that the list misses would be absent from a plain `pip install .`."""
+    import tomllib
+
+    root = README.parent
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "tmc_mujoco").rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
+    mapped = {"tmc_mujoco.models", "tmc_mujoco.scenarios", "tmc_mujoco.sweeps"}
+    assert listed - mapped <= found, sorted(listed - mapped - found)

@@ -20,11 +20,13 @@ class AxisSpec:
         joint: slide joint name in the MJCF.
         initial: (position [m], velocity [m/s]).
         reference: ((time [s], set-point [m]), ...), strictly increasing times, the first at 0.
+        v_max: the axis's velocity cap [m/s] (the drive's speed limit; key ``v_max``), inf when unlimited.
     """
 
     joint: str
     initial: tuple[float, float]
     reference: tuple[tuple[float, float], ...]
+    v_max: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,7 @@ _TOP_KEYS = {"name", "model", "keyframe", "duration", "control_period", "control
              "mismatch", "synchronized", "options", "path"}
 _PATH_KEYS = {"waypoints", "start", "mode"}
 PATH_MODES = ("line",)
-_AXIS_KEYS = {"joint", "initial", "reference"}
+_AXIS_KEYS = {"joint", "initial", "reference", "v_max"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
 # Option key -> kind ("number" > 0, "pair", "bool"), as the controllers declare them (AxisController.options).
@@ -226,7 +228,8 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
             rd.fail(f"{where}.reference", f"step at t = {times[-1]!r} s is not before duration = {duration!r} s")
         for i, t in enumerate(times):
             rd.on_tick(t, period, f"{where}.reference[{i}][0]")
-        axes[ax_name] = AxisSpec(joint, initial, steps)
+        v_max = rd.number(spec["v_max"], f"{where}.v_max", positive=True) if "v_max" in spec else math.inf
+        axes[ax_name] = AxisSpec(joint, initial, steps, v_max)
 
     dists = []
     raw = data.get("disturbances", [])

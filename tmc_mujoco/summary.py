@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from .metrics import run_metrics
 from .result import RunResult
 
@@ -37,7 +39,8 @@ def summary(result: RunResult, metrics=None) -> dict:
                 "final_approach": move.final_approach,
             })
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
-                      "u_max": ax.model.u_max, "u_hold": ax.u_hold, "moves": moves}
+                      "u_max": ax.model.u_max, "u_hold": ax.u_hold, "coulomb": ax.model.coulomb,
+                      "v_max": _f(ax.model.v_max) if math.isfinite(ax.model.v_max) else None, "moves": moves}
     return {"status": "ok", "scenario": result.scenario, "model": result.model_path, "controller": result.controller,
             "timestep": result.timestep, "control_period": result.control_period, "duration": result.duration,
             "axes": axes}

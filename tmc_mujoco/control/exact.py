@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
@@ -89,6 +90,16 @@ class ExactSampled(AxisController):
     switch, and possibly the landing tick), and it is silent at rest. Under model error the law refits its map from
     the ticks it has seen (see ``_FIT_TICKS``) and, should it still enter a limit cycle, hands the move to a PTOS
     final approach (:attr:`approach_engaged`); neither happens on the plant it plans on.
+
+    With a velocity cap or Coulomb friction (``model.v_max``, ``model.coulomb``; the tick map's ``coulomb``) the same
+    rules hold on the plan's pieces: step 3 follows the first input until its *first change* is two ticks away (a
+    split arc through v = 0 keeps its input); an acceleration that ends in a cruise ends with one tick whose input
+    puts the velocity exactly on the cap, the cruise holds it with the map's hold input, and the end of the move is
+    the tick plan above with the hold input as the first bang. Friction enters the tick plans as the input offset of
+    the approach's velocity sign (:meth:`TickMap.sliding`); a candidate is accepted only if the friction-following
+    map (:meth:`TickMap.advance`) lands it on the target and no tick ends beyond the cap. Every sign change of u
+    is one of: the switch to braking, the landing tick, and (where the cruise needs a hold of the other sign, or the
+    cap tick's input has it) one more.
     """
 
     name = "exact"
@@ -97,7 +108,7 @@ class ExactSampled(AxisController):
     def __init__(self, model, period, tick_map: TickMap | None = None):
         super().__init__(model, period)
         if tick_map is None:
-            tick_map = TickMap.zero_order_hold(model.a, model.b, self.period)
+            tick_map = TickMap.zero_order_hold(model.a, model.b, self.period, coulomb=model.coulomb)
         elif abs(tick_map.period - self.period) > 1e-12 * self.period:
             raise ValueError(f"tick map period {tick_map.period!r} s differs from the control period {period!r} s")
         self.tick_map = tick_map
@@ -183,23 +194,54 @@ class ExactSampled(AxisController):
             return float(m.control(xi, x2))
         u1, u2 = plan.controls
         h = self.period
-        if plan.switch_time >= 2.0 * h:
-            # u1 until the switch is two ticks away, if the state follows the model's arc (then each tick's plan is
-            # the tail of this one); promised a tick short of that, so rounding cannot move the decision.
-            self._hold = ("follow", max(1, int((plan.switch_time - 3.0 * h) / h) + 1), u1)
+        arcs = plan.pieces
+        if arcs and arcs[0].kind == "cruise":  # the hold input of the map the plant steps, not of the continuous axis
+            u1 = self.tick_map.hold_input(math.copysign(m.v_max, arcs[0].x0[1]))
+        first_change = plan.first_change
+        if first_change >= 2.0 * h:
+            # u1 until its first change is two ticks away, if the state follows the model's arc (then each tick's
+            # plan is the tail of this one); promised a tick short of that, so rounding cannot move the decision.
+            self._hold = ("follow", max(1, int((first_change - 3.0 * h) / h) + 1), u1)
             self._arc_start = (xi, x2)
             return u1
-        found = self._tick_plan(xi, x2, plan)
+        if arcs and len(arcs) > 2 and arcs[1].kind == "cruise":
+            found = self._cap_plan(xi, x2, u1, arcs)
+        else:
+            found = self._tick_plan(xi, x2, plan, u1)
         if found is not None:
             return self._promise(xi, x2, found)
         return self._onto_curve(xi, x2, u1, u2) if plan.switch_time < h else u1
+
+    def _cap_plan(self, xi, v, u1, arcs):
+        """Blocks that end the acceleration (or the braking back from beyond the cap) exactly on the cap and then
+        hold it: whole ticks of u1, one tick whose input puts the velocity on the cap, the hold input for the
+        cruise's ticks but the last two (planned again, with the braking); None if no such tick lies within the
+        bounds."""
+        m, h, tm = self.model, self.period, self.tick_map
+        cap = math.copysign(m.v_max, arcs[1].x0[1])
+        sigma = math.copysign(1.0, cap)
+        for k in range(int(arcs[0].duration / h), -1, -1):
+            x, w = tm.advance(xi, v, u1, k)
+            if k > 0 and sigma * w >= m.v_max:  # whole ticks of u1 that overshoot (k = 0: back to the cap from above)
+                continue
+            u_a = (cap - tm.sliding(x, w, 0.0, 1, sigma)[1]) / self._gv if tm.coulomb else \
+                (cap - tm.advance(x, w, 0.0, 1)[1]) / self._gv
+            if m.u_min <= u_a <= m.u_max:
+                n_cruise = max(1, int(arcs[1].duration / h) - 2)
+                return [(u1, k)] * (k > 0) + [(u_a, 1), (tm.hold_input(cap), n_cruise)]
+        return None
 
     def _promise(self, xi, v, blocks):
         """Apply the first of ``blocks`` [(input, ticks)], promised for its ticks while the state follows the
         plant's map; the others are kept for when it ends. An input of None is the landing tick's."""
         u, count = blocks[0]
         if u is None:  # the landing tick: the input that stops the axis, from the measured state (one tick)
-            u = self._snap(-self.tick_map.advance(xi, v, 0.0, 1)[1] / self._gv)
+            tm = self.tick_map
+            if tm.coulomb:  # sliding toward rest: the friction of v's sign
+                end = tm.sliding(xi, v, 0.0, 1, math.copysign(1.0, v))[1] if v != 0.0 else 0.0
+            else:
+                end = tm.advance(xi, v, 0.0, 1)[1]
+            u = self._snap(-end / self._gv)
         self._hold, self._arc_start, self._queue = ("follow", count, u), (xi, v), blocks[1:]
         return u
 
@@ -235,6 +277,8 @@ class ExactSampled(AxisController):
             return False
         v, u, _ = self._seen[-1]
         tm = self.tick_map
+        if tm.coulomb:
+            return abs(v_now - tm.advance(0.0, v, u, 1)[1]) > _FOLLOW_TOL * self._scale_v
         return abs(v_now - (tm.beta * v + tm.delta * u + tm.c2)) > _FOLLOW_TOL * self._scale_v
 
     def _correct(self) -> bool:
@@ -244,6 +288,12 @@ class ExactSampled(AxisController):
         if len(self._seen) < _FIT_MIN_TICKS:
             return False
         v, u, v_next = (np.array(c) for c in zip(*self._seen, strict=True))
+        if tm.coulomb:  # fit the sliding ticks on the input the friction leaves
+            moving = v != 0.0
+            v, v_next = v[moving], v_next[moving]
+            u = u[moving] - np.sign(v) * tm.friction_offset
+            if v.size < _FIT_MIN_TICKS:
+                return False
         span = float(np.ptp(u))
         if not span > 1e-6 * float(np.max(np.abs(u))):
             # One input only: a gain error and a constant load (a disturbance) look the same; wait for the next.
@@ -259,11 +309,11 @@ class ExactSampled(AxisController):
         lam0, lam = math.log(tm.beta), math.log(beta)
         ratio = delta / tm.delta
         self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
-                                tm.c1, tm.c2)
+                                tm.c1, tm.c2, coulomb=tm.coulomb)
         self._gp, self._gv = self.tick_map.input_response(1)
         base = self.base_model
         scale = self.model.u_max / base.u_max
-        self.base_model = type(base)(base.a + (lam - lam0) / self.period, base.b * ratio, base.u_max, base.u_min)
+        self.base_model = dataclasses.replace(base, a=base.a + (lam - lam0) / self.period, b=base.b * ratio)
         self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
         self._hold, self._queue = (None, 1, 0.0), []
         self.corrections += 1
@@ -280,7 +330,7 @@ class ExactSampled(AxisController):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
             self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))
 
-    def _tick_plan(self, xi, v, plan):
+    def _tick_plan(self, xi, v, plan, u1=None):
         """The shortest feasible tick sequence (n1 x first, u_a, n2 x second, u_b) as blocks [(input, ticks)], or
         None. Of a second bang longer than ``_ARC_MARGIN`` ticks, its last ticks and ``u_b`` are left out: they are
         planned again from the measured state, so the landing absorbs the rounding accumulated along the arc.
@@ -291,8 +341,12 @@ class ExactSampled(AxisController):
         m, h, tm = self.model, self.period, self.tick_map
         lo = m.u_min * (1.0 + _BOUND_SLACK)
         hi = m.u_max * (1.0 + _BOUND_SLACK)
-        u1, u2 = plan.controls
+        u1, u2 = plan.controls if u1 is None else (u1, plan.controls[1])
         gp, gv = self._gp, self._gv
+        limited = m.limited
+        if limited:  # ticks slide with the approach's velocity sign; each candidate is checked on the real map
+            sigma = -math.copysign(1.0, plan.acc2)
+            tm = _Sliding(self.tick_map, sigma)
         n_star = max(1, math.ceil(plan.duration / h - 1e-9))
         k1 = int(plan.switch_time / h)
         for n in range(max(1, n_star - _FEWER_TICKS), n_star + _EXTRA_TICKS + 1):
@@ -318,6 +372,8 @@ class ExactSampled(AxisController):
                 u_a = (-fx * gv + fv * gp) / det
                 u_b = (-ga_x * fv + ga_v * fx) / det
                 if lo <= u_a <= hi and lo <= u_b <= hi:
+                    if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1))):
+                        continue
                     blocks = [(first, n1)] if n1 > 0 else []
                     blocks.append((self._snap(u_a), 1))
                     if n2 > _ARC_MARGIN:
@@ -339,9 +395,11 @@ class ExactSampled(AxisController):
         """Constant u in [min(u1,u2), max(u1,u2)] whose tick ends on the switching curve."""
         m = self.model
 
+        acc_pos, acc_neg = m.braking_accelerations if m.limited else (m.acc_pos, m.acc_neg)
+
         def s_of(u):
             x_end, v_end = self._tick_end(xi, v, u)
-            return switching_function_f(m.a, m.acc_pos, m.acc_neg, x_end, v_end)
+            return switching_function_f(m.a, acc_pos, acc_neg, x_end, v_end)
 
         s1, s2 = s_of(u1), s_of(u2)
         if s2 == 0.0 or (s1 > 0.0) == (s2 > 0.0):
@@ -350,3 +408,28 @@ class ExactSampled(AxisController):
         # Bisection, to 4e-16 of the larger end of the bracket.
         u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
         return self._clip(u)
+
+    def _lands(self, xi, v, blocks) -> bool:
+        """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map, with no
+        tick ending beyond the cap."""
+        tm, m = self.tick_map, self.model
+        cap = m.v_max * (1.0 + _FOLLOW_TOL)
+        x, w = xi, v
+        for u, n in blocks:
+            for _ in range(n if n <= 2 else 1):
+                x, w = tm.advance(x, w, u, 1 if n <= 2 else n)
+                if abs(w) > cap:
+                    return False
+        # to the rest band: the dead-beat pair's rounding (~1e-12 of the scales) is what the landing leaves anyway
+        return abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v
+
+
+class _Sliding:
+    """A tick map seen sliding with one velocity sign: ``advance`` is :meth:`TickMap.sliding` (affine in u)."""
+
+    def __init__(self, tm: TickMap, sigma: float):
+        self._tm, self._sigma = tm, sigma
+        self.propagate = tm.propagate
+
+    def advance(self, x, v, u, n):
+        return self._tm.sliding(x, v, u, n, self._sigma) if n else (x, v)

@@ -1,15 +1,21 @@
-"""One prismatic axis ``x1' = x2, x2' = a*x2 + b*u`` with ``u in [u_min, u_max]``."""
+"""One prismatic axis ``x1' = x2, x2' = a*x2 + b*u - |b|*coulomb*sgn(x2)`` with ``u in [u_min, u_max]``,
+``|x2| <= v_max``.
+
+Without a cap and friction (the defaults) the plans are the two-arc solutions of :mod:`.planner`, unchanged; with
+either, :mod:`.limits` gives the plan as its ordered pieces (accelerate, cruise, brake; a split where friction
+changes sign).
+"""
 
 from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 
 import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
-from . import arcs, planner
+from . import arcs, limits, planner
 
 # Representable ranges (the README's "Known limits"). Durations enter the solver squared (K(t2) ~ t2^2, T^2 ~ |xi|/|A|,
 # (v/A)^2), so T* must lie between ~sqrt(DBL_MIN) and ~sqrt(DBL_MAX) (2^-8 of it, room for the O(1) factors); the
@@ -41,12 +47,19 @@ class AxisModel:
         u_max: upper input bound (> 0).
         u_min: lower input bound (< 0); defaults to ``-u_max``. Asymmetric bounds model a gravity-loaded axis
             whose input is the force above the hold force.
+        v_max: velocity cap [m/s] (> 0, keyword only); inf (the default) is no cap.
+        coulomb: dry friction in units of u (>= 0, keyword only): the friction force over the actuator gain, the
+            term ``-|b|*coulomb*sgn(x2)``; at rest the axis sticks while ``|u| <= coulomb``. Both bounds must move
+            the axis: ``u_max > coulomb`` and ``-u_min > coulomb``.
     """
 
     a: float
     b: float
     u_max: float
     u_min: float | None = None
+    _: KW_ONLY
+    v_max: float = math.inf
+    coulomb: float = 0.0
 
     def __post_init__(self):
         a = _finite("a", self.a)
@@ -74,10 +87,50 @@ class AxisModel:
                 f"a = {a!r} 1/s is too large for |b*u| = {acc_min!r} m/s^2: the length scale |b*u|/a^2 underflows; "
                 f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(_TINY) * 0.999999:.6g} 1/s"
             )
+        v_max, coulomb = self._limits(u_max, u_min)
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "u_max", u_max)
         object.__setattr__(self, "u_min", u_min)
+        object.__setattr__(self, "v_max", v_max)
+        object.__setattr__(self, "coulomb", coulomb)
+
+    def _limits(self, u_max: float, u_min: float) -> tuple[float, float]:
+        """The validated ``(v_max, coulomb)``."""
+        try:
+            v_max = float(self.v_max)
+        except (TypeError, ValueError):
+            raise InvalidParameter(f"v_max must be a number > 0 (inf: no cap), got {self.v_max!r}") from None
+        if not v_max > 0.0:
+            raise InvalidParameter(f"v_max must be > 0 m/s (inf: no cap), got {v_max!r}")
+        coulomb = _finite("coulomb", self.coulomb)
+        if coulomb < 0.0:
+            raise InvalidParameter(f"coulomb must be >= 0 (units of u), got {coulomb!r}")
+        if not (u_max > coulomb and -u_min > coulomb and abs(self.b) * min(u_max, -u_min) > abs(self.b) * coulomb):
+            raise InvalidParameter(
+                f"coulomb = {coulomb!r} must be below both bounds' magnitudes (u_max = {u_max!r}, u_min = {u_min!r}) "
+                "so that each extreme input moves the axis"
+            )
+        return v_max, coulomb + 0.0
+
+    @property
+    def limited(self) -> bool:
+        """Whether the axis has a velocity cap or friction (its plans then come from :mod:`.limits`)."""
+        return self.coulomb != 0.0 or self.v_max != math.inf
+
+    @property
+    def friction_acc(self) -> float:
+        """The friction deceleration ``|b|*coulomb`` [m/s^2]."""
+        return abs(self.b) * self.coulomb
+
+    def _lim(self) -> limits._Axis:
+        return limits._Axis(self.a, self.acc_pos, self.acc_neg, self.u_pos, self.u_neg, self.friction_acc,
+                            self.v_max)
+
+    @property
+    def braking_accelerations(self) -> tuple[float, float]:
+        """The switching curve's braking accelerations ``(A_pos + F, A_neg - F)`` [m/s^2] (branches v < 0, v > 0)."""
+        return limits.braking_accelerations(self.acc_pos, self.acc_neg, self.friction_acc)
 
     # --- accelerations -------------------------------------------------------------------------------------
     @property
@@ -92,16 +145,23 @@ class AxisModel:
 
     @property
     def velocity_bounds(self) -> tuple[float, float]:
-        """Open interval ``(lo, hi)`` [m/s] of velocities from which the target is reachable."""
-        return planner.velocity_band(self.a, self.acc_pos, self.acc_neg)
+        """Open interval ``(lo, hi)`` [m/s] of velocities from which the target is reachable.
+
+        On an unstable axis the band of the braking accelerations, which friction widens; the cap does not narrow
+        it (a state beyond the cap is braked back to it, see :meth:`plan`).
+        """
+        return planner.velocity_band(self.a, *self.braking_accelerations)
 
     def is_feasible(self, x2) -> np.ndarray:
         """Whether the target is reachable from velocity ``x2`` [m/s] (elementwise)."""
-        return planner.in_band(self.a, self.acc_pos, self.acc_neg, np.asarray(x2, dtype=float))
+        return planner.in_band(self.a, *self.braking_accelerations, np.asarray(x2, dtype=float))
 
     def scaled(self, a_scale: float = 1.0, b_scale: float = 1.0, bound_scale: float = 1.0) -> AxisModel:
-        """A copy with ``a``, ``b`` and both bounds multiplied by the given factors."""
-        return AxisModel(self.a * a_scale, self.b * b_scale, self.u_max * bound_scale, self.u_min * bound_scale)
+        """A copy with ``a``, ``b`` and both bounds multiplied by the given factors (the cap and the friction kept:
+        the friction is a force, in units of u)."""
+        extra = {"v_max": self.v_max, "coulomb": self.coulomb} if self.limited else {}
+        return AxisModel(self.a * a_scale, self.b * b_scale, self.u_max * bound_scale, self.u_min * bound_scale,
+                         **extra)
 
     # --- the switching curve and the bang-bang law ---------------------------------------------------------
     def switching_function(self, x1, x2, target=0.0):
@@ -110,9 +170,12 @@ class AxisModel:
         ``s = (x1 - target) - Gamma(x2)``, where ``Gamma`` is the curve of states that reach the target with the
         extreme input of their branch (``x2 < 0``: the positive acceleration, ``x2 > 0``: the negative one). For
         symmetric bounds this is the paper's ``s`` for either sign of b. s > 0 right of the curve. Outside the
-        feasible band (a > 0) s is -inf below it and +inf above it.
+        feasible band (a > 0) s is -inf below it and +inf above it. With friction the branches brake with
+        ``A_pos + F`` (x2 < 0) and ``A_neg - F`` (x2 > 0), F = |b|*coulomb; the cap does not move the curve.
         """
         xi = np.asarray(x1, dtype=float) - np.asarray(target, dtype=float)
+        if self.limited:
+            return limits.switching_function(self._lim(), xi, x2)
         return planner.switching_function(self.a, self.acc_pos, self.acc_neg, xi, x2)
 
     @property
@@ -133,8 +196,11 @@ class AxisModel:
         """Bang-bang law, paper eq. (24) generalized: the extreme input that decelerates toward the curve.
 
         ``s > 0``: the input giving ``A_neg``; ``s < 0``: ``A_pos``; on ``s == 0`` the input of the branch the state
-        is on; 0 (the hold input) at the target.
+        is on; 0 (the hold input) at the target. With a cap: the hold input at the cap while the bang would
+        exceed it, braking beyond it (:func:`.limits.control`).
         """
+        if self.limited:
+            return limits.control(self._lim(), np.asarray(x1, dtype=float) - np.asarray(target, dtype=float), x2)
         x2 = np.asarray(x2, dtype=float)
         s = self.switching_function(x1, x2, target)
         u_pos, u_neg = self.u_pos, self.u_neg
@@ -160,10 +226,14 @@ class AxisModel:
         finite = np.isfinite(xi_b) & np.isfinite(v_b)
         with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
             low, high = self._duration_scale(np.abs(xi_b), np.abs(v_b))
-            sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
-            t = sol.duration
+            if self.limited:
+                t = limits.min_time(self._lim(), xi, x2, xi_lo)
+                feasible = np.isfinite(t)
+            else:
+                sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
+                t, feasible = sol.duration, sol.feasible
             at_target = (xi_b == 0.0) & (v_b == 0.0)
-            bad = finite & sol.feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
+            bad = finite & feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
         if bad.any():
             i = int(np.flatnonzero(bad.ravel())[0])
             self._refuse(f"state {i} ({float(xi_b.ravel()[i])!r} m from the target, {float(v_b.ravel()[i])!r} m/s)",
@@ -177,6 +247,10 @@ class AxisModel:
         axis a plan with ``a*T* > 709.78`` is exact but cannot be run forward in double precision (see
         :meth:`check_horizon`).
 
+        With a cap, a state faster than it (``|x2| > v_max``, after a disturbance) is braked back to the cap with the
+        extreme input (the fastest return into the constraint) and planned optimally from there; if it cannot stop
+        before the target anyway, it brakes to rest and returns (:mod:`.limits`).
+
         Raises:
             InvalidParameter: x0 or target is not finite, x0 is not a pair, or T* is outside the representable range.
             InfeasibleStateError: a > 0 and x2 is outside :attr:`velocity_bounds`.
@@ -188,7 +262,7 @@ class AxisModel:
         x1 = _finite("x0[0]", x1)
         x2 = _finite("x0[1]", x2)
         target = _finite("target", target)
-        if not planner.in_band(self.a, self.acc_pos, self.acc_neg, x2):
+        if not self.is_feasible(x2):
             lo, hi = self.velocity_bounds
             raise InfeasibleStateError(
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
@@ -202,8 +276,11 @@ class AxisModel:
         if not ((axi / hi >= _TINY or av / hi >= _T_MIN or (axi == 0.0 and av == 0.0))
                 and axi / lo <= _T_MAX_SQ and av / lo <= _T_MAX and abs(self.a) * axi / lo <= _T_MAX):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", *self._duration_scale(axi, av))
-        t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
-        plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
+        if self.limited:
+            plan = _limited_plan(self, (x1, x2), target, xi, xi_lo)
+        else:
+            t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
+            plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
         if not (plan.duration <= _T_MAX and all(map(math.isfinite, plan.switch_state))):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan
@@ -249,17 +326,33 @@ class AxisModel:
         )
 
 
+def _limited_plan(axis: AxisModel, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> MinTimePlan:
+    """The plan of an axis with a cap or friction, from its pieces (:func:`.limits.build`)."""
+    pieces = limits.build(axis._lim(), x0, target, xi, xi_lo)
+    if not pieces:
+        return MinTimePlan(axis, x0, target, 0.0, 0.0, axis.acc_pos, axis.acc_neg)
+    final = pieces[-1]
+    return MinTimePlan(axis, x0, target, final.start, final.duration, pieces[0].acc, final.acc, pieces)
+
+
 @dataclass(frozen=True)
 class MinTimePlan:
     """A time-optimal plan: ``controls[0]`` for ``switch_time`` seconds, then ``controls[1]`` until ``duration``.
+
+    With a velocity cap or friction the plan has more pieces (:attr:`arcs`: accelerate, cruise at the cap with the
+    hold input, brake; a piece boundary where the velocity passes through 0); ``switch_time`` is then the start of
+    the final arc (the braking arc along the switching curve), ``controls`` the first piece's input and the final
+    arc's, ``switch_state`` the state where the final arc begins.
 
     Attributes:
         axis: the axis model.
         x0: initial state ([m], [m/s]).
         target: target position [m].
-        switch_time: duration of the first arc [s] (0 if x0 is on the switching curve).
+        switch_time: start of the final arc [s] (0 if x0 is on the switching curve); without a cap and friction the
+            duration of the first arc.
         final_time: duration of the final arc along the curve [s].
-        acc1, acc2: accelerations of the two arcs [m/s^2].
+        acc1, acc2: accelerations of the first and the final arc [m/s^2] (friction included).
+        pieces: the ordered pieces of a plan with a cap or friction; empty for the two-arc plan (see :attr:`arcs`).
     """
 
     axis: AxisModel
@@ -269,6 +362,29 @@ class MinTimePlan:
     final_time: float
     acc1: float
     acc2: float
+    pieces: tuple[limits.Piece, ...] = ()
+
+    @property
+    def arcs(self) -> tuple[limits.Piece, ...]:
+        """The ordered pieces (start time, duration, input, start state, acceleration, kind) of the plan."""
+        if self.pieces or self.at_target:
+            return self.pieces
+        u1, u2 = self.controls
+        final = limits.Piece(self.switch_time, self.final_time, u2, self.switch_state, self.acc2, "final")
+        if self.switch_time == 0.0:
+            return (final,)
+        return (limits.Piece(0.0, self.switch_time, u1, self.x0, self.acc1, "bang"), final)
+
+    @property
+    def first_change(self) -> float:
+        """Time [s] of the first change of the input (the end of the first run of equal inputs); the switch time of
+        a two-arc plan that has a first arc."""
+        if not self.pieces:
+            return self.switch_time
+        for p in self.pieces[1:]:
+            if p.u != self.pieces[0].u:
+                return p.start
+        return self.duration
 
     @property
     def duration(self) -> float:
@@ -284,17 +400,23 @@ class MinTimePlan:
         """(u before the switch, u after); (0, 0) if already at the target."""
         if self.at_target:
             return (0.0, 0.0)
+        if self.pieces:
+            return (self.pieces[0].u, self.pieces[-1].u)
         return (self.axis.bang(self.acc1), self.axis.bang(self.acc2))
 
     @property
     def switch_state(self) -> tuple[float, float]:
         """State at the switch ([m], [m/s]): on the switching curve, ``final_time`` from the target."""
+        if self.pieces:
+            return self.pieces[-1].x0
         xi, v = arcs.arc_to_origin_f(self.axis.a, self.acc2, self.final_time)
         return (xi + self.target, v)
 
     def state_at(self, t):
         """State at time(s) ``t`` [s] from the plan's start; shape ``t.shape + (2,)``; the target after ``duration``."""
         t = np.asarray(t, dtype=float)
+        if self.pieces:
+            return limits.state_at(self.axis.a, self.pieces, self.target, t)
         a = self.axis.a
         x1_0, x2_0 = self.x0
         x_a, v_a = arcs.arc(a, self.acc1, x1_0 - self.target, x2_0, np.minimum(t, self.switch_time))
@@ -309,5 +431,7 @@ class MinTimePlan:
     def control_at(self, t):
         """Input at time(s) ``t`` [s]; the hold input 0 from ``duration`` on."""
         t = np.asarray(t, dtype=float)
+        if self.pieces:
+            return limits.control_at(self.pieces, t)
         u1, u2 = self.controls
         return np.where(t < self.switch_time, u1, np.where(t < self.duration, u2, 0.0))

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import arcs, roots
-from .arcs import ARRAY_OPS, SCALAR_OPS, phi1
+from .arcs import ARRAY_OPS, SCALAR_OPS
 
 # Next to the curve T* moves like sqrt(|s|) on the side that must overshoot, so a float s (error ~ eps*scale, and
 # ~ eps*scale/(1 + w) near the band edge of an unstable axis, w = a*v/A of the branch) is recomputed in double-double
@@ -133,6 +133,19 @@ def _beyond_residual(ops, r, x, c2):
 def _on_curve_time(ops, a, v, acc2):
     """Time from ``v`` to rest along the curve's branch of input ``acc2``: ``-(1/a)*log1p(a*v/acc2)``."""
     return -v / acc2 * ops.log1p_ratio(a * v / acc2)
+
+
+def _symmetric_final_time(ops, a, target):
+    """Case 1 final-arc duration t2 [s] in closed form for symmetric bounds (r = 1, a != 0), from ``-G`` [s^2].
+
+    K is then a quadratic in e^(-a*t2). With S = sqrt(-G*phi1(a^2 G)) the root is t2 = S*L(-a*S) for a < 0 and
+    a*(-G) + S*L(a*S) for a > 0 (the form without 1 - a*S, which cancels near the band edge), L(w) = log1p(w)/w;
+    both tend to S at a = 0.
+    """
+    big_s = ops.sqrt(target * ops.phi1(-a * a * target))
+    if a > 0.0:
+        return a * target + big_s * ops.log1p_ratio(a * big_s)
+    return big_s * ops.log1p_ratio(-a * big_s)
 
 
 def _first_arc_time(ops, a, xi, v, acc1, acc2, t2):
@@ -229,14 +242,17 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
         A :class:`Solution`; infeasible states have ``feasible == False`` and inf durations, nan inputs give nan.
     """
     xi, v = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(v, dtype=float))
-    xi = xi.astype(float, copy=True)
-    v = v.astype(float, copy=True)
     shape = xi.shape
-    xi = xi.ravel()
-    v = v.ravel()
+    # Nothing below writes into xi or v: ravel copies only what is not contiguous (a broadcast input).
+    xi = np.ravel(xi)
+    v = np.ravel(v)
+    # Masks that are all True or all False in the common case (every state feasible, none near the curve, none nan)
+    # are tested once and their np.where passes skipped: on 10^6 states each full pass costs about one np.log1p.
 
     feasible = in_band(a, a_pos, a_neg, v) & np.isfinite(xi) & np.isfinite(v)
+    all_feasible = bool(feasible.all())
     nan_in = np.isnan(xi) | np.isnan(v)
+    any_nan = bool(nan_in.any())
     gamma = curve_position(a, a_pos, a_neg, v)
     acc_b = np.where(v < 0.0, a_pos, a_neg)  # the input of the curve's branch at v
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -244,54 +260,70 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
         scale = np.maximum(np.abs(xi), np.abs(gamma))
         near = feasible & (np.abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
     idx = np.flatnonzero(near)
-    lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
-    for i in idx:
-        s[i] = _refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
-    on_curve = near & (np.abs(s) <= _ON_CURVE_REL * scale)
+    any_near = idx.size > 0
+    if any_near:
+        lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
+        for i in idx:
+            s[i] = _refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
+        on_curve = near & (np.abs(s) <= _ON_CURVE_REL * scale)
+    else:
+        on_curve = near  # all False
+    any_on_curve = any_near and bool(on_curve.any())
     right = s > 0.0
     acc1 = np.where(right, a_neg, a_pos)
     acc2 = np.where(right, a_pos, a_neg)
-    # States on the curve take the single arc of their branch.
-    acc2 = np.where(on_curve, np.where(v > 0.0, a_neg, a_pos), acc2)
-    acc1 = np.where(on_curve, acc2, acc1)
+    if any_on_curve:
+        # States on the curve take the single arc of their branch.
+        acc2 = np.where(on_curve, np.where(v > 0.0, a_neg, a_pos), acc2)
+        acc1 = np.where(on_curve, acc2, acc1)
     # Refined states whose first input is their branch's have -G = -s/A1 (see _final_arc_target), from the accurate s.
-    refined_target = np.where(near & (acc1 == acc_b), np.maximum(-s / acc1, 0.0), np.nan)
+    refined_target = np.where(near & (acc1 == acc_b), np.maximum(-s / acc1, 0.0), np.nan) if any_near else None
 
     t1 = np.zeros_like(xi)
     t2 = np.zeros_like(xi)
 
     # On the curve: t2 = time from v to 0 along the branch, -(1/a)*log1p(a*v/A2).
-    idx = np.flatnonzero(on_curve & feasible)
-    if idx.size:
+    if any_on_curve:
+        idx = np.flatnonzero(on_curve & feasible)
         t2[idx] = _on_curve_time(ARRAY_OPS, a, v[idx], acc2[idx])
 
     r = -acc2 / acc1
     symmetric = a_pos == -a_neg
     w1 = a * v / acc1
-    off = ~on_curve & feasible
-    case1 = off & (w1 > -1.0)
-    case2 = off & (w1 < -1.0)
+    off = ~on_curve & feasible if any_on_curve or not all_feasible else None  # None: every state
+    case1 = w1 > -1.0 if off is None else off & (w1 > -1.0)
+    case2 = w1 < -1.0 if off is None else off & (w1 < -1.0)
     # Exactly at the first input's terminal velocity (a < 0): the first arc cruises at constant velocity onto the
     # curve, where the final arc from that velocity takes log1p(1/r)/|a| (the common limit of both equations).
-    cruise = off & (w1 == -1.0)
+    cruise = w1 == -1.0 if off is None else off & (w1 == -1.0)
     if cruise.any():
         t2[cruise] = _terminal_time(ARRAY_OPS, a, r[cruise])
 
     idx = np.flatnonzero(case1)
-    if idx.size:
+    if idx.size == xi.size:  # every state: the arrays themselves, no gather and scatter
+        with np.errstate(invalid="ignore"):
+            target = _final_arc_target(ARRAY_OPS, xi, v, acc1, w1)
+        if any_near:
+            target = np.where(np.isnan(refined_target), target, refined_target)
+        t2 = _case1_final_time(a, r, target, symmetric)
+    elif idx.size:
         with np.errstate(invalid="ignore"):
             target = _final_arc_target(ARRAY_OPS, xi[idx], v[idx], acc1[idx], w1[idx])
-        target = np.where(np.isnan(refined_target[idx]), target, refined_target[idx])
+        if any_near:
+            target = np.where(np.isnan(refined_target[idx]), target, refined_target[idx])
         t2[idx] = _case1_final_time(a, r[idx], target, symmetric)
     idx = np.flatnonzero(case2)
     if idx.size:  # only a < 0
         t2[idx] = _case2_final_time(a, r[idx], xi[idx], acc1[idx], w1[idx], symmetric)
 
-    t1 = np.where(off, _first_arc_time(ARRAY_OPS, a, xi, v, acc1, acc2, t2), t1)
-    t1 = np.where(feasible, t1, np.inf)
-    t2 = np.where(feasible, t2, np.inf)
-    t1 = np.where(nan_in, np.nan, t1)
-    t2 = np.where(nan_in, np.nan, t2)
+    t1_off = _first_arc_time(ARRAY_OPS, a, xi, v, acc1, acc2, t2)
+    t1 = t1_off if off is None else np.where(off, t1_off, t1)
+    if not all_feasible:
+        t1 = np.where(feasible, t1, np.inf)
+        t2 = np.where(feasible, t2, np.inf)
+    if any_nan:
+        t1 = np.where(nan_in, np.nan, t1)
+        t2 = np.where(nan_in, np.nan, t2)
     return Solution(
         t1=t1.reshape(shape),
         t2=t2.reshape(shape),
@@ -304,6 +336,9 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
 def _case1_final_time(a, rr, target, symmetric):
     """Final-arc durations t2 [s] of states below the first input's terminal velocity (``1 + a*v/A1 > 0``), from
     the values ``-G`` [s^2] that K takes at them."""
+    if a != 0.0 and symmetric:  # the closed form needs no start or bracket
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _symmetric_final_time(ARRAY_OPS, a, target)
     root_target = np.sqrt(target)
     guess = _double_integrator_time(ARRAY_OPS, target, rr)
     if a > 0.0:
@@ -324,16 +359,6 @@ def _case1_final_time(a, rr, target, symmetric):
                 guess[sel] = np.where(inside, tab, guess[sel])
     if a == 0.0:
         return guess
-    elif symmetric:
-        # r = 1: K is a quadratic in e^(-a*t2). With S = sqrt(-G*phi1(a^2 G)) the root is t2 = S*L(-a*S) for
-        # a < 0 and a*(-G) + S*L(a*S) for a > 0 (the form without 1 - a*S, which cancels near the band edge),
-        # L(w) = log1p(w)/w; both tend to S at a = 0.
-        with np.errstate(over="ignore", invalid="ignore"):
-            big_s = np.sqrt(target * phi1(-a * a * target))
-        if a > 0.0:
-            return a * target + big_s * arcs.log1p_ratio(a * big_s)
-        else:
-            return big_s * arcs.log1p_ratio(-a * big_s)
     else:
         # A Newton step below the tolerance is final: the root can sit on an end of the bracket to rounding,
         # where a bisection/expansion step instead would leave T* off by 2x or 3x (a -> 0).
@@ -363,6 +388,8 @@ def in_band(a: float, a_pos: float, a_neg: float, v):
     """
     if a <= 0.0:
         return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
+    if not isinstance(v, np.ndarray):  # one state (plan()): numpy's errstate context costs more than the test
+        return 1.0 + a * v / a_pos > 0.0 and 1.0 + a * v / a_neg > 0.0
     with np.errstate(invalid="ignore"):
         return (1.0 + a * v / a_pos > 0.0) & (1.0 + a * v / a_neg > 0.0)
 
@@ -431,6 +458,8 @@ def solve_one(
         guess = _double_integrator_time(ops, target, r)
         if a == 0.0 or target == 0.0:
             t2 = guess
+        elif a_pos == -a_neg:  # the closed form of the array path (see _symmetric_final_time)
+            t2 = _symmetric_final_time(ops, a, target)
         else:
             root_target = math.sqrt(target)
 

@@ -10,10 +10,18 @@ Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoc
 * ``hold`` = the ctrl that cancels the generalized gravity (and any other constant load) at rest [ctrl],
   ``u = ctrl - hold``, so ``u in [ctrl_lo - hold, ctrl_hi - hold]``.
 
-The model must make that description exact: slide joints, one direct force actuator per joint, no springs,
-friction loss or velocity-dependent terms other than linear joint damping, and nothing that couples a selected axis
-to another dof (the mass matrix, tendons, equality constraints, other actuators: :mod:`tmc_mujoco.sim.refusals`).
-Everything else is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint and the cause.
+The model must make that description exact: slide joints, one direct force actuator per joint, no springs or
+velocity-dependent terms other than linear joint damping, and nothing that couples a selected axis to another dof
+(the mass matrix, tendons, equality constraints, other actuators: :mod:`tmc_mujoco.sim.refusals`). Everything else
+is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint and the cause.
+
+Dry friction: a joint's ``frictionloss`` [N] becomes the axis's ``coulomb = frictionloss/|k|`` [ctrl], the term
+``-|b|*coulomb*sgn(x2)``. MuJoCo's friction loss is a soft constraint: without the noslip solver an axis creeps at
+rest under a force below the friction (~0.5 mm/s measured, 2 kg, 1.5 N, RK4 at 1 ms), which the axis model cannot
+describe, so it is accepted only with ``<option noslip_iterations="..."/>`` > 0 (then the creep is 0 and sliding
+matches Coulomb's law to ~1e-15). Below a velocity of about ``(|applied acceleration| + frictionloss/m)*timeconst``
+(``solreffriction``'s time constant, 0.02 s by default) the constraint is not saturated and MuJoCo's friction is a
+stiff damper rather than Coulomb's law: the last ticks of a move, where the velocity reaches 0, run there.
 
 The keyframe: a name, or None for ``home`` if the model has it, else the model's ``qpos0`` (:func:`keyframe_id`).
 
@@ -106,6 +114,7 @@ class AxisIdentification:
         joint_range: joint limits ``(lo, hi)`` [m], or None if the joint is unlimited.
         ctrl_index: address of the actuator's input in ``data.ctrl`` (``actuator_ctrladr``); the only index to
             read or write the axis's ctrl with.
+        frictionloss: the joint's dry friction force [N]; ``model.coulomb = frictionloss/|gear|`` [ctrl].
     """
 
     name: str
@@ -121,6 +130,7 @@ class AxisIdentification:
     model: AxisModel
     joint_range: tuple[float, float] | None
     ctrl_index: int
+    frictionloss: float = 0.0
 
     def ctrl_of_u(self, u):
         """MuJoCo ctrl [ctrl] for the axis input ``u`` [ctrl units above the hold]; broadcasts."""
@@ -204,7 +214,6 @@ def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) ->
     terms = {
         "stiffness": float(model.jnt_stiffness[jid]),
         "stiffnesspoly": float(np.max(np.abs(model.jnt_stiffnesspoly[jid]))),
-        "frictionloss": float(model.dof_frictionloss[dof]),
         "dampingpoly": float(np.max(np.abs(model.dof_dampingpoly[dof]))),
     }
     for term, value in terms.items():
@@ -216,6 +225,13 @@ def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) ->
             raise ModelError(
                 f"joint '{jname}' has {term} {value!r}{rest}; the axis model x2' = a*x2 + b*u has only linear damping"
             )
+    friction = float(model.dof_frictionloss[dof])
+    if friction != 0.0 and not model.opt.noslip_iterations > 0:
+        raise ModelError(
+            f"joint '{jname}' has frictionloss {friction!r} N but the model has noslip_iterations 0: MuJoCo's soft "
+            "friction then creeps at rest (~0.5 mm/s), which Coulomb's law does not; set <option "
+            'noslip_iterations="20"/>'
+        )
 
 
 def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str) -> tuple[float, float]:
@@ -368,8 +384,10 @@ def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, 
         )
     if not mass > 0.0:
         raise ModelError(f"joint '{jname}' has effective mass {mass!r} kg; a positive mass is expected")
+    friction = float(model.dof_frictionloss[dof])
+    extra = {"coulomb": friction / abs(k)} if friction else {}  # a frictionless axis: the model as before
     try:
-        axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold)
+        axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold, **extra)
     except InvalidParameter as exc:
         raise ModelError(f"joint '{jname}': {exc}") from None
     jrange = tuple(float(v) for v in model.jnt_range[jid]) if model.jnt_limited[jid] else None
@@ -387,4 +405,5 @@ def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, 
         model=axis,
         joint_range=jrange,
         ctrl_index=int(model.actuator_ctrladr[aid]),
+        frictionloss=friction,
     )

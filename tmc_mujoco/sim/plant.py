@@ -9,6 +9,12 @@ reach, a contact), fails that check and is named.
 
 Gravity is switched off in the probes and the input is measured above the hold, as the controllers see it: the
 hold cancels gravity exactly in the model's own arithmetic, up to rounding of the hold itself.
+
+Dry friction (``frictionloss``, accepted with noslip, see :mod:`.model`) makes the map affine per sign of the
+velocity only: sliding, it is the constant force ``-frictionloss*sgn(v)``, i.e. the input offset
+``-sgn(v)*frictionloss/gear``. So the six numbers are probed with the friction off, the map gets
+``coulomb = frictionloss/|gear|`` (:class:`~tmc_mujoco.core.discrete.TickMap` follows the sign), and one probe per
+sign with the friction on, sliding fast enough that MuJoCo's friction constraint is saturated, checks it.
 """
 
 from __future__ import annotations
@@ -72,6 +78,8 @@ def identify_tick_map(
         ModelError: the period's map is not affine in (position, velocity, input), or depends on the position.
     """
     m = copy.copy(model)
+    friction = float(m.dof_frictionloss[ident.dof_index])
+    m.dof_frictionloss[ident.dof_index] = 0.0  # probed without it, added as the per-sign input offset
     m.opt.gravity[:] = 0.0
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     m.dof_damping[ident.dof_index] *= damping_scale
@@ -101,8 +109,33 @@ def identify_tick_map(
             f"{name}: the axis's velocity depends on its position (dv/dx = {col_x[1]:.3g} 1/s^2 per period): a "
             "spring (joint stiffness) or another position-dependent force acts on it"
         )
-    return TickMap(period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]),
-                   float(c[0]), float(c[1]))
+    tm = TickMap(period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]),
+                 float(c[0]), float(c[1]), coulomb=friction / abs(ident.gear))
+    if friction:
+        m.dof_frictionloss[ident.dof_index] = friction
+        # the friction constraint's time constant (solreffriction, at least 2 timesteps as MuJoCo enforces it)
+        timeconst = max(float(m.dof_solref[ident.dof_index, 0]), 2.0 * m.opt.timestep)
+        _check_sliding(tm, _period_map(m, d, np.asarray(qpos0, dtype=float), ident, n_sub), du, timeconst, name)
+    return tm
+
+
+def _check_sliding(tm: TickMap, step, du: float, timeconst: float, name: str) -> None:
+    """One period sliding each way with the friction on must be the map with the friction's input offset."""
+    # Fast enough that the friction constraint stays saturated under either input: it is below about
+    # (|input acceleration| + friction acceleration)*timeconst; 4x that plus the period's own velocity change.
+    acc = abs(tm.delta) / tm.period * (du + tm.coulomb)
+    v_probe = 4.0 * acc * (timeconst + tm.period) + _PROBE_VEL
+    for sigma in (1.0, -1.0):
+        for u in (du, -du):
+            got = step(0.0, sigma * v_probe, u)
+            want = np.array(tm.sliding(0.0, sigma * v_probe, u, 1, sigma))
+            scale = np.abs(want) + abs(tm.gamma * tm.coulomb) + abs(tm.delta * tm.coulomb)
+            if np.any(np.abs(got - want) > _AFFINE_TOL * scale):
+                raise ModelError(
+                    f"{name}: sliding at {sigma * v_probe:.3g} m/s with frictionloss is not the frictionless map "
+                    f"with a constant friction force (relative error {float(np.max(np.abs(got - want) / scale)):.1e}); "
+                    "Coulomb's law is expected while the axis slides"
+                )
 
 
 __all__ = ["identify_tick_map"]

@@ -27,7 +27,8 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
             rrb.TimeSeriesView(
                 origin=plots, contents=["$origin/position", "$origin/reference"], name=f"{name}: position [m]"
             ),
-            rrb.TimeSeriesView(origin=plots, contents=["$origin/velocity"], name=f"{name}: velocity [m/s]"),
+            rrb.TimeSeriesView(origin=plots, contents=["$origin/velocity", "$origin/v_max/**"],
+                               name=f"{name}: velocity [m/s]"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
         )
@@ -40,6 +41,8 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
             overrides={f"/{phase_root}/trajectory": trajectory_time_range()},
         )
         rows.append(rrb.Horizontal(series, phase, column_shares=[3, 2]))
+    if getattr(result, "path", None) is not None:
+        rows.insert(0, path_row())
     left = [rrb.Spatial3DView(origin="world", contents=["+ $origin/**", "- /world/camera"], name="gantry")]
     if with_camera:
         left.append(rrb.Spatial2DView(origin="world/camera", name="camera"))
@@ -48,3 +51,17 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
         rrb.Horizontal(rrb.Vertical(*left), rrb.Vertical(*rows), column_shares=[2, 3]),
         collapse_panels=True,
     )
+
+
+def path_row() -> rrb.Horizontal:
+    """A path run's row (:mod:`tmc_mujoco.viz.path`): path speed against the plan, the deviation from the path, and
+    the (s, v) phase plane with both envelopes' switching curves."""
+    series = rrb.Vertical(
+        rrb.TimeSeriesView(origin="plots/path", contents=["$origin/speed", "$origin/speed_planned"],
+                           name="path speed v [m/s]: measured, planned"),
+        rrb.TimeSeriesView(origin="plots/path", contents=["$origin/deviation", "$origin/held_bound"],
+                           name="distance from the path [m]"),
+    )
+    phase = rrb.Spatial2DView(origin="phase/path", name="path phase plane (s [m], v [m/s])",
+                              overrides={"/phase/path/trajectory": trajectory_time_range()})
+    return rrb.Horizontal(series, phase, column_shares=[3, 2])

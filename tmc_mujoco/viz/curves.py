@@ -28,13 +28,20 @@ def curve_velocities(trace: AxisTrace, velocities: np.ndarray) -> tuple[np.ndarr
         inset = 1e-3 * (band_hi - band_lo)
         v_lo = max(v_lo, band_lo + inset)
         v_hi = min(v_hi, band_hi - inset)
+    cap = trace.model.v_max
+    if np.isfinite(cap):  # the branches end at the cap: no move brakes from beyond it
+        v_lo, v_hi = max(v_lo, -cap), min(v_hi, cap)
     return np.linspace(v_lo, 0.0, CURVE_SAMPLES), np.linspace(0.0, v_hi, CURVE_SAMPLES)
 
 
 def switching_curve(trace: AxisTrace, target: float, v: np.ndarray) -> np.ndarray:
-    """Points ``(x1 [m], x2 [m/s])`` of the switching curve through ``(target, 0)`` at velocities ``v``; (M, 2)."""
+    """Points ``(x1 [m], x2 [m/s])`` of the switching curve through ``(target, 0)`` at velocities ``v``; (M, 2).
+
+    With friction the branches brake with ``A_pos + F`` (v < 0) and ``A_neg - F`` (v > 0): shifted toward the target.
+    """
     m = trace.model
-    x1 = target + planner.curve_position(m.a, m.acc_pos, m.acc_neg, v)
+    acc_pos, acc_neg = m.braking_accelerations if m.limited else (m.acc_pos, m.acc_neg)
+    x1 = target + planner.curve_position(m.a, acc_pos, acc_neg, v)
     return np.stack([x1, v], axis=-1)
 
 

@@ -10,6 +10,11 @@ a duration in seconds):
 ``plots/{axis}/position | reference | velocity | control | switching_function``
     ``rr.Scalars``, one sample per (decimated) control tick, sent as columns; ``rr.SeriesLines`` style static.
     Units: [m], [m], [m/s], [ctrl units above the hold value], [m].
+``plots/{axis}/v_max/upper | lower``
+    Only for an axis with a velocity cap: ``+-v_max`` [m/s] at the run's first and last tick, in the velocity panel.
+``phase/{axis}/v_max``
+    Only for an axis with a velocity cap: static ``rr.LineStrips2D``, the lines ``x2 = +-v_max`` over the positions
+    the run visits.
 ``phase/{axis}/state``
     ``rr.Points2D`` with one point, the current state ``(x1 [m], x2 [m/s])``, per decimated tick (columns); shown
     latest-at.
@@ -20,8 +25,8 @@ a duration in seconds):
     growing with the time cursor; storage is linear in the run.
 ``phase/{axis}/switching_curve/move_{k}``
     ``rr.LineStrips2D`` at ``t_start``: two strips, the branches ``v <= 0`` and ``v >= 0`` of the switching curve
-    through ``(target, 0)`` of the true axis model, over the velocities the move visits (+20 % margin, always a
-    little around 0), strictly inside the feasible velocity band.
+    through ``(target, 0)`` of the true axis model (with friction: its shifted branches), over the velocities the
+    move visits (+20 % margin, always a little around 0), strictly inside the feasible velocity band and the cap.
 ``phase/{axis}/switch_point/move_{k}``, ``phase/{axis}/target/move_{k}``
     ``rr.Points2D`` at ``t_start``: the plan's switch state and ``(target, 0)``.
     Moves without a plan (infeasible start) have no curve, switch point or target entity. The move entities are
@@ -114,6 +119,13 @@ def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
         rec.log(path, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
         values = np.asarray(getattr(trace, attr), dtype=float)[idx]
         rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=values))
+    cap = trace.model.v_max
+    if np.isfinite(cap) and idx.size:  # the velocity cap, drawn in the velocity panel at the run's ends
+        ends = time[idx[[0, -1]]]
+        for side, value in (("upper", cap), ("lower", -cap)):
+            path = entity("plots", name, "v_max", side)
+            rec.log(path, rr.SeriesLines(names=f"{name}: v_max [m/s]", colors=[(120, 120, 120)]), static=True)
+            rec.send_columns(path, indexes=[time_column(ends)], columns=rr.Scalars.columns(scalars=[value, value]))
 
 
 def log_phase(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
@@ -128,6 +140,13 @@ def log_phase(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
     rec.send_columns(f"{root}/state", indexes=[time_column(time[idx])], columns=points)
     rec.log(f"{root}/trajectory", rr.Points2D.from_fields(radii=-1.5, colors=[(31, 119, 180)]), static=True)
     rec.send_columns(f"{root}/trajectory", indexes=[time_column(time[idx])], columns=points)
+    cap = trace.model.v_max
+    if np.isfinite(cap) and x1.size:  # the cap in the phase plane: two lines over the positions visited
+        lo, hi = float(np.min(x1)), float(np.max(x1))
+        pad = 0.1 * (hi - lo) + 1e-3
+        strips = [[(lo - pad, cap), (hi + pad, cap)], [(lo - pad, -cap), (hi + pad, -cap)]]
+        rec.log(f"{root}/v_max", _FLIP_Y, static=True)
+        rec.log(f"{root}/v_max", rr.LineStrips2D(strips, colors=[(120, 120, 120)], radii=-1.0), static=True)
     for k, move in enumerate(trace.moves):
         mi = move_indices(time, move)
         if mi.size == 0 or move.plan is None:

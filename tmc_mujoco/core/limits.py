@@ -1,0 +1,311 @@
+"""Minimum time with a velocity cap and Coulomb friction: ``x2' = a*x2 + b*u - F*sgn(x2)``, ``|x2| <= v_max``.
+
+``F = |b|*coulomb`` [m/s^2] is the friction deceleration (``coulomb`` in units of u, the friction force over the
+actuator gear). At rest the axis sticks while ``|b*u| <= F``; the bounds move it (``|b*u_max|, |b*u_min| > F``).
+
+Structure, and why it is exact. Coordinates are relative to the target (``xi = x1 - target``, ``v = x2``);
+``A_pos > 0 > A_neg`` are the extreme accelerations ``b*u``.
+
+* While the velocity keeps its sign ``sigma``, friction is the constant ``-sigma*F`` added to the input's
+  acceleration, so every arc is the closed-form constant-input arc of :mod:`.arcs` with ``A = b*u - sigma*F``. The
+  states that reach the target braking with an extreme input form the switching curve; its branch for ``v > 0``
+  brakes with ``A_neg - F``, the one for ``v < 0`` with ``A_pos + F`` (friction helps braking), so it is the
+  frictionless curve of :func:`.planner.curve_position` with these two accelerations.
+* Time is ``T = integral dx/|v|`` along a monotone path, and the extreme input maximises ``d|v|/dx = a*sigma +
+  (sigma*b*u - F)/|v|`` pointwise, so (comparison of solutions) no admissible path is faster at any position than
+  the one that accelerates with the extreme input from the start, none is faster than the braking branch into the
+  target, and none is faster than ``v_max``. The pointwise minimum of the three is admissible (the cap is held with
+  ``b*u_hold = sigma*(F - a*v_max)`` where that lies within the bounds), so it is the optimum: accelerate, cruise at
+  ``sigma*v_max`` if the acceleration arc reaches it before the curve, brake along the curve.
+* A state moving away from the target, or too fast to stop before it (``s*v > 0`` with ``s = xi - Gamma(v)``),
+  first brakes with the extreme input of its branch; that is the branch's own acceleration, so it comes to rest at
+  exactly ``xi = s`` after the branch's time from v to rest. From rest the move is the monotone one above; the input
+  is the same across v = 0 (one arc, split into two closed-form pieces because friction changes sign there).
+* A state faster than the cap (``|v| > v_max``, after a disturbance) moving toward the target with room to spare
+  (``s*v <= 0``) brakes with the extreme input back to ``|v| = v_max`` (the fastest way back into the constraint),
+  then follows the optimum from there: a cruise of length ``|s|`` when the cap can be held, the monotone plan
+  otherwise. If ``s*v > 0`` it brakes to rest as above (braking only lowers |v|).
+
+So every plan is at most five pieces: [brake to rest or to the cap], [accelerate], [cruise], final arc, of which
+the monotone part is solved by :func:`.planner.solve_one` with the friction-shifted accelerations. Each piece is a
+closed form; the switching function is refined in double-double next to the curve as in :mod:`.planner`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import planner
+from .arcs import SCALAR_OPS, log1p_ratio_f, psi_f
+from .planner import _NEAR_REL, _ON_CURVE_REL, _on_curve_time, _refined_s
+
+# A velocity this close to the cap (relative) is on it: a cruise measured tick by tick sits there to rounding.
+_CAP_SLACK = 1e-12
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One constant-input piece of a plan.
+
+    Attributes:
+        start: start time [s] from the plan's start.
+        duration: its length [s].
+        u: the input (an extreme bound, or the hold input of a cruise).
+        x0: start state ([m], [m/s]), absolute position.
+        acc: acceleration along the piece [m/s^2]: ``b*u - |b|*coulomb*sgn(v)`` (0 on a cruise).
+        kind: ``"bang"``, ``"cruise"`` or ``"final"`` (the braking arc along the switching curve).
+    """
+
+    start: float
+    duration: float
+    u: float
+    x0: tuple[float, float]
+    acc: float
+    kind: str = "bang"
+
+    @property
+    def end(self) -> float:
+        """End time [s] from the plan's start."""
+        return self.start + self.duration
+
+
+def braking_accelerations(acc_pos: float, acc_neg: float, fric: float) -> tuple[float, float]:
+    """``(A_pos + F, A_neg - F)`` [m/s^2]: the switching curve's branches for ``v < 0`` and ``v > 0``."""
+    return acc_pos + fric, acc_neg - fric
+
+
+def hold_acceleration(a: float, fric: float, v_max: float, sigma: float) -> float:
+    """``b*u_hold`` [m/s^2] that keeps the velocity at ``sigma*v_max``: ``sigma*(F - a*v_max)``."""
+    return sigma * (fric - a * v_max)
+
+
+def _branch(v: float, acc: float, a: float) -> float:
+    """``Gamma_A(v) = v^2/A * psi(a*v/A)`` [m]: the position, relative to where it stops, of a state moving at v
+    under A (``integral_0^v w/(a*w + A) dw``); valid for either sign of A while ``1 + a*v/A > 0``."""
+    return v * v / acc * psi_f(a * v / acc)
+
+
+def _velocity_time(a: float, acc: float, v0: float, v1: float) -> float:
+    """Time [s] for ``v' = a*v + acc`` to go from v0 to v1: ``log1p(a*d/(acc + a*v0))/a``, d = v1 - v0."""
+    den = acc + a * v0
+    d = v1 - v0
+    return d / den * log1p_ratio_f(a * d / den)
+
+
+@dataclass(frozen=True)
+class _Axis:
+    """What the piece planner needs of an axis (plain floats)."""
+
+    a: float
+    acc_pos: float
+    acc_neg: float
+    u_pos: float
+    u_neg: float
+    fric: float
+    v_max: float
+
+
+def feasible(ax: _Axis, v: float) -> bool:
+    """Whether the target is reachable from velocity v: inside the friction-shifted band of an unstable axis."""
+    bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
+    return bool(planner.in_band(ax.a, bp, bn, v))
+
+
+def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, float, bool]:
+    """``(s, acc_b, on_curve)``: the switching function (double-double next to the curve), the braking
+    acceleration of v's branch, and whether the state is on the curve to the evaluation's accuracy."""
+    bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
+    acc_b = bp if v < 0.0 else bn
+    w_b = ax.a * v / acc_b
+    gamma = v * v / acc_b * psi_f(w_b)
+    s = xi - gamma
+    scale = max(abs(xi), abs(gamma))
+    if abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b)):
+        s = _refined_s(ax.a, acc_b, xi, xi_lo, v)
+        if abs(s) <= _ON_CURVE_REL * scale:
+            return 0.0, acc_b, v != 0.0
+    return s, acc_b, False
+
+
+def pieces(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> list[tuple[float, float, float, float, float, str]]:
+    """The optimal plan from ``(xi, v)`` (relative to the target) as pieces ``(duration, u, acc, xi0, v0, kind)``.
+
+    The caller checks feasibility (:func:`feasible`). See the module docstring for the structure.
+    """
+    out = []
+    if xi == 0.0 and v == 0.0 and xi_lo == 0.0:
+        return out
+    a, vm = ax.a, ax.v_max
+    s, acc_b, on_curve = _switching(ax, xi, v, xi_lo)
+    if on_curve:  # the braking arc of v's branch ends at the target (also beyond the cap: it only slows down)
+        u = ax.u_neg if v > 0.0 else ax.u_pos
+        return [(_on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "final")]
+    if v != 0.0 and (s > 0.0) == (v > 0.0):
+        # Away from the target, or too fast to stop before it: brake with the branch's input; at rest at xi = s.
+        u = ax.u_neg if v > 0.0 else ax.u_pos
+        out.append((_on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "bang"))
+        xi, v, xi_lo = s, 0.0, 0.0
+    sigma = 1.0 if s < 0.0 else -1.0
+    fs = sigma * ax.fric
+    acc1 = (ax.acc_pos if sigma > 0 else ax.acc_neg) - fs
+    acc2 = (ax.acc_neg if sigma > 0 else ax.acc_pos) - fs
+    u1, u2 = (ax.u_pos, ax.u_neg) if sigma > 0 else (ax.u_neg, ax.u_pos)
+    hold = hold_acceleration(a, ax.fric, vm, sigma)
+    can_hold = math.isfinite(vm) and ax.acc_neg <= hold <= ax.acc_pos
+    cap = sigma * vm
+    if sigma * v > vm * (1.0 + _CAP_SLACK):  # faster than the cap toward the target, with room: brake back to it
+        x_cap = xi + (_branch(cap, acc2, a) - _branch(v, acc2, a))
+        out.append((_velocity_time(a, acc2, v, cap), u2, acc2, xi, v, "bang"))
+        if can_hold:
+            return out + _cruise_and_final(ax, -sigma * s, cap, acc2, u2, x_cap, hold)
+        xi, v, xi_lo = x_cap, cap, 0.0
+    elif can_hold and 1.0 + a * cap / acc1 > 0.0:
+        # L: how far the cruise runs; > 0 exactly when the unconstrained switch velocity is beyond the cap
+        x_cap = xi + (_branch(cap, acc1, a) - _branch(v, acc1, a))
+        length = sigma * (_branch(cap, acc2, a) - x_cap)
+        if length > 0.0:
+            if sigma * v < vm * (1.0 - _CAP_SLACK):
+                out.append((_velocity_time(a, acc1, v, cap), u1, acc1, xi, v, "bang"))
+            return out + _cruise_and_final(ax, length, cap, acc2, u2, x_cap, hold)
+    t1, t2, a1, a2 = planner.solve_one(a, ax.acc_pos - fs, ax.acc_neg - fs, xi, v, xi_lo)
+    x_sw, v_sw = planner.arcs.arc_to_origin_f(a, a2, t2)
+    if t1 > 0.0 and abs(a2) > 16.0 * abs(a1):
+        t1 = _first_arc_time(a, a1, xi, v, t1, x_sw, v_sw)
+    if t1 > 0.0:
+        out.append((t1, u1 if a1 == acc1 else u2, a1, xi, v, "bang"))
+    out.append((t2, u2 if a2 == acc2 else u1, a2, x_sw, v_sw, "final"))
+    return out
+
+
+def _first_arc_time(a: float, acc: float, xi: float, v: float, t1: float, x_sw: float, v_sw: float) -> float:
+    """t1 [s] recomputed where the first arc's acceleration is small against the final arc's.
+
+    The planner takes t1 from the invariant ``(a*xi - v - A2*t2)/A1``, whose error is ~eps*|A2*t2|/|A1|: fine
+    unless |A1| << |A2|, as when friction nearly cancels the input (a scaled plan near its lowest bound scale).
+    There: a coast (the velocity barely changes) has its time from the position, ``x(t1) = x_sw`` (error
+    ~eps*|xi|/|v|, a few Newton steps from the planner's value); on an unstable axis the velocity runs away from
+    ``-A1/a`` and its time from ``v`` to ``v_sw`` is well conditioned.
+    """
+    if a > 0.0 and not abs(acc) * t1 < 0.5 * abs(v):
+        return _velocity_time(a, acc, v, v_sw)
+    if not abs(acc) * t1 < 0.5 * abs(v):
+        return t1
+    t = t1
+    for _ in range(8):
+        x_t, v_t = planner.arcs.arc_f(a, acc, xi, v, t)
+        step = (x_t - x_sw) / v_t
+        t -= step
+        if abs(step) <= 2e-16 * t:
+            break
+    return t
+
+
+def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: float, x_cap: float, hold: float):
+    """The cruise of ``length`` [m] at velocity ``cap`` and the final arc from the curve's point at ``cap``."""
+    a = ax.a
+    b_ratio = ax.u_pos / ax.acc_pos  # 1/b: the hold input from its acceleration
+    t_final = _on_curve_time(SCALAR_OPS, a, cap, acc2)
+    return [
+        (length / abs(cap), hold * b_ratio, 0.0, x_cap, cap, "cruise"),
+        (t_final, u2, acc2, _branch(cap, acc2, a), cap, "final"),
+    ]
+
+
+def build(ax: _Axis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
+    """The plan's pieces with start times and absolute start states (the first from ``x0`` exactly)."""
+    out, t = [], 0.0
+    for k, (dur, u, acc, x, v, kind) in enumerate(pieces(ax, xi, x0[1], xi_lo)):
+        start = x0 if k == 0 else (x + target, v)
+        out.append(Piece(t, dur, u, start, acc, kind))
+        t += dur
+    return tuple(out)
+
+
+def state_at(a: float, arcs: tuple[Piece, ...], target: float, t):
+    """State at time(s) ``t`` [s] along ``arcs``, shape ``t.shape + (2,)``; the target from their end on.
+
+    Each piece is its closed-form arc from its start state, the final one backward from the target (so the end
+    is the target exactly); a cruise is ``x0 + v*t``.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.full(t.shape, float(target))
+    v = np.zeros(t.shape)
+    for p in arcs:
+        sel = (t >= p.start) & (t < p.end)
+        if not sel.any():
+            continue
+        if p.kind == "final":
+            xs, vs = planner.arcs.arc_to_origin(a, p.acc, np.clip(p.end - t[sel], 0.0, p.duration))
+            x[sel], v[sel] = xs + target, vs
+        elif p.kind == "cruise":
+            x[sel], v[sel] = p.x0[0] + p.x0[1] * (t[sel] - p.start), p.x0[1]
+        else:
+            x[sel], v[sel] = planner.arcs.arc(a, p.acc, p.x0[0], p.x0[1], t[sel] - p.start)
+    return np.stack([x, v], axis=-1)
+
+
+def control_at(arcs: tuple[Piece, ...], t):
+    """Input at time(s) ``t`` [s] along ``arcs``; the hold input 0 from their end on."""
+    t = np.asarray(t, dtype=float)
+    u = np.zeros(t.shape)
+    for p in arcs:
+        u = np.where((t >= p.start) & (t < p.end), p.u, u)
+    return u
+
+
+def duration(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> float:
+    """T* [s] from ``(xi, v)``: the sum of the pieces' durations, in order (as :func:`build` adds them up)."""
+    t = 0.0
+    for p in pieces(ax, xi, v, xi_lo):
+        t += p[0]
+    return t
+
+
+def min_time(ax: _Axis, xi, v, xi_lo=None) -> np.ndarray:
+    """:func:`duration` elementwise over arrays (a loop over states: each is a few closed forms and at most one
+    Newton solve); inf where infeasible, nan where an input is nan."""
+    xi, v = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(v, dtype=float))
+    lo = np.zeros(xi.shape) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), xi.shape)
+    out = np.empty(xi.shape)
+    for i in np.ndindex(xi.shape):
+        x, w = float(xi[i]), float(v[i])
+        if math.isnan(x) or math.isnan(w):
+            out[i] = math.nan
+        elif not (math.isfinite(x) and math.isfinite(w) and feasible(ax, w)):
+            out[i] = math.inf
+        else:
+            out[i] = duration(ax, x, w, float(lo[i]))
+    return out
+
+
+def switching_function(ax: _Axis, xi, v):
+    """``s = xi - Gamma(v)`` with the friction-shifted branches (arrays; the cap does not move the curve: braking
+    from ``|v| <= v_max`` never speeds up)."""
+    bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
+    return planner.switching_function(ax.a, bp, bn, xi, v)
+
+
+def control(ax: _Axis, xi, v):
+    """The law with cap and friction (arrays): beyond the cap brake against v; at the cap, moving toward the curve
+    where the cap can be held, the hold input; otherwise the bang of eq. (24) with the shifted curve; 0 at rest
+    on the target. The hold input at ``sigma*v_max`` is ``sigma*(F - a*v_max)/b``."""
+    xi = np.asarray(xi, dtype=float)
+    v = np.asarray(v, dtype=float)
+    s = switching_function(ax, xi, v)
+    on = np.where(v > 0.0, ax.u_neg, np.where(v < 0.0, ax.u_pos, 0.0))
+    u = np.where(s > 0.0, ax.u_neg, np.where(s < 0.0, ax.u_pos, on))
+    if math.isfinite(ax.v_max):
+        inv_b = ax.u_pos / ax.acc_pos
+        for sigma, u_acc in ((1.0, ax.u_pos), (-1.0, ax.u_neg)):
+            hold = hold_acceleration(ax.a, ax.fric, ax.v_max, sigma)
+            if ax.acc_neg <= hold <= ax.acc_pos:
+                u = np.where((sigma * v == ax.v_max) & (u == u_acc), hold * inv_b, u)
+        u = np.where(v > ax.v_max, ax.u_neg, np.where(v < -ax.v_max, ax.u_pos, u))
+    return u
+
+
+__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "state_at", "control_at",
+           "duration", "min_time", "switching_function", "control", "feasible"]

@@ -40,7 +40,7 @@ import numpy as np
 
 from . import planner
 from .arcs import SCALAR_OPS, log1p_ratio_f, psi_f
-from .planner import _NEAR_REL, _ON_CURVE_REL, _on_curve_time, _refined_s
+from .planner import NEAR_REL, ON_CURVE_REL, on_curve_time, refined_s
 
 # A velocity this close to the cap (relative) is on it: a cruise measured tick by tick sits there to rounding.
 _CAP_SLACK = 1e-12
@@ -123,9 +123,9 @@ def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, flo
     gamma = v * v / acc_b * psi_f(w_b)
     s = xi - gamma
     scale = max(abs(xi), abs(gamma))
-    if abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b)):
-        s = _refined_s(ax.a, acc_b, xi, xi_lo, v)
-        if abs(s) <= _ON_CURVE_REL * scale:
+    if abs(s) <= NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b)):
+        s = refined_s(ax.a, acc_b, xi, xi_lo, v)
+        if abs(s) <= ON_CURVE_REL * scale:
             return 0.0, acc_b, v != 0.0
     return s, acc_b, False
 
@@ -142,11 +142,11 @@ def pieces(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> list[tuple[flo
     s, acc_b, on_curve = _switching(ax, xi, v, xi_lo)
     if on_curve:  # the braking arc of v's branch ends at the target (also beyond the cap: it only slows down)
         u = ax.u_neg if v > 0.0 else ax.u_pos
-        return [(_on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "final")]
+        return [(on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "final")]
     if v != 0.0 and (s > 0.0) == (v > 0.0):
         # Away from the target, or too fast to stop before it: brake with the branch's input; at rest at xi = s.
         u = ax.u_neg if v > 0.0 else ax.u_pos
-        out.append((_on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "bang"))
+        out.append((on_curve_time(SCALAR_OPS, a, v, acc_b), u, acc_b, xi, v, "bang"))
         xi, v, xi_lo = s, 0.0, 0.0
     sigma = 1.0 if s < 0.0 else -1.0
     fs = sigma * ax.fric
@@ -207,7 +207,7 @@ def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: flo
     """The cruise of ``length`` [m] at velocity ``cap`` and the final arc from the curve's point at ``cap``."""
     a = ax.a
     b_ratio = ax.u_pos / ax.acc_pos  # 1/b: the hold input from its acceleration
-    t_final = _on_curve_time(SCALAR_OPS, a, cap, acc2)
+    t_final = on_curve_time(SCALAR_OPS, a, cap, acc2)
     return [
         (length / abs(cap), hold * b_ratio, 0.0, x_cap, cap, "cruise"),
         (t_final, u2, acc2, _branch(cap, acc2, a), cap, "final"),

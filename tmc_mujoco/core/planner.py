@@ -44,10 +44,10 @@ from .arcs import ARRAY_OPS, SCALAR_OPS
 # Next to the curve T* moves like sqrt(|s|) on the side that must overshoot, so a float s (error ~ eps*scale, and
 # ~ eps*scale/(1 + w) near the band edge of an unstable axis, w = a*v/A of the branch) is recomputed in double-double
 # below this relative size: above it, its error moves T* by less than ~1e-11 relative.
-_NEAR_REL = 2.0**-26
+NEAR_REL = 2.0**-26
 # A double-double s this small (relative) is the curve itself, to the evaluation's accuracy (~1e-20): such a state is
 # on the curve (the single arc, switch_time == 0); taking it so moves T* by at most ~sqrt(2^-64) = 2e-10 relative.
-_ON_CURVE_REL = 2.0**-64
+ON_CURVE_REL = 2.0**-64
 
 
 def curve_position(a: float, a_pos: float, a_neg: float, v):
@@ -130,7 +130,7 @@ def _beyond_residual(ops, r, x, c2):
     return (1.0 + r) * x + ops.log(inner) - c2, (1.0 + r) * (1.0 + e / inner), inner
 
 
-def _on_curve_time(ops, a, v, acc2):
+def on_curve_time(ops, a, v, acc2):
     """Time from ``v`` to rest along the curve's branch of input ``acc2``: ``-(1/a)*log1p(a*v/acc2)``."""
     return -v / acc2 * ops.log1p_ratio(a * v / acc2)
 
@@ -258,14 +258,14 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     with np.errstate(invalid="ignore", divide="ignore"):
         s = xi - gamma
         scale = np.maximum(np.abs(xi), np.abs(gamma))
-        near = feasible & (np.abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
+        near = feasible & (np.abs(s) <= NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
     idx = np.flatnonzero(near)
     any_near = idx.size > 0
     if any_near:
         lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
         for i in idx:
-            s[i] = _refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
-        on_curve = near & (np.abs(s) <= _ON_CURVE_REL * scale)
+            s[i] = refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
+        on_curve = near & (np.abs(s) <= ON_CURVE_REL * scale)
     else:
         on_curve = near  # all False
     any_on_curve = any_near and bool(on_curve.any())
@@ -285,7 +285,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     # On the curve: t2 = time from v to 0 along the branch, -(1/a)*log1p(a*v/A2).
     if any_on_curve:
         idx = np.flatnonzero(on_curve & feasible)
-        t2[idx] = _on_curve_time(ARRAY_OPS, a, v[idx], acc2[idx])
+        t2[idx] = on_curve_time(ARRAY_OPS, a, v[idx], acc2[idx])
 
     r = -acc2 / acc1
     symmetric = a_pos == -a_neg
@@ -423,7 +423,7 @@ def switching_function_f(a: float, a_pos: float, a_neg: float, xi: float, v: flo
     return xi - curve_position_f(a, a_pos, a_neg, v)
 
 
-def _refined_s(a: float, acc_b: float, xi: float, xi_lo: float, v: float) -> float:
+def refined_s(a: float, acc_b: float, xi: float, xi_lo: float, v: float) -> float:
     """``s = (xi + xi_lo) - Gamma(v)`` [m] with the curve in double-double (:func:`arcs.curve_position_dd`)."""
     g_hi, g_lo = arcs.curve_position_dd(a, acc_b, v)
     hi, lo = arcs.two_sum(xi, -g_hi)
@@ -441,12 +441,12 @@ def solve_one(
     gamma = _branch_position(ops, v, acc_b, w_b)
     s = xi - gamma
     scale = max(abs(xi), abs(gamma))
-    refined = abs(s) <= _NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b))
+    refined = abs(s) <= NEAR_REL * scale * (1.0 + 1.0 / (1.0 + w_b))
     if refined:
-        s = _refined_s(a, acc_b, xi, xi_lo, v)
-        if abs(s) <= _ON_CURVE_REL * scale:
+        s = refined_s(a, acc_b, xi, xi_lo, v)
+        if abs(s) <= ON_CURVE_REL * scale:
             acc2 = a_neg if v > 0.0 else a_pos
-            return 0.0, _on_curve_time(ops, a, v, acc2), acc2, acc2
+            return 0.0, on_curve_time(ops, a, v, acc2), acc2, acc2
     acc1, acc2 = (a_neg, a_pos) if s > 0.0 else (a_pos, a_neg)
     r = -acc2 / acc1
     w1 = a * v / acc1

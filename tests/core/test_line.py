@@ -231,3 +231,28 @@ def test_path_sums_segments_and_stops_at_corners():
     assert np.abs(corners[..., 1]).max() < 1e-15
     assert np.array_equal(path.state_at(path.duration)[:, 0], pts[-1])
     assert tmc.PathPlan is type(path)
+
+
+def test_switching_curves_double_integrator_closed_form():
+    # a = 0, one moving axis: accelerating from rest reaches v at s = v^2/(2 A_up); braking from v stops at L after
+    # v^2/(2 A_down); the two cross at the plan's peak speed
+    axes = [AxisModel(0.0, 2.0, 1.5, -3.0), AxisModel(0.0, 1.0, 1.0)]
+    plan = plan_line(axes, (0.0, 0.0), (0.8, 0.0))
+    v = np.linspace(0.0, 1.2 * plan.v_peak, 50)
+    acc, brk = tmc.core.line.switching_curves(plan, v)
+    np.testing.assert_allclose(acc, v**2 / (2 * 3.0), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(brk, 0.8 - v**2 / (2 * 6.0), rtol=1e-13, atol=1e-15)
+    v_cross = math.sqrt(2 * 0.8 / (1 / 3.0 + 1 / 6.0))
+    assert plan.v_peak == pytest.approx(v_cross, rel=1e-14)
+
+
+def test_switching_curves_end_at_a_terminal_speed():
+    # a damped binding axis: the accelerating curve is infinite from the terminal speed -hi/a on
+    axes = [AxisModel(-2.0, 1.0, 1.0)]
+    plan = plan_line(axes, (0.0,), (3.0,))
+    acc, brk = tmc.core.line.switching_curves(plan, [0.25, 0.5, 0.6])
+    # closed form of s(v) accelerating on v' = -2 v + 1 from rest: s = -v/2 - log(1 - 2 v)/4
+    assert acc[0] == pytest.approx(-0.125 - math.log(0.5) / 4, rel=1e-13)
+    assert math.isinf(acc[1]) and math.isinf(acc[2])
+    # braking on v' = -2 v - 1 to rest: s = L - (v/2 - log(1 + 2 v)/4)
+    assert brk[0] == pytest.approx(3.0 - (0.125 - math.log(1.5) / 4), rel=1e-13)

@@ -18,13 +18,28 @@ def _scenario(waypoints, duration=1.2, **extra):
 def test_line_on_time_on_the_line_and_at_the_goal():
     r = tmc.run(_scenario([[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]))
     p, h = r.path, r.control_period
-    assert p.max_deviation < 1e-4  # the issue's bound; measured 1.3e-5 m, every physics step (goal 1e-5)
+    # the goal is 10 um; every physics step is within the held-input bound (measured 0.02 nm here)
+    assert p.max_deviation <= max(p.held_bound, 1e-12) < 1e-5
     metrics = tmc.run_metrics(r)
     for i, name in enumerate("xyz"):
         arrival = metrics[name][0].arrival_time
-        # measured 2.0-3.0 ticks late here (up to 4.4 on other lines): the issue's 3 ticks is not met everywhere yet
-        assert arrival is not None and abs(arrival - p.plan.duration) <= 5.0 * h
+        assert arrival is not None and abs(arrival - p.plan.duration) <= 3.0 * h  # measured 2.01 ticks
         assert abs(r.axes[name].position[-1] - [0.3, 0.2, 0.1][i]) <= 1e-9
+
+
+def test_polyline_every_axis_on_time_at_each_corner():
+    wps = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.1, 0.0], [0.3, 0.2, 0.1]]
+    r = tmc.run(_scenario(wps, duration=1.8))
+    p, h = r.path, r.control_period
+    assert p.max_deviation < 1e-5
+    metrics = tmc.run_metrics(r)
+    for name in "yz":  # the axes that move on the last segment (x reached its goal at the second corner)
+        assert abs(metrics[name][0].arrival_time - p.plan.duration) <= 3.0 * h  # measured 2.88 ticks
+    # x arrives at the end of the second segment: within 3 ticks of the two segments' planned times
+    t_x = p.plan.starts[2]
+    assert abs(metrics["x"][0].arrival_time - t_x) <= 3.0 * h
+    for i, name in enumerate("xyz"):
+        assert abs(r.axes[name].position[-1] - wps[-1][i]) <= 1e-9
 
 
 def test_disturbance_and_model_error_keep_it_on_the_line():

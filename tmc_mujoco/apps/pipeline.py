@@ -84,7 +84,7 @@ def simulate_and_write(
         MissingExtraError: a figure without matplotlib, Parquet without pandas/pyarrow, before anything runs.
         InvalidParameter: a figure or trajectory path of an unknown format, before anything runs.
     """
-    from ..sim.run import run
+    from ..sim.path_run import run  # the ordinary run, or a path run for a scenario with [path]
 
     to_stdout = summary is not None and str(summary) == "-"
     out = (sys.stderr if to_stdout else sys.stdout) if out is None else out

@@ -1,4 +1,5 @@
-"""``tmc-mujoco move X Y Z``: one synchronized point-to-point move of the bundled gantry."""
+"""``tmc-mujoco move X Y Z``: one synchronized point-to-point move of the bundled gantry, or with ``--line``
+(``--via``) one straight-line (waypoint) move."""
 
 from __future__ import annotations
 
@@ -24,8 +25,14 @@ def register(sub) -> None:
         p.add_argument(axis, type=float, help=f"target {axis} [m]")
     p.add_argument("--from", dest="start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
                    help="start position [m] at rest (default: home, 0 0 0)")
-    p.add_argument("--controller", choices=SYNC_CONTROLLERS, default="exact",
-                   help="the controllers that arrive at T_sync (default exact)")
+    p.add_argument("--line", action="store_true",
+                   help="move along the straight line instead (exact minimum time along it, every axis tracking "
+                        "the line)")
+    p.add_argument("--via", type=float, nargs=3, metavar=("X", "Y", "Z"), action="append", default=None,
+                   help="a waypoint [m] the line move passes through at rest, in order; repeatable (implies --line)")
+    p.add_argument("--controller", choices=SYNC_CONTROLLERS, default=None,
+                   help="the controllers that arrive at T_sync (default exact; not with --line, which tracks the "
+                        "path with its own controller)")
     p.add_argument("--rrd", help="recording path (default out/move.rrd)")
     p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
     p.add_argument("--summary", help="JSON summary path, - for standard output (default out/move_summary.json)")
@@ -45,13 +52,23 @@ def _move(args) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")
     from ..apps.move import move
     from ..apps.pipeline import print_written
+    from ..errors import InvalidParameter
     from .simulate import LABELS, output_paths
 
     start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
     check_decimate(args.decimate)
+    line = args.line or args.via is not None
+    if line and args.controller is not None:
+        raise InvalidParameter("--controller does not apply to --line: the path controller tracks the line")
     rrd, summary = output_paths(args, "move")
-    outcome = move(start, (args.x, args.y, args.z), rrd=rrd, summary=summary, mode=args.mode, labels=LABELS,
-                   controller=args.controller, decimate=args.decimate, camera=args.camera, plot=args.plot,
-                   trajectory=args.trajectory, live=live_sink(args), progress=not args.no_progress)
+    common = dict(rrd=rrd, summary=summary, mode=args.mode, labels=LABELS, decimate=args.decimate,
+                  camera=args.camera, plot=args.plot, trajectory=args.trajectory, live=live_sink(args),
+                  progress=not args.no_progress)
+    if line:
+        from ..apps.line_move import line_move
+
+        outcome = line_move([start, *map(tuple, args.via or ()), (args.x, args.y, args.z)], **common)
+    else:
+        outcome = move(start, (args.x, args.y, args.z), controller=args.controller or "exact", **common)
     print_written(outcome)
     return 0

@@ -10,10 +10,13 @@ after the first two; what is left is the motion within a tick under a held input
 axes respond with different time constants (:func:`held_deviation_bound`). After the plan's end the reference is the
 goal at rest, so the same law lands on it exactly and holds it (the hold input is 0 at rest).
 
-A saturated axis (the binding one sits on its bound in the plan, and a disturbance or a model error may ask for
-more) falls behind, and the others are slowed with it: the reference time advances by the fraction of a tick the
-slowest axis achieved, so the axes stay together on the line rather than on the clock, and the move arrives late by
-what the saturation cost.
+The plan to track is made for it (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`): its switch and its end
+fall on ticks, so no input has to change inside a tick, and its bounds are narrowed a little for the simulator's own
+map. A polyline's next segment starts at the first tick at which every axis is at the corner at rest (to 1e-9), so
+an axis that lags at a corner is waited for instead of being left behind. A saturated axis (a load, or a controller
+model that over-estimates the gain) is clipped and falls behind while the others keep to the plan: the tool then
+leaves the line (measured 11 mm with b over-estimated by 20 %); the re-plan from the projected state exists but is
+off (:attr:`PathController.SATURATION_TOL`).
 """
 
 from __future__ import annotations
@@ -52,6 +55,11 @@ class PathController:
     #: clipping with the bound headroom of the run's plan stays within 0.2-4 um.
     SATURATION_TOL = math.inf
 
+    #: A corner is reached when every axis is within (1e-9 m, 1e-9 m/s) of it: the deadbeat lands to rounding.
+    CORNER_TOL = (1e-9, 1e-9)
+    #: Ticks past a segment's planned end after which the next one starts anyway (a load holds an axis off).
+    CORNER_WAIT = 50
+
     def __init__(self, models: Sequence[AxisModel], period: float, plan, tick_maps: Sequence[TickMap] | None = None,
                  t_start: float = 0.0):
         self.models = tuple(models)
@@ -60,14 +68,13 @@ class PathController:
         self.maps = tuple(tick_maps) if tick_maps is not None else tuple(_zoh_map(m, period) for m in self.models)
         self.t_start = float(t_start)
         self.k = 0  # the segment being tracked
-        self.clock = 0.0  # time [s] on the current segment's plan
+        self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)
         self.replans = 0
+        self.corner_ticks: list[int] = []  # ticks (from the start) at which each further segment started
 
     def _reference(self, tau: float) -> np.ndarray:
-        seg = self.segments[self.k]
-        if tau >= seg.duration and self.k + 1 < len(self.segments):
-            return np.asarray(self.segments[self.k + 1].state_at(tau - seg.duration))
-        return np.asarray(seg.state_at(tau))
+        # past its end a segment's plan is its corner at rest: the next one starts only from there (see __call__)
+        return np.asarray(self.segments[self.k].state_at(tau))
 
     def __call__(self, t: float, xs: Sequence[float], vs: Sequence[float]) -> list[float]:
         """Inputs u (above the hold) for the tick that starts at time ``t`` [s] in state ``xs`` [m], ``vs`` [m/s]."""
@@ -75,9 +82,14 @@ class PathController:
         if t < self.t_start - 0.5 * h:
             return [0.0] * len(self.models)
         seg = self.segments[self.k]
-        if self.clock >= seg.duration and self.k + 1 < len(self.segments):
-            self.clock -= seg.duration
+        if self.clock >= seg.duration * (1.0 - 1e-12) and self.k + 1 < len(self.segments) and self._at_corner(
+                seg, xs, vs):
+            # The next segment starts from rest at the corner, on this tick: starting it on the clock while an axis
+            # still lags (a plan switches its bang between ticks) leaves that axis behind on a bound it cannot
+            # recover from, and it winds up and overshoots the next corner.
+            self.ticks = 0
             self.k += 1
+            self.corner_ticks.append(int(round((t - self.t_start) / h)))
         u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * h))
         if self._saturated(u) and self.clock + 2.0 * h < self.segments[self.k].duration:
             # A load or a model error asks for more than a bound: re-plan the rest of the segment from the state
@@ -85,8 +97,20 @@ class PathController:
             # on the line rather than on the old clock.
             if self._replan(xs, vs):
                 u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * h))
-        self.clock += h
+        self.ticks += 1
         return [min(max(ui, m.u_min), m.u_max) for m, ui in zip(self.models, u, strict=True)]
+
+    @property
+    def clock(self) -> float:
+        """Time [s] on the current segment's plan."""
+        return self.ticks * self.period
+
+    def _at_corner(self, seg, xs, vs) -> bool:
+        """Every axis at the segment's end at rest, within :data:`CORNER_TOL` (or the wait ran out)."""
+        if self.clock >= seg.duration + self.CORNER_WAIT * self.period:
+            return True
+        tol_x, tol_v = self.CORNER_TOL
+        return all(abs(x - g) <= tol_x and abs(v) <= tol_v for x, v, g in zip(xs, vs, seg.goal, strict=True))
 
     def _saturated(self, u) -> bool:
         tol = self.SATURATION_TOL
@@ -109,7 +133,7 @@ class PathController:
         except TmcError:  # too fast to stop by the goal: keep the old plan, the inputs clipped
             return False
         self.segments[self.k] = new
-        self.clock = -self.period  # so that the reference two ticks ahead is the new plan one tick in
+        self.ticks = -1  # so that the reference two ticks ahead is the new plan one tick in
         self.replans += 1
         return True
 

@@ -273,6 +273,24 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
     return LinePlan(axes, p0, p1, length, d, v0, v_peak, cap, arcs_)
 
 
+def switching_curves(plan: LinePlan, speeds) -> tuple[np.ndarray, np.ndarray]:
+    """The two curves of the (s, v) phase plane: the path position [m] at which accelerating from the start on the
+    upper envelope reaches each speed [m/s], and from which braking on the lower envelope stops at L; inf at and
+    beyond an envelope's root (a terminal speed, a brake-speed limit) and beyond the cap."""
+    bounds, cap = path_lines(plan.axes, plan.direction)
+    up, v_term = _envelope([(a, hi, i) for a, lo, hi, i in bounds], True, cap)
+    down, v_brake = _envelope([(a, lo, i) for a, lo, hi, i in bounds], False, cap)
+    v_top = min(cap, v_term, v_brake)
+    cum_up = _cumulative(up, plan.v0, v_top, True)
+    cum_dn = _cumulative(down, 0.0, v_top, False)
+    acc, brk = [], []
+    for w in np.asarray(speeds, dtype=float).ravel():
+        ok = plan.v0 <= w < v_top
+        acc.append(_accel_from(up, cum_up, plan.v0, w) if ok else math.inf)
+        brk.append(plan.length - _brake_from(down, cum_dn, w) if 0.0 <= w < v_top else -math.inf)
+    return np.array(acc), np.array(brk)
+
+
 def _cumulative(pieces, v0: float, v_top: float, up: bool):
     """Breakpoint speeds in ``(v0, v_top)`` with the distance [m] and time [s] from ``v0`` (up) or to rest (down)."""
     out, dist, time = [], 0.0, 0.0

@@ -16,6 +16,12 @@ one ``lambda`` with ``T*(lambda) = T``: a well-posed 1-D root. It is solved on `
 bracketed Illinois (modified regula falsi) iteration with bisection steps where the bracket holds an infeasible
 end or does not shrink, to full double precision; every evaluated pair is checked to be monotone.
 
+A velocity cap and Coulomb friction (:class:`AxisModel` ``v_max``, ``coulomb``) are kept as they are under the
+scaling: the cap is the drive's, the friction a force. Enlarging the bounds still enlarges the admissible inputs
+under the same cap, so ``T*(lambda)`` stays non-increasing (checked on every evaluated pair, as always); friction
+adds a lower end, ``lambda > coulomb/min(u_max, -u_min)``, below which the scaled bounds no longer move the axis
+(T* = inf there), and widens the band of an unstable axis by the friction deceleration.
+
 Choices, stated:
 
 * An axis already at its target at rest keeps scale 1 and its own plan (duration 0): it holds for the whole move.
@@ -39,7 +45,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..errors import InfeasibleStateError, InvalidParameter, SyncError
-from . import roots
+from . import arcs, planner, roots
 from .axis import AxisModel, MinTimePlan
 
 # The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
@@ -49,6 +55,10 @@ _MAX_ITER = 200
 # T*(lambda) may rise by this much (relative) between two evaluated scales before it counts as non-monotone:
 # rounding of the planner near an unstable axis's band edge, never a real increase.
 _MONOTONE_SLACK = 1e-9
+# From rest, the closed-form scale and plan are used as they are for a*T_sync up to this (their error grows like
+# e^(aT)*eps: measured 3e-11 relative at a*T = 12), and checked to this relative tolerance.
+_CLOSED_FORM_AT = 1.0
+_REST_CHECK = 1e-12
 # log(lambda) is not searched below this (lambda ~ 1e-300): a move that small is at its target to rounding.
 _LOG_LAMBDA_FLOOR = -690.0
 
@@ -98,11 +108,20 @@ def _pair(x0, i: int) -> tuple[float, float]:
 
 
 def _lambda_min(axis: AxisModel, v: float) -> float:
-    """Smallest scale whose feasible band still contains velocity ``v`` (exclusive); 0 unless a > 0."""
+    """Smallest scale (exclusive) whose bounds still move the axis against its friction and whose feasible band
+    still contains velocity ``v``; 0 for a frictionless axis with a <= 0.
+
+    Friction is a force: it is not scaled, so the braking branch of v's sign has ``lambda*A -+ F`` and the band
+    edge ``1 + a*v/(lambda*A - F*sgn(v)) = 0`` moves with it.
+    """
+    # (1 + 2^-20): just above, |b*u| - F cancels to a few digits and the plan with it (its first arc's time)
+    lam = axis.coulomb / min(axis.u_max, -axis.u_min) * (1.0 + 2.0**-20) if axis.coulomb else 0.0
     if axis.a <= 0.0 or v == 0.0:
-        return 0.0
+        return lam
     acc = axis.acc_pos if v < 0.0 else axis.acc_neg
-    return -axis.a * v / acc  # band edge -lambda*acc/a == v
+    if not axis.coulomb:
+        return -axis.a * v / acc  # band edge -lambda*acc/a == v
+    return max(lam, (-axis.a * v + math.copysign(axis.friction_acc, v)) / acc)
 
 
 def _duration(axis: AxisModel, x0, target: float, lam: float) -> float:
@@ -112,11 +131,14 @@ def _duration(axis: AxisModel, x0, target: float, lam: float) -> float:
     acceleration of the velocity's branch: within an ulp of the band edge :attr:`AxisModel.velocity_bounds`
     (``-A/a``) can admit a velocity for which the arc functions are outside their domain.
     """
+    if axis.coulomb and not lam > _lambda_min(axis, 0.0):
+        return math.inf  # the scaled bounds no longer overcome the friction: the axis does not move
     m = axis.scaled(bound_scale=lam)
     v = x0[1]
     if not m.is_feasible(v):
         return math.inf
-    if m.a > 0.0 and v != 0.0 and not 1.0 + m.a * v / (m.acc_pos if v < 0.0 else m.acc_neg) > 0.0:
+    brake_pos, brake_neg = m.braking_accelerations
+    if m.a > 0.0 and v != 0.0 and not 1.0 + m.a * v / (brake_pos if v < 0.0 else brake_neg) > 0.0:
         return math.inf
     try:
         t = m.plan(x0, target).duration
@@ -132,6 +154,12 @@ def _scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, na
     with ``g(s_lo) > 0`` (possibly +inf: infeasible) and ``g(s_hi) <= 0``; Illinois steps, bisection where an end is
     infinite or a step would not shrink the bracket enough.
     """
+    if not axis.limited:
+        # from rest the closed form starts the iteration (where plan_synchronized did not take it as it is)
+        lam0 = _rest_scale(axis, x0, target, t_sync)[0] if x0[1] == 0.0 else None
+        lam = _newton_scale(axis, x0, target, t_sync, own, name, lam0)
+        if lam is not None:
+            return lam
     log_ts = math.log(t_sync)
     evals: list[tuple[float, float]] = []
 
@@ -170,6 +198,113 @@ def _scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, na
     _check_monotone(evals, name)
     # The evaluated point whose duration is closest to t_sync.
     s_best, _ = min((e for e in evals if math.isfinite(e[1])), key=lambda e: abs(e[1] - t_sync))
+    return math.exp(s_best)
+
+
+def _rest_plan(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float, MinTimePlan] | None:
+    """``(lambda, plan)`` in closed form for a move from rest on an axis without cap or friction, or None (moving,
+    limited, ``a*T`` beyond :data:`_CLOSED_FORM_AT`, or the check failed).
+
+    The plan is built from the closed-form arc times and checked independently: the first arc run forward from x0
+    must meet the final arc's start (evaluated backward from the target) to rounding.
+    """
+    if x0[1] != 0.0 or axis.limited or axis.a * t_sync > _CLOSED_FORM_AT:
+        return None
+    lam, t2 = _rest_scale(axis, x0, target, t_sync)
+    if lam is None:
+        return None
+    m = axis.scaled(bound_scale=lam)
+    up = target > x0[0]
+    acc1, acc2 = (m.acc_pos, m.acc_neg) if up else (m.acc_neg, m.acc_pos)
+    plan = MinTimePlan(m, (x0[0], 0.0), target, t_sync - t2, t2, acc1, acc2)
+    xs, vs = plan.switch_state
+    xf, vf = arcs.arc_f(m.a, acc1, x0[0], 0.0, plan.switch_time)
+    scale = abs(target - x0[0])
+    if not (abs(xf - xs) <= _REST_CHECK * scale and abs(vf - vs) <= _REST_CHECK * max(abs(vs), scale / t_sync)):
+        return None
+    return lam, plan
+
+
+def _rest_scale(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float | None, float]:
+    """The bound scale and the final arc's duration t2 [s] in closed form for a move from rest (no cap, no
+    friction); ``(None, nan)`` where the scale is not in (0, 1).
+
+    From rest both end conditions are linear in lambda (accelerations ``lambda*A1`` for t1, ``lambda*A2`` for
+    t2 = T - t1): the velocity ``lambda*(A1*(e^(aT) - e^(a t2)) + A2*(e^(a t2) - 1))/a = 0`` fixes t2 alone,
+    ``expm1(a t2) = A1*expm1(aT)/(A1 - A2)``, and the position then gives lambda,
+    ``delta = lambda*(A1*T^2*phi2(aT) + (A2 - A1)*t2^2*phi2(a t2))``. A1 has the sign of the move.
+    """
+    delta = target - x0[0]
+    a, big_t = axis.a, t_sync
+    a1, a2 = (axis.acc_pos, axis.acc_neg) if delta > 0.0 else (axis.acc_neg, axis.acc_pos)
+    q = a1 * big_t * arcs.phi1_f(a * big_t) / (a1 - a2)  # t2 at a = 0; expm1(a t2) = a*q
+    w = a * q
+    if not w > -1.0:
+        return None, math.nan
+    t2 = q * arcs.log1p_ratio_f(w)
+    den = a1 * big_t * big_t * arcs.phi2_f(a * big_t) + (a2 - a1) * t2 * t2 * arcs.phi2_f(a * t2)
+    lam = delta / den
+    return (lam, t2) if 0.0 < lam < 1.0 and 0.0 <= t2 <= big_t else (None, math.nan)
+
+
+def _newton_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str,
+                  lam0: float | None = None) -> float | None:
+    """The bound scale of :func:`_scale_for` by safeguarded Newton on ``f(s) = log t_sync - log T*(e^s)`` for an
+    axis without cap or friction, from ``lam0`` (default: the double integrator's ``(T*/t_sync)^2``); None where it
+    does not converge (the bracketed iteration then takes over).
+
+    The slope is the plan's own sensitivity (from the costate: ``dT*/dlambda = integral of p2*b*u``, with
+    ``p2 = (1 - e^(-a(t - t1)))/(a v_s)`` and the two invariants of the arcs)::
+
+        d log T* / d log lambda = (xi + v*t1*phi1(a*t1)) / (T* v_s)
+
+    with ``xi = x0 - target``, ``t1`` the first arc's duration and ``v_s`` the switch velocity: -1/2 for the
+    double integrator from rest. T* and its slope come from the planner's scalar solver directly (no model or plan
+    objects per step), on accelerations rounded as the scaled model's are.
+    """
+    x, v = x0
+    a, b = axis.a, axis.b
+    xi, xi_lo = arcs.two_sum(x, -target)
+    log_ts = math.log(t_sync)
+    evals: list[tuple[float, float]] = []
+
+    def fun(s: float) -> tuple[float, float]:
+        lam = math.exp(s)
+        hi, lo = b * (axis.u_max * lam), b * (axis.u_min * lam)  # as AxisModel.scaled rounds them
+        p_acc, n_acc = max(hi, lo), min(hi, lo)
+        if not planner.in_band(a, p_acc, n_acc, v):
+            evals.append((s, math.inf))
+            return -math.inf, math.nan
+        t1, t2, acc1, _ = planner.solve_one(a, p_acc, n_acc, xi, v, xi_lo)
+        t = t1 + t2
+        evals.append((s, t))
+        if not (math.isfinite(t) and t > 0.0):
+            return -math.inf, math.nan
+        f = log_ts - math.log(t)
+        if abs(f) <= 2.0 * _EPS:  # T* = t_sync to rounding: newton_f stops on an exact 0
+            return 0.0, 1.0
+        v_s = math.exp(a * t1) * v + acc1 * t1 * arcs.phi1_f(a * t1)
+        return f, -(xi + v * t1 * arcs.phi1_f(a * t1)) / (t * v_s)
+
+    lam_min = _lambda_min(axis, v)
+    s_lo = math.log(lam_min) if lam_min > 0.0 else _LOG_LAMBDA_FLOOR
+    s0 = max(2.0 * (math.log(own) - log_ts), 0.5 * s_lo if lam_min > 0.0 else _LOG_LAMBDA_FLOOR)
+    if lam0 is not None and s_lo < math.log(lam0) < 0.0:
+        s0 = math.log(lam0)
+    done = {"n": 0}
+
+    def stop(s_old, s_new, lo, hi) -> bool:
+        done["n"] += abs(s_new - s_old) <= 4.0 * _EPS * max(1.0, abs(s_new))
+        return done["n"] >= 1 or hi - lo <= 4.0 * _EPS * max(1.0, abs(hi))
+
+    roots.newton_f(fun, s0, s_lo, 0.0, stop=stop, max_iter=60)
+    finite = [e for e in evals if math.isfinite(e[1])]
+    if not finite:
+        return None
+    _check_monotone(evals, name)
+    s_best, t_best = min(finite, key=lambda e: abs(e[1] - t_sync))
+    if abs(t_best - t_sync) > REL_TOL * t_sync:
+        return None
     return math.exp(s_best)
 
 
@@ -244,8 +379,18 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
             scales.append(1.0)
             plans.append(own_plans[i])
             continue
-        lam = _scale_for(axis, x0, t, t_sync, own[i], labels[i])
-        plan = axis.scaled(bound_scale=lam).plan(x0, t)
+        closed = _rest_plan(axis, x0, t, t_sync)
+        if closed is not None:
+            lam, plan = closed
+        else:
+            lam = _scale_for(axis, x0, t, t_sync, own[i], labels[i])
+            plan = axis.scaled(bound_scale=lam).plan(x0, t)
+        if not abs(plan.duration - t_sync) <= REL_TOL * t_sync and axis.coulomb and plan.duration < t_sync:
+            raise SyncError(
+                f"axis {labels[i]}: friction bounds the slow-down: at the lowest bound scale that still moves it "
+                f"({lam!r}, where the inputs barely exceed the friction and a moving axis coasts) T* = "
+                f"{plan.duration!r} s, short of T_sync = {t_sync!r} s; bound scaling cannot synchronize this move"
+            )
         if not abs(plan.duration - t_sync) <= REL_TOL * t_sync:
             raise SyncError(
                 f"axis {labels[i]}: the closest bound scale {lam!r} gives T* = {plan.duration!r} s, not T_sync = "

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from ..control.path import PathController, held_deviation_bound
+from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
 from ..errors import ScenarioError
 from .health import capture_warnings
@@ -61,8 +62,24 @@ def polyline_distance(points: np.ndarray, waypoints) -> np.ndarray:
     return best
 
 
-BOUND_MARGIN_TICKS = 1.0  # [ticks] of arrival spent on the controller's headroom
-MAX_MARGIN = 0.02  # at most 2 % of the bounds
+#: Relative narrowing of every bound in the controller's plan, kept for the simulator's own one-tick map (it
+#: differs from the zero-order hold of the continuous axis by O(a*h)); measured: 3e-4 arrives 0.4-2.0 ticks after
+#: the exact line on the bundled gantry, 1e-3 one tick later.
+HEADROOM = 3e-4
+
+
+def controller_plan(models, waypoints, period: float) -> PathPlan:
+    """The plan the controller tracks: each segment's line with its switch and its end on ticks
+    (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
+    segment ends at rest on a tick, where the next one starts."""
+    nominal = plan_path(models, waypoints)
+    segments, starts, t = [], [], 0.0
+    for seg in nominal.segments:
+        seg = tick_aligned_line(models, seg.start, seg.goal, period, HEADROOM)
+        segments.append(seg)
+        starts.append(t)
+        t += seg.duration
+    return PathPlan(nominal.waypoints, tuple(segments), tuple(starts))
 
 
 class PathRun(_Run):
@@ -78,12 +95,7 @@ class PathRun(_Run):
         maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
                                   gain_scale=scenario.mismatch_b) for ax in self.axes]
         self.true_plan = plan_path([ax.ident.model for ax in self.axes], spec.waypoints)
-        # The controller tracks the plan of slightly narrowed bounds: a plan switches its bang between two ticks,
-        # which a zero-order hold reproduces only with a little headroom on the binding axis. BOUND_MARGIN_TICKS
-        # ticks of it cost about that many ticks of arrival (T grows like lambda^-1/2).
-        t_ctl = plan_path(models, spec.waypoints).duration
-        self.margin = min(MAX_MARGIN, 2.0 * BOUND_MARGIN_TICKS * self.period / t_ctl) if t_ctl > 0.0 else 0.0
-        self.ctl_plan = plan_path([mm.scaled(bound_scale=1.0 - self.margin) for mm in models], spec.waypoints)
+        self.ctl_plan = controller_plan(models, spec.waypoints, self.period)
         self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start)
         n_steps = self.n_ticks * self.n_sub + 1
         self.step_pos = np.empty((n_steps, len(self.axes)))

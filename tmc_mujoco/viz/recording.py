@@ -183,6 +183,10 @@ def log_run(
         log_phase(rec, name, trace, time, idx)
         log_events(rec, name, trace, metrics[name])
     log_world(rec, result, tool_path)
+    if getattr(result, "path", None) is not None:
+        from .path import log_path
+
+        log_path(rec, result, decimate)
     if camera_frames is not None:
         log_camera(rec, *camera_frames)
     rec.send_blueprint(default_blueprint(result, camera_frames is not None), make_active=True, make_default=True)

@@ -1,0 +1,84 @@
+"""A line plan whose bang changes fall on control ticks, for a sampled controller to follow exactly.
+
+The exact line plan switches from the upper to the lower envelope at an instant between two ticks, and ends between
+two ticks. A zero-order hold cannot reproduce a switch inside a tick: the binding axis, on its bound on both sides,
+loses up to a tick of acceleration there and has no headroom to make it up, so it arrives late. Here the plan of
+slightly narrowed bounds is made to switch and to end exactly on ticks instead: the accelerating bounds (the input
+bound each axis uses on the upper envelope) are scaled by ``lambda_u`` and the braking ones by ``lambda_d``, and the
+two are solved, by Newton on their logarithms, for the accelerating time ``n_s*h`` and the braking time ``n_b*h``:
+the fewest whole ticks at or above the exact plan's on bounds narrowed by ``headroom``. Each input then changes
+only at ticks, and the sampled controller can follow every arc with the headroom left for the simulator's own
+one-tick map; the plan is at most about a tick longer than the exact one in each phase.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .line import ACCELERATE, BRAKE, CRUISE, LinePlan, plan_line
+
+
+def _phase_times(plan: LinePlan) -> tuple[float, float]:
+    t_acc = sum(a.duration for a in plan.arcs if a.kind == ACCELERATE)
+    t_brk = sum(a.duration for a in plan.arcs if a.kind == BRAKE)
+    return t_acc, t_brk
+
+
+def _split_scaled(axes, direction, lam_up: float, lam_down: float):
+    """The axes with the bound used on the upper envelope scaled by ``lam_up`` and the other by ``lam_down``."""
+    out = []
+    for ax, di in zip(axes, direction, strict=True):
+        # along +d the upper envelope is the axis's acceleration in the direction of d_i
+        up_is_max = (ax.b * di) > 0.0
+        s_max, s_min = (lam_up, lam_down) if up_is_max else (lam_down, lam_up)
+        out.append(dataclasses.replace(ax, u_max=ax.u_max * s_max, u_min=ax.u_min * s_min))
+    return out
+
+
+def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, max_iter: int = 30) -> LinePlan:
+    """The line plan from ``start`` to ``goal`` at rest whose switch and end fall on ticks of ``period`` [s].
+
+    Args:
+        axes: the axis models (as :func:`~tmc_mujoco.core.line.plan_line`).
+        start, goal: points [m].
+        period: control period h [s].
+        headroom: relative narrowing of every bound before the tick alignment (kept for the simulator's map).
+        max_iter: Newton iterations at most.
+
+    Returns:
+        The aligned plan, or the plan on bounds narrowed by ``headroom`` where no alignment is found (a cruise at
+        a velocity cap, a phase shorter than two ticks, no convergence).
+    """
+    base = [ax.scaled(bound_scale=1.0 - headroom) for ax in axes]
+    plan = plan_line(base, start, goal)
+    if plan.length == 0.0 or any(a.kind == CRUISE for a in plan.arcs):
+        return plan
+    t_acc, t_brk = _phase_times(plan)
+    if t_acc < 2.0 * period or t_brk < 2.0 * period:
+        return plan
+    goals = (math.ceil(t_acc / period - 1e-9) * period, math.ceil(t_brk / period - 1e-9) * period)
+    s = [0.0, 0.0]  # log of (lambda_u, lambda_d) relative to the narrowed bounds
+
+    def times(su: float, sd: float) -> tuple[LinePlan, float, float]:
+        p = plan_line(_split_scaled(base, plan.direction, math.exp(su), math.exp(sd)), start, goal)
+        return (p, *_phase_times(p)) if not any(a.kind == CRUISE for a in p.arcs) else (p, math.nan, math.nan)
+
+    h = 1e-7
+    for _ in range(max_iter):
+        p, ta, tb = times(*s)
+        ra, rb = ta - goals[0], tb - goals[1]
+        if abs(ra) <= 1e-12 * goals[0] and abs(rb) <= 1e-12 * goals[1]:
+            return p
+        _, ta_u, tb_u = times(s[0] + h, s[1])
+        _, ta_d, tb_d = times(s[0], s[1] + h)
+        j = ((ta_u - ta) / h, (ta_d - ta) / h, (tb_u - tb) / h, (tb_d - tb) / h)
+        det = j[0] * j[3] - j[1] * j[2]
+        if not (math.isfinite(det) and det != 0.0):
+            break
+        du = (ra * j[3] - j[1] * rb) / det
+        dd = (j[0] * rb - ra * j[2]) / det
+        s = [s[0] - du, s[1] - dd]
+        if not (s[0] <= 0.0 + 1e-6 and s[1] <= 0.0 + 1e-6):  # never above the narrowed bounds (to the FD step)
+            break
+    return plan

@@ -1,5 +1,6 @@
-"""The benchmark (tmc_mujoco.bench) in --quick mode: every row printed, the JSON schema, the CasADi check of our T*
-against an independent OCP solve, and bad input failing before any timing. No timing assertions."""
+"""The benchmark (tmc_mujoco.apps.bench) in --quick mode: every row printed, the JSON schema (medians with their
+spreads), the CasADi check of our T* against an independent OCP solve, Ruckig's durations against ours, and bad input
+failing before any timing. No timing assertions."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import io
 import json
 
 import casadi  # noqa: F401 - in the test extra: the CasADi rows must run, not be skipped
+import numpy as np
 import pytest
 
 from tmc_mujoco import cli
@@ -18,7 +20,8 @@ from tmc_mujoco.errors import TmcError
 # The rows the module docstring promises in --quick mode, typed here (not taken from bench.py), besides one
 # "controller NAME per tick" row per controller.
 EXPECTED_ROWS = [
-    "plan() median latency, 1000 calls",
+    "plan() latency, paper axis, 1000 calls in batches of 100",
+    "plan() latency, gantry axes, 1000 calls in batches of 100",
     "min_time, paper axis, 1e+05 states",
     "min_time, gantry z (asymmetric), 1e+05 states",
     "gantry demo sim.run (mode callback), 12000 steps",  # scenarios/gantry.toml: 12 s at the 1 ms timestep
@@ -26,7 +29,13 @@ EXPECTED_ROWS = [
     "  per step: bare mj_step",
     "  per step: mj_step + no-op Python mjcb_control",
     "  per step: mj_step + exact controllers from the loop",
-    "  per step: prepare (compile + identify), per step of the run",
+    "  per step: prepare (compile + identify)",
+    "Ruckig 1-DoF vs plan(), undamped, 30 cases: worst relative T difference",
+    "Ruckig 3-DoF time-synchronized vs plan_synchronized(), 10 cases: worst relative T difference",
+    "Ruckig 1-DoF calculate()",
+    "plan() on the same cases",
+    "Ruckig 3-DoF calculate()",
+    "plan_synchronized() on the same cases",
     "CasADi OCP N=200 RK4, worst T gap (theirs - ours), 3 cases",
     "CasADi OCP solve vs plan()",
 ]
@@ -64,14 +73,28 @@ def test_every_row_is_printed_by_name(quick):
     assert sorted(figures) == sorted(expected)  # no row missing, none unaccounted for
 
 
+def _is_spread(x) -> bool:
+    return (isinstance(x, dict) and set(x) == {"median", "min", "max", "n"} and x["min"] <= x["median"] <= x["max"]
+            and x["n"] >= 3)
+
+
 def test_json_schema_and_the_casadi_check(quick):
     _, _, data, _ = quick
     for key, kind in (("plan_latency_us", float), ("min_time_states_per_s", float), ("min_time_vs_log1p", float),
-                      ("controller_us", dict), ("sim_overhead_ratio", float)):
+                      ("controller_us", dict)):
         assert isinstance(data[key], kind), key
-    assert set(data["controller_us"]) == set(CONTROLLERS)  # every controller timed, none failed
+    # Every timing is repeated: a median with its spread, the ratios too (issue: "Performance you can trust").
+    for key in ("plan_latency", "plan_latency_gantry", "sim_overhead_ratio", "callback_overhead_ratio",
+                "callback_floor_ratio"):
+        assert _is_spread(data[key]), key
+    assert data["plan_latency"]["median"] == data["plan_latency_us"]
+    for which in ("paper", "gantry_z"):
+        assert all(_is_spread(v) for v in data["min_time"][which].values())
+    assert data["repeats"] == 3 and all(_is_spread(v) for v in data["sim_per_step_us"].values())
+    assert set(data["controller_us"]) == set(CONTROLLERS) == set(data["controller"])  # every controller timed
     assert set(data["sim_overhead_by_mode"]) == {"callback", "batched"}
-    assert data["sim_overhead_ratio"] == min(data["sim_overhead_by_mode"].values())
+    assert data["sim_overhead_by_mode"]["batched"] == data["sim_overhead_ratio"]["median"]
+    assert data["sim_overhead_by_mode"]["callback"] == data["callback_overhead_ratio"]["median"]
     assert data["sweep_scaling_2v1"] is None  # not measured in --quick mode
     cas = data["casadi"]
     # Quick mode solves 3 OCPs; all must converge, and IPOPT's free-final-time T can never beat the exact T* (RK4,
@@ -79,7 +102,27 @@ def test_json_schema_and_the_casadi_check(quick):
     assert cas["cases"] == 3 and cas["failed"] == 0
     assert cas["worst_gap"] >= -1e-6 and cas["ours_le_theirs"] is True
     assert cas["worst_gap"] <= cas["mean_gap"] <= cas["max_gap"] < 0.05  # and the OCP is near-optimal too
-    assert data["quick"] is True and data["machine"]["nproc"] >= 1
+    rk = data["ruckig"]  # ruckig is in the bench extra, so in the test extra
+    assert rk["cases"] == 30 and rk["triples"] == 10
+    assert rk["worst_rel_1dof"] <= 1e-12 and rk["worst_rel_3dof"] <= 1e-12
+    assert all(_is_spread(rk[k]) for k in ("ruckig_1dof_us", "plan_us", "ratio_1dof", "sync_us", "ratio_3dof"))
+    assert data["quick"] is True and data["machine"]["nproc"] >= 1 and data["machine"]["ruckig"]
+
+
+def test_without_ruckig_the_row_says_so(monkeypatch):
+    from tmc_mujoco.apps.bench import peers
+
+    monkeypatch.setattr(peers, "ruckig_available", lambda: False)
+    assert peers.bench_ruckig(3, np.random.default_rng(0), 1) is None
+    (row,) = bench._ruckig_rows(None)
+    assert "ruckig not installed" in row.figure and row.value is None and row.met() == ""
+
+
+def test_ratio_spread_is_per_round():
+    from tmc_mujoco.apps.bench.timing import ratio
+
+    r = ratio([2.0, 4.0, 3.0], [1.0, 1.0, 2.0])
+    assert r.median == 3.0 / 1.0 and (r.min, r.max) == (1.5, 4.0) and r.n == 3
 
 
 def test_goal_check_of_a_row():

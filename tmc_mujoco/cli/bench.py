@@ -1,6 +1,8 @@
-"""``tmc-mujoco bench [--json PATH] [--quick]``: one run, one table, every figure next to what it is compared with.
+"""``tmc-mujoco bench [--json PATH] [--quick]``: one run, one table, every figure a median over repeats with its
+spread, next to what it is compared with.
 
-``--quick`` shrinks every size (10^5 states, 10^3 plan calls, 3 OCP cases, one repeat, no scaling) to run in seconds.
+``--quick`` shrinks every size (10^5 states, 10^3 plan calls, 30 Ruckig cases, 3 OCP cases, 3 repeats, no scaling)
+to run in seconds.
 ``--json`` writes the figures (schema in :func:`tmc_mujoco.apps.bench.run_bench`) atomically; the file is opened
 before the benchmark runs, so a path that cannot be written is a one-line error (exit 2) without minutes of
 benchmarking first. ``--seed`` must be an integer >= 0 (exit 2 otherwise). The rows are described in
@@ -25,10 +27,11 @@ def _seed(text: str) -> int:
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("bench", help="benchmarks with ratios: plan latency, min_time, controllers, sim, OCP",
+    p = subparsers.add_parser("bench", help="benchmarks with ratios: plan latency, min_time, controllers, sim, "
+                              "Ruckig, OCP",
                               description=__doc__.split("\n\n")[0])
     p.add_argument("--json", help="write the figures to this JSON file")
-    p.add_argument("--quick", action="store_true", help="small sizes, one repeat, no scaling (seconds)")
+    p.add_argument("--quick", action="store_true", help="small sizes, 3 repeats, no scaling (seconds)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the random states, an integer >= 0 (default 0)")
     p.add_argument("--no-casadi", action="store_true", help="skip the CasADi OCP comparison")
     p.add_argument("--no-scaling", action="store_true", help="skip the 2-vs-1 worker sweep scaling")

@@ -121,7 +121,8 @@ def newton(
     hi = np.array(hi, dtype=float)
     idx = np.arange(x.size)
     for _ in range(max_iter):
-        xs, los, his = x[idx], lo[idx], hi[idx]
+        every = idx.size == x.size  # no element converged yet: the arrays themselves, no gather and scatter
+        xs, los, his = (x, lo, hi) if every else (x[idx], lo[idx], hi[idx])
         f, df = fun(xs, idx)
         below = f < 0.0
         los = np.where(below & (xs > los), xs, los)
@@ -133,10 +134,14 @@ def newton(
                 inside = (newton_x >= los) & (newton_x <= his)
             else:
                 inside = (newton_x > los) & (newton_x < his)
-            fallback = np.where(
-                np.isfinite(his), 0.5 * (los + his), 2.0 * np.where(xs > los, xs, los) + 1.0
-            )
-            x_new = np.where(inside & np.isfinite(newton_x), newton_x, fallback)
+            newton_ok = inside & np.isfinite(newton_x)
+            if newton_ok.all():  # the common case once close: no bisection or expansion point needed
+                x_new = newton_x
+            else:
+                fallback = np.where(
+                    np.isfinite(his), 0.5 * (los + his), 2.0 * np.where(xs > los, xs, los) + 1.0
+                )
+                x_new = np.where(newton_ok, newton_x, fallback)
             zero = f == 0.0
             done = zero
             if final_small_step:
@@ -152,7 +157,10 @@ def newton(
                     | (np.abs(x_new - xs) <= rtol * np.abs(x_new))
                     | (np.isfinite(his) & (his - los <= rtol * his))
                 )
-        x[idx], lo[idx], hi[idx] = x_new, los, his
+        if every:
+            x, lo, hi = x_new, los, his
+        else:
+            x[idx], lo[idx], hi[idx] = x_new, los, his
         idx = idx[~converged]
         if idx.size == 0:
             break

@@ -12,6 +12,7 @@ Two modes step the same run: ``callback`` (every tick from MuJoCo's control call
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from ..control import CONTROLLERS, AxisController, make_controller
 from ..core import planner
-from ..errors import InfeasibleStateError, ScenarioError
+from ..errors import InfeasibleStateError, InvalidParameter, ScenarioError
 from ..result import AxisTrace, Move, RunResult
 from ..scenario import Scenario
 from .batched import step_batched
@@ -37,6 +38,13 @@ MODES = ("callback", "batched")
 def _ticks(t: float, period: float) -> int:
     """First tick index at or after time t (tolerant of the rounding in k*period)."""
     return math.ceil(t / period - 1e-9)
+
+
+def _with_cap(ident: AxisIdentification, v_max: float) -> AxisIdentification:
+    """The identification with the scenario's velocity cap on its model (unchanged without one)."""
+    if v_max == math.inf:
+        return ident
+    return dataclasses.replace(ident, model=dataclasses.replace(ident.model, v_max=v_max))
 
 
 def prepare(scenario: Scenario):
@@ -62,6 +70,7 @@ def prepare(scenario: Scenario):
             f"timestep {m.opt.timestep!r} s"
         )
     ids = identify_axes(m, {name: spec.joint for name, spec in scenario.axes.items()}, keyframe=scenario.keyframe)
+    ids = {name: _with_cap(ident, scenario.axes[name].v_max) for name, ident in ids.items()}
     if scenario.synchronized:
         times = {name: [t for t, _ in spec.reference] for name, spec in scenario.axes.items()}
         first_name, first = next(iter(times.items()))
@@ -85,7 +94,24 @@ def prepare(scenario: Scenario):
                 f"{scenario.source}: axes.{name}.initial[1]: velocity {spec.initial[1]!r} m/s is outside the feasible "
                 f"band ({lo!r}, {hi!r}) m/s of axis {name!r} (a = {ident.model.a!r} > 0)"
             )
+        _check_horizons(scenario, name, ident.model)
     return m, ids
+
+
+def _check_horizons(scenario: Scenario, name: str, model) -> None:
+    """Each move of an unstable axis, planned from where the previous one ends (at rest at its set-point), must be
+    short enough to run forward in double precision (see :meth:`AxisModel.check_horizon`)."""
+    if model.a <= 0.0:
+        return
+    spec = scenario.axes[name]
+    start = spec.initial
+    for i, (_, target) in enumerate(spec.reference):
+        key = f"{scenario.source}: axes.{name}.reference[{i}]"
+        try:
+            model.check_horizon(model.plan(start, target).duration, what="T*")
+        except (InvalidParameter, InfeasibleStateError) as exc:
+            raise ScenarioError(f"{key}: the move to {target!r} m: {exc}") from None
+        start = (target, 0.0)
 
 
 
@@ -131,12 +157,13 @@ class _Run:
         self._ctrl0 = self.d.ctrl.copy()  # inputs the run does not set (other actuators) keep these values
         self._move_idx = {ax.name: -1 for ax in self.axes}
         self._moves = {ax.name: [] for ax in self.axes}  # (tick, x0, target, planned arrival) per started move
+        # Per move, whether the controller handed it to its final approach (read when the move ends).
+        self._approach = {ax.name: [] for ax in self.axes}
         self._targets = {ax.name: [] for ax in self.axes}  # (tick, the controller's target from then on [m])
-        # The ticks computed one by one, and their states and inputs: Python lists, appended to during the run and
-        # put into the arrays above once, after it (a numpy row or scalar write per tick costs more than the rest
-        # of the bookkeeping together).
-        self._ticks_done, self._q_rows, self._v_rows, self._u_rows = [], [], [], []
-        self._last_u = [0.0] * len(self.axes)
+        # The ticks computed one by one, and their states and inputs, row after row in flat Python lists, put into
+        # the arrays above once, after the run: a numpy row or scalar write per tick costs more than the rest of the
+        # bookkeeping together.
+        self._ticks_done, self._q_flat, self._v_flat, self._u_flat = [], [], [], []
         self.compute = self._make_compute()
 
     def _axis(self, name: str, ident: AxisIdentification, kwargs: dict, n: int) -> _Axis:
@@ -206,11 +233,14 @@ class _Run:
         the recorded state and inputs (ctrl, the references, the switching function) is computed after the run.
         """
         d = self.d
-        qpos, qvel, ctrl, qfrc = d.qpos, d.qvel, d.ctrl, d.qfrc_applied  # views into d, valid while it lives
+        # Memoryviews of d's arrays (valid while d lives): their tolist() and item writes cost half numpy's.
+        qpos, qvel, ctrl = memoryview(d.qpos), memoryview(d.qvel), memoryview(d.ctrl)
+        qfrc = d.qfrc_applied
         axes = [(ax.controller, ax.ident.qpos_index, ax.ident.dof_index, ax.ident.ctrl_index, ax.ident.hold)
                 for ax in self.axes]
         events = set(self.events())
-        done, q_rows, v_rows, u_rows = self._ticks_done, self._q_rows, self._v_rows, self._u_rows
+        add_tick, add_q, add_v, add_u = (self._ticks_done.append, self._q_flat.extend, self._v_flat.extend,
+                                         self._u_flat.append)
 
         def compute(k: int) -> None:
             if k in events:
@@ -220,16 +250,13 @@ class _Run:
                     # motor's limits bound the controller, not the load.
                     qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
             q, v = qpos.tolist(), qvel.tolist()
-            us = []
             for ctl, iq, iv, ic, hold in axes:
                 u = ctl(q[iq], v[iv])
                 ctrl[ic] = u + hold
-                us.append(u)
-            done.append(k)
-            q_rows.append(q)
-            v_rows.append(v)
-            u_rows.append(us)
-            self._last_u = us
+                add_u(u)
+            add_tick(k)
+            add_q(q)
+            add_v(v)
 
         return compute
 
@@ -245,31 +272,33 @@ class _Run:
         span = slice(k + 1, k + accepted)
         self.qpos[span] = tq[: accepted - 1]
         self.qvel[span] = tv[: accepted - 1]
-        self.u[span] = self._last_u
+        assert self._ticks_done[-1] == k, "record_held follows compute(k)"
+        self.u[span] = self._u_flat[-len(self.axes) :]
         for ax in self.axes:
             ax.controller.observe(tq[: accepted - 1, ax.ident.qpos_index], tv[: accepted - 1, ax.ident.dof_index])
 
     # --- stepping --------------------------------------------------------------------------------------------------
     def step_callback(self) -> None:
         """Every tick through the MuJoCo control callback, installed for the stepping and restored after it."""
-        m, d, n_sub = self.m, self.d, self.n_sub
-        tick = {"k": 0, "armed": False}
+        m, d, n_sub, compute, watch, step = self.m, self.d, self.n_sub, self.compute, self.watch, mujoco.mj_step
+        # MuJoCo calls this at every RK4 stage: the three calls after the armed one must cost as little as a no-op.
+        now, armed = 0, False
 
         def callback(_m, _d):
-            if tick["armed"]:
-                tick["armed"] = False
-                self.compute(tick["k"])
+            nonlocal armed
+            if armed:
+                armed = False
+                compute(now)
 
         previous = mujoco.get_mjcb_control()
         mujoco.set_mjcb_control(callback)
         try:
             for k in range(self.n_ticks):
-                tick["k"] = k
-                tick["armed"] = True
-                mujoco.mj_step(m, d, n_sub)
-                if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
+                now, armed = k, True
+                step(m, d, n_sub)
+                if armed:  # pragma: no cover - MuJoCo always calls the callback in mj_step
                     raise RuntimeError("the control callback was not called")
-                self.watch.tick(d, k + 1)
+                watch.tick(d, k + 1)
             self.watch.counters(d, self.n_ticks * self.period)
             # The final state, with the input the controller would apply next (not applied).
             self.compute(self.n_ticks)
@@ -277,12 +306,29 @@ class _Run:
             mujoco.set_mjcb_control(previous)
 
     # --- the result ------------------------------------------------------------------------------------------------
-    def _trace(self, ax: _Axis) -> AxisTrace:
-        s = self.sig[ax.name]
-        s["dist"] = ax.dist
+    def _fill(self) -> None:
+        """The ticks computed one by one put into ``qpos``, ``qvel`` and ``u``; ``ctrl`` derived from ``u``."""
+        done = np.array(self._ticks_done, dtype=int)
+        for arr, flat in ((self.qpos, self._q_flat), (self.qvel, self._v_flat), (self.u, self._u_flat)):
+            arr[done] = np.fromiter(flat, float, len(flat)).reshape(len(done), arr.shape[1])
+        self._ticks_done, self._q_flat, self._v_flat, self._u_flat = [], [], [], []
+        # Each axis's actuator input is u + hold (what the tick set, the same IEEE sum); the others keep theirs.
+        self.ctrl = np.tile(self._ctrl0, (len(self.time), 1))
+        for j, ax in enumerate(self.axes):
+            self.ctrl[:, ax.ident.ctrl_index] = self.u[:, j] + ax.ident.hold
+
+    def _trace(self, j: int, ax: _Axis) -> AxisTrace:
         true = ax.ident.model
+        x = self.qpos[:, ax.ident.qpos_index].copy()
+        v = self.qvel[:, ax.ident.dof_index].copy()
+        ref = np.zeros(len(self.time))  # a controller's target before its first move
+        for k, target in self._targets[ax.name]:
+            ref[k:] = target
         with np.errstate(invalid="ignore"):
-            s["s"] = planner.switching_function(true.a, true.acc_pos, true.acc_neg, s["x"] - s["ref"], s["v"])
+            if true.limited:  # the friction-shifted curve
+                s = true.switching_function(x, v, ref)
+            else:
+                s = planner.switching_function(true.a, true.acc_pos, true.acc_neg, x - ref, v)
         mv = []
         starts = self._moves[ax.name]
         approach = [*self._approach[ax.name][1:], getattr(ax.controller, "approach_engaged", False)]
@@ -293,13 +339,14 @@ class _Run:
             except InfeasibleStateError:
                 plan = None
             mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i]))
-        return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, s["x"], s["v"], s["u"], s["dist"], s["ref"],
-                         s["s"], tuple(mv))
+        return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
+                         tuple(mv))
 
     def result(self) -> RunResult:
         """The finished run as a :class:`RunResult` (the switching function on the plant's own model)."""
         sc, m = self.scenario, self.m
-        traces = {ax.name: self._trace(ax) for ax in self.axes}
+        self._fill()
+        traces = {ax.name: self._trace(j, ax) for j, ax in enumerate(self.axes)}
         sn = scene(m, self.qpos)
         return RunResult(sc.name, str(sc.model), sc.controller, float(m.opt.timestep), self.period,
                          float(self.n_ticks * self.period), self.time, self.qpos, self.qvel, self.ctrl, traces,

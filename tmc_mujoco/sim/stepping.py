@@ -49,10 +49,11 @@ def time_bare_steps(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification], n_
     d = fresh_data(m, ids)
     previous = mujoco.get_mjcb_control()
     mujoco.set_mjcb_control(callback)
+    step = mujoco.mj_step  # looked up once: the loop is the floor the run is compared with
     try:
         t0 = time.perf_counter()
         for _ in range(n_steps):
-            mujoco.mj_step(m, d)
+            step(m, d)
         return time.perf_counter() - t0
     finally:
         mujoco.set_mjcb_control(previous)
@@ -74,14 +75,14 @@ def time_loop_control(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification],
             for ctl, ident in zip(controllers, ids.values(), strict=True)]
     previous = mujoco.get_mjcb_control()
     mujoco.set_mjcb_control(None)
-    qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+    qpos, qvel, ctrl, step = d.qpos, d.qvel, d.ctrl, mujoco.mj_step
     try:
         t0 = time.perf_counter()
         for _ in range(n_ticks):
             for ctl, iq, iv, ic, hold in axes:
                 ctrl[ic] = ctl(float(qpos[iq]), float(qvel[iv])) + hold
             for _ in range(n_sub):
-                mujoco.mj_step(m, d)
+                step(m, d)
         return time.perf_counter() - t0
     finally:
         mujoco.set_mjcb_control(previous)

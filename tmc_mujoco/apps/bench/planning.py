@@ -1,0 +1,104 @@
+"""Planning figures: ``plan()`` latency, vectorized ``min_time`` against ``np.log1p``, every controller per tick."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...core.axis import AxisModel
+from .timing import Spread, interleaved, ratio
+
+__all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "gantry", "random_states"]
+
+PAPER_AXIS = AxisModel(1.0, 2.0, 3.0)
+
+
+def gantry():
+    """The gantry demo: ``(scenario, compiled model, identified axes)``."""
+    from ... import scenario as scen
+    from ...sim.run import prepare
+
+    s = scen.load(scen.resolve("gantry"))
+    m, ids = prepare(s)
+    return s, m, ids
+
+
+def random_states(axis: AxisModel, n: int, rng, pos_scale: float, vel_scale: float):
+    """``n`` positions [m] and velocities [m/s] uniform in the scales, velocities inside the feasible band."""
+    lo, hi = axis.velocity_bounds
+    v_lo, v_hi = max(-vel_scale, 0.9 * lo), min(vel_scale, 0.9 * hi)
+    return rng.uniform(-pos_scale, pos_scale, n), rng.uniform(v_lo, v_hi, n)
+
+
+def axes_of(ids):
+    """(label, model, position scale [m], velocity scale [m/s]) of the benchmark axes: the paper's, the gantry's."""
+    out = [("paper", PAPER_AXIS, 5.0, 6.0)]
+    for name, ident in ids.items():
+        out.append((f"gantry {name}", ident.model, 0.5, 1.0))
+    return out
+
+
+def bench_plan(axes, n_calls: int, rng, batch: int = 100) -> Spread:
+    """µs per scalar ``plan()`` call: batches of ``batch`` calls on random states, ``n_calls`` in all spread over
+    ``axes``; the spread is over the batches' means."""
+    per_axis = max(batch, n_calls // len(axes))
+    per_call = []
+    for _, axis, ps, vs in axes:
+        x1, x2 = random_states(axis, per_axis, rng, ps, vs)
+        states = list(zip(x1.tolist(), x2.tolist(), strict=True))
+        for s in states[:batch]:  # warm-up
+            axis.plan(s)
+        plan = axis.plan
+        for i in range(0, per_axis - batch + 1, batch):
+            chunk = states[i:i + batch]
+            t0 = time.perf_counter()
+            for s in chunk:
+                plan(s)
+            per_call.append((time.perf_counter() - t0) / len(chunk))
+    return Spread.of(per_call).scaled(1e6)
+
+
+def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float, vel_scale: float):
+    """``min_time`` on ``n`` random states, interleaved with ``np.log1p`` on as many values.
+
+    Returns:
+        ``(states/s, min_time over log1p)``, both :class:`Spread`.
+    """
+    x1, x2 = random_states(axis, n, rng, pos_scale, vel_scale)
+    y = rng.uniform(0.0, 10.0, n)
+
+    def clock(fn, *args):
+        def once():
+            t0 = time.perf_counter()
+            fn(*args)
+            return time.perf_counter() - t0
+        return once
+
+    t = interleaved({"min_time": clock(axis.min_time, x1, x2), "log1p": clock(np.log1p, y)}, repeats)
+    return Spread.of([n / s for s in t["min_time"]]), ratio(t["min_time"], t["log1p"])
+
+
+def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, Spread | str]:
+    """µs per controller call along the paper move's optimal trajectory; a string where a controller fails."""
+    from ...control import CONTROLLERS, make_controller
+
+    x0, target = (-3.0, 5.0), 2.0
+    plan = PAPER_AXIS.plan(x0, target)
+    states = [tuple(map(float, s)) for s in plan.state_at(np.arange(0.0, plan.duration, period))]
+    out: dict[str, Spread | str] = {}
+    for name in CONTROLLERS:
+        try:
+            ctl = make_controller(name, PAPER_AXIS, period)
+        except Exception as exc:  # noqa: BLE001 - a controller that cannot be built is reported, not fatal
+            out[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        times = []
+        for _ in range(repeats + 1):  # the first pass warms caches (and builds any lazily built table)
+            ctl.set_target(target)
+            t0 = time.perf_counter()
+            for x1, x2 in states:
+                ctl(x1, x2)
+            times.append((time.perf_counter() - t0) / len(states))
+        out[name] = Spread.of(times[1:]).scaled(1e6)
+    return out

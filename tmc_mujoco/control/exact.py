@@ -321,10 +321,14 @@ class ExactSampled(AxisController):
 
     def observe(self, x1, x2):
         if len(x1):
-            u = self._hold[2]
-            for v in np.asarray(x2, dtype=float).tolist():
-                self._seen.append((self._last[0], self._last[1], v))
-                self._last = (v, u)
+            # Only the last _FIT_TICKS of these ticks stay in the window: walk those.
+            vals = np.asarray(x2, dtype=float).tolist()
+            start = max(0, len(vals) - (self._seen.maxlen or len(vals)))
+            prev, u_prev = (self._last[0], self._last[1]) if start == 0 else (vals[start - 1], self._hold[2])
+            for v in vals[start:]:
+                self._seen.append((prev, u_prev, v))
+                prev, u_prev = v, self._hold[2]
+            self._last = (vals[-1], self._hold[2])
         self._since += len(x1)
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))

@@ -184,6 +184,31 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
     keyframe = data.get("keyframe")
     if keyframe is not None and not rd.string(keyframe, "keyframe"):
         rd.fail("keyframe", "expected a keyframe name, got an empty string")
+    duration, period = _timing(rd, data, strict_duration)
+    controller = rd.string(data.get("controller", "exact"), "controller")
+    if controller not in CONTROLLERS:
+        rd.fail("controller", f"unknown controller {controller!r}; controllers: {', '.join(CONTROLLERS)}")
+    synchronized = data.get("synchronized", False)
+    if not isinstance(synchronized, bool):
+        rd.fail("synchronized", f"expected true or false, got {synchronized!r}")
+    axes_t = data["axes"]
+    axes = _axes(rd, data, duration, period)
+    dists = _disturbances(rd, data, axes, period)
+    ma, mb = _mismatch(rd, data)
+    options = _options(rd, data)
+    path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
+    if path is not None:  # the axes start at the first waypoint; each axis's move ends at the last one
+        axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0),
+                            ((0.0, path.waypoints[-1][i]),) if "reference" not in axes_t[n] else a.reference,
+                            a.v_max)
+                for i, (n, a) in enumerate(axes.items())}
+    scen_name = name or rd.string(data.get("name", "scenario"), "name")
+    return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
+                    synchronized, options, source, keyframe, path)
+
+
+def _timing(rd: TomlReader, data: dict, strict_duration: bool) -> tuple[float, float]:
+    """``duration`` and ``control_period`` [s], within the tick limit."""
     duration = rd.number(data["duration"], "duration", positive=True)
     period = rd.number(data.get("control_period", 0.001), "control_period", positive=True)
     if period > duration:
@@ -194,13 +219,11 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
                             f"3-axis gantry: {MEMORY_BUDGET / 1e9:g} GB)")
     if strict_duration:
         rd.on_tick(duration, period, "duration")
-    controller = rd.string(data.get("controller", "exact"), "controller")
-    if controller not in CONTROLLERS:
-        rd.fail("controller", f"unknown controller {controller!r}; controllers: {', '.join(CONTROLLERS)}")
-    synchronized = data.get("synchronized", False)
-    if not isinstance(synchronized, bool):
-        rd.fail("synchronized", f"expected true or false, got {synchronized!r}")
+    return duration, period
 
+
+def _axes(rd: TomlReader, data: dict, duration: float, period: float) -> dict[str, AxisSpec]:
+    """The ``[axes.NAME]`` tables."""
     axes_t = data["axes"]
     rd.keys(axes_t, set(axes_t) if isinstance(axes_t, dict) else set(), "axes")
     if not axes_t:
@@ -213,7 +236,7 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
         initial = rd.pair(spec.get("initial", [0.0, 0.0]), f"{where}.initial")
         ref = spec.get("reference")
         if ref is None and "path" in data and isinstance(data["path"], dict):
-            ref = [[0.0, 0.0]]  # a path scenario: the per-axis target is the last waypoint (set below)
+            ref = [[0.0, 0.0]]  # a path scenario: the per-axis target is the last waypoint (set by the caller)
         if ref is None:
             rd.fail(f"{where}.reference", "missing (required): a list of [time s, set-point m] steps")
         if not isinstance(ref, list) or not ref:
@@ -230,7 +253,11 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
             rd.on_tick(t, period, f"{where}.reference[{i}][0]")
         v_max = rd.number(spec["v_max"], f"{where}.v_max", positive=True) if "v_max" in spec else math.inf
         axes[ax_name] = AxisSpec(joint, initial, steps, v_max)
+    return axes
 
+
+def _disturbances(rd: TomlReader, data: dict, axes: dict, period: float) -> list[Disturbance]:
+    """The ``[[disturbances]]`` pulses, their edges on ticks."""
     dists = []
     raw = data.get("disturbances", [])
     if not isinstance(raw, list):
@@ -250,13 +277,21 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
             rd.fail(f"{where}.stop", f"expected stop > start = {start!r}, got {stop!r}")
         rd.on_tick(stop, period, f"{where}.stop")
         dists.append(Disturbance(axis, start, stop, rd.number(d["amplitude"], f"{where}.amplitude")))
+    return dists
 
+
+def _mismatch(rd: TomlReader, data: dict) -> tuple[float, float]:
+    """``[mismatch]``: the scales of a and b inside the controllers."""
     mism = data.get("mismatch", {})
     rd.keys(mism, _MISMATCH_KEYS, "mismatch")
     ma = rd.within(rd.number(mism.get("a", 1.0), "mismatch.a"), "mismatch.a", -MAX_MISMATCH, MAX_MISMATCH)
     mb = rd.number(mism.get("b", 1.0), "mismatch.b", positive=True)  # a sign flip is a wiring error, not a model
     rd.within(mb, "mismatch.b", 1.0 / MAX_MISMATCH, MAX_MISMATCH)
+    return ma, mb
 
+
+def _options(rd: TomlReader, data: dict) -> dict:
+    """``[options]``: the controllers' declared options, each checked by its kind."""
     opts_t = data.get("options", {})
     rd.keys(opts_t, set(_OPTION_KEYS), "options")
     options = {}
@@ -274,15 +309,7 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
             rd.fail(f"options.{k}", f"expected true or false, got {v!r}")
         else:
             options[k] = v
-
-    path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
-    if path is not None:  # the axes start at the first waypoint; each axis's move ends at the last one
-        axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0),
-                            ((0.0, path.waypoints[-1][i]),) if "reference" not in axes_t[n] else a.reference)
-                for i, (n, a) in enumerate(axes.items())}
-    scen_name = name or rd.string(data.get("name", "scenario"), "name")
-    return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
-                    synchronized, options, source, keyframe, path)
+    return options
 
 
 def _path_spec(rd: TomlReader, data: dict, axes_t: dict, axes: dict, period: float, duration: float) -> PathSpec:

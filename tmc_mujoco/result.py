@@ -23,6 +23,9 @@ class Move:
             axis's own negligible T* if it holds); None otherwise.
         final_approach: the controller handed this move to its final approach (the exact law met a plant unlike
             its model and entered a limit cycle; see :class:`~tmc_mujoco.control.exact.ExactSampled`).
+        min_ticks: the discrete plant's optimum: the fewest control periods that take ``x0`` exactly to the target
+            on the map the simulator steps (:func:`~tmc_mujoco.core.discrete.min_ticks`); None where not computed
+            (no plan, a capped or frictional axis, a move longer than the search covers).
     """
 
     index: int
@@ -33,6 +36,7 @@ class Move:
     plan: MinTimePlan | None
     planned_time: float | None = None
     final_approach: bool = False
+    min_ticks: int | None = None
 
 
 @dataclass(frozen=True)

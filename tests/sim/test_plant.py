@@ -93,6 +93,22 @@ def test_every_integrator_arrives_within_ticks_of_t_star_without_chattering(tmp_
         assert abs(mm.final_error[0]) <= 1e-9
 
 
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("name", ["gantry", "paper"])
+def test_the_exact_law_arrives_at_the_discrete_plants_optimum(tmp_path, name, integrator):
+    """On the plant it plans on, the law needs exactly the fewest ticks any input sequence needs (min_ticks,
+    checked against a linear program in tests/core/test_min_ticks.py)."""
+    result = run(_variant(tmp_path, name, integrator))
+    h = result.control_period
+    checked = 0
+    for trace, mms in zip(result.axes.values(), run_metrics(result).values(), strict=True):
+        for move, mm in zip(trace.moves, mms, strict=True):
+            if move.min_ticks:  # None on capped axes, 0 for a move that starts at its target
+                assert round(mm.arrival_time / h) == move.min_ticks, (trace.name, move.index)
+                checked += 1
+    assert checked >= 3
+
+
 @pytest.mark.parametrize("mismatch", [(0.5, 0.5), (0.5, 2.0), (2.0, 0.5), (2.0, 2.0), (1.0, 0.45), (1.0, 0.7)])
 def test_gantry_model_error_arrives_and_stays(tmp_path, mismatch):
     result = run(_variant(tmp_path, "gantry", "implicitfast", mismatch))

@@ -187,7 +187,7 @@ class TickMap:
 
 
 def min_ticks(tm: TickMap, u_min: float, u_max: float, x0: tuple[float, float], target: float,
-              n_guess: int, k1_guess: int | None = None, extra: int = 8) -> int | None:
+              n_guess: int, k1_guess: int | None = None, extra: int = 8, scan_limit: int = 5000) -> int | None:
     """The fewest periods N in which some inputs u_k in [u_min, u_max] take ``x0`` exactly to ``(target, 0)``.
 
     A state difference of a 2-dimensional map reached in N periods is met by inputs of which at most two are not at a
@@ -205,6 +205,7 @@ def min_ticks(tm: TickMap, u_min: float, u_max: float, x0: tuple[float, float], 
             ``n_guess - extra`` to ``n_guess + extra``.
         k1_guess: the switch period to try first (e.g. the continuous switch time / h).
         extra: the half-width of the search in N.
+        scan_limit: the full scan over n1 is skipped for N beyond this (its cost grows like N).
 
     Returns:
         N, or None if none in the searched range lands.
@@ -235,6 +236,8 @@ def min_ticks(tm: TickMap, u_min: float, u_max: float, x0: tuple[float, float], 
         return range(max(0, k1_guess - 3), min(n - 2, k1_guess + 3) + 1) if k1_guess is not None else range(0)
 
     for near in (True, False):  # next to the continuous switch first: the full scan is the rare case
+        if not near and n_guess > scan_limit:
+            break
         for n in range(max(1, n_guess - extra), n_guess + extra + 1):
             if n == 1:
                 u = -tm.advance(xi, v, 0.0, 1)[1] / gv

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..control import CONTROLLERS, AxisController, make_controller
 from ..core import planner
+from ..core.discrete import TickMap, min_ticks
 from ..errors import InfeasibleStateError, InvalidParameter, ScenarioError
 from ..result import AxisTrace, Move, RunResult
 from ..scenario import Scenario
@@ -126,6 +127,7 @@ class _Axis:
     setpoints: list[float]  # [m]
     disturbances: list[tuple[int, int, float]]  # (k_start, k_stop, amplitude [units of u])
     dist: np.ndarray  # the disturbance at every tick [units of u]
+    plant: TickMap  # the axis's one-period map as the model steps it (no model error)
 
 
 class _Run:
@@ -171,12 +173,14 @@ class _Run:
         spec = sc.axes[name]
         model = ident.model.scaled(sc.mismatch_a, sc.mismatch_b)
         cls = CONTROLLERS.get(sc.controller)
+        key = keyframe_id(self.m, sc.keyframe)
+        qpos0 = self.m.key_qpos[key] if key >= 0 else self.m.qpos0
+        plant = identify_tick_map(self.m, ident, period, qpos0)
         if cls is not None and cls.uses_tick_map:
             # The controller plans on the map this model's integrator steps (with the scenario's model error).
-            key = keyframe_id(self.m, sc.keyframe)
-            qpos0 = self.m.key_qpos[key] if key >= 0 else self.m.qpos0
-            kwargs = kwargs | {"tick_map": identify_tick_map(self.m, ident, period, qpos0,
-                                                             damping_scale=sc.mismatch_a, gain_scale=sc.mismatch_b)}
+            believed = plant if (sc.mismatch_a, sc.mismatch_b) == (1.0, 1.0) else identify_tick_map(
+                self.m, ident, period, qpos0, damping_scale=sc.mismatch_a, gain_scale=sc.mismatch_b)
+            kwargs = kwargs | {"tick_map": believed}
         ctl = make_controller(sc.controller, model, period, **kwargs)
         dists = [(_ticks(d.start, period), _ticks(d.stop, period), d.amplitude)
                  for d in sc.disturbances if d.axis == name]
@@ -184,7 +188,7 @@ class _Run:
         for k0, k1, amp in dists:
             dist[k0:k1] += amp
         return _Axis(name, ident, ctl, [_ticks(t, period) for t, _ in spec.reference],
-                     [sp for _, sp in spec.reference], dists, dist)
+                     [sp for _, sp in spec.reference], dists, dist, plant)
 
     def _initial_data(self) -> mujoco.MjData:
         m = self.m
@@ -338,9 +342,19 @@ class _Run:
                 plan = true.plan(x0, target)
             except InfeasibleStateError:
                 plan = None
-            mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i]))
+            mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i],
+                           self._min_ticks(ax, plan)))
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
                          tuple(mv))
+
+    def _min_ticks(self, ax: _Axis, plan) -> int | None:
+        """The discrete plant's optimum for a move: the fewest ticks that land it exactly (None where it is not
+        computed: no plan, a capped or frictional axis, or a move too long to search)."""
+        if plan is None or plan.axis.limited:
+            return None
+        h = self.period
+        return min_ticks(ax.plant, plan.axis.u_min, plan.axis.u_max, plan.x0, plan.target,
+                         max(1, math.ceil(plan.duration / h - 1e-9)), int(plan.switch_time / h))
 
     def result(self) -> RunResult:
         """The finished run as a :class:`RunResult` (the switching function on the plant's own model)."""

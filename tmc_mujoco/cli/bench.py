@@ -12,7 +12,8 @@ benchmarking first. ``--seed`` must be an integer >= 0 (exit 2 otherwise). The r
 from __future__ import annotations
 
 import argparse
-import sys
+
+from .common import add_progress_arg
 
 
 def _seed(text: str) -> int:
@@ -35,15 +36,19 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=_seed, default=0, help="seed of the random states, an integer >= 0 (default 0)")
     p.add_argument("--no-casadi", action="store_true", help="skip the CasADi OCP comparison")
     p.add_argument("--no-scaling", action="store_true", help="skip the 2-vs-1 worker sweep scaling")
+    add_progress_arg(p)
     p.set_defaults(func=_bench)
 
 
 def _bench(args) -> int:
     from ..apps import bench as app  # looked up when run: tests replace app.run_bench
+    from ..progress import bar
 
-    def log(msg):
-        print(f"bench: {msg} ...", file=sys.stderr, flush=True)
+    with bar(None, "bench", enabled=not args.no_progress, unit="section") as shown:
+        def log(msg):
+            shown.set_postfix_str(msg)
+            shown.update()
 
-    app.bench(args.json, quick=args.quick, seed=args.seed, casadi=not args.no_casadi,
-              scaling=False if args.no_scaling else None, log=log)
+        app.bench(args.json, quick=args.quick, seed=args.seed, casadi=not args.no_casadi,
+                  scaling=False if args.no_scaling else None, log=log)
     return 0

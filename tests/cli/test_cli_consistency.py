@@ -111,3 +111,11 @@ def test_progress_only_on_a_terminal_and_when_enabled(stream, enabled, shown):
         for _ in range(3):
             b.update()
     assert ("frames" in stream.getvalue()) is shown
+
+
+def test_the_mode_choices_are_the_simulations():
+    # The CLI cannot import sim/ (MuJoCo) to build its parser; the two lists must still agree.
+    from tmc_mujoco.cli.common import MODES as CLI_MODES
+    from tmc_mujoco.sim.run import MODES
+
+    assert CLI_MODES == MODES

@@ -1,8 +1,26 @@
-"""Flags shared by the commands that run a scenario: figures, trajectory tables, live viewing, progress."""
+"""Flags shared by the commands that run a scenario: outputs, figures, trajectory tables, live viewing, progress."""
 
 from __future__ import annotations
 
 from ..errors import TmcError
+
+MODES = ("callback", "batched")
+
+
+def add_run_args(p, stem: str) -> None:
+    """The outputs and how the run steps: ``--rrd/--no-rrd``, ``--summary``, ``--decimate``, ``--camera``,
+    ``--mode``, then the figure, live and progress flags; ``stem`` names the default outputs in the help."""
+    p.add_argument("--rrd", help=f"recording path (default out/{stem}.rrd)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
+    p.add_argument("--summary", help=f"JSON summary path, - for standard output (default out/{stem}_summary.json)")
+    p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
+    p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
+    p.add_argument("--mode", choices=MODES, default="callback",
+                   help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
+                        "with held-input stretches stepped in C")
+    add_figure_args(p)
+    add_live_args(p)
+    add_progress_arg(p)
 
 
 def add_figure_args(p) -> None:

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import os
 
-from .common import add_figure_args, add_live_args, add_progress_arg, check_decimate, live_sink
+from .common import add_run_args, check_decimate, live_sink
 
 GANTRY_AXES = ("x", "y", "z")
 
 
 def register(sub) -> None:
     from ..apps.move import SYNC_CONTROLLERS
-    from .simulate import MODES
 
     p = sub.add_parser(
         "move",
@@ -33,17 +32,7 @@ def register(sub) -> None:
     p.add_argument("--controller", choices=SYNC_CONTROLLERS, default=None,
                    help="the controllers that arrive at T_sync (default exact; not with --line, which tracks the "
                         "path with its own controller)")
-    p.add_argument("--rrd", help="recording path (default out/move.rrd)")
-    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
-    p.add_argument("--summary", help="JSON summary path, - for standard output (default out/move_summary.json)")
-    p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
-    p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
-    p.add_argument("--mode", choices=MODES, default="callback",
-                   help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
-                        "with held-input stretches stepped in C")
-    add_figure_args(p)
-    add_live_args(p)
-    add_progress_arg(p)
+    add_run_args(p, "move")
     p.set_defaults(func=_move)
 
 

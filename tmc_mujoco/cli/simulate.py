@@ -7,9 +7,8 @@ import re
 from pathlib import Path
 
 from ..errors import TmcError
-from .common import add_figure_args, add_live_args, add_progress_arg, check_decimate, live_sink
+from .common import add_run_args, check_decimate, live_sink
 
-MODES = ("callback", "batched")
 #: How errors name the outputs: the flags.
 LABELS = ("--rrd", "--summary", "--plot", "--trajectory")
 
@@ -23,17 +22,7 @@ def register(sub) -> None:
     p.add_argument("--scenario", dest="scenario_name", help="a bundled scenario by name (gantry, paper, ...)")
     p.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr | "
                                         "paper-band | paper-sat | ptos | lut")
-    p.add_argument("--rrd", help="recording path (default out/SCENARIO.rrd)")
-    p.add_argument("--no-rrd", action="store_true", help="do not write a recording")
-    p.add_argument("--summary", help="JSON summary path, - for standard output (default out/SCENARIO_summary.json)")
-    p.add_argument("--decimate", type=int, default=1, help="keep every N-th tick in the plots (default 1)")
-    p.add_argument("--camera", action="store_true", help="add offscreen camera frames (MUJOCO_GL=egl)")
-    p.add_argument("--mode", choices=MODES, default="callback",
-                   help="callback: every tick from the MuJoCo control callback (default); batched: the same run "
-                        "with held-input stretches stepped in C")
-    add_figure_args(p)
-    add_live_args(p)
-    add_progress_arg(p)
+    add_run_args(p, "SCENARIO")
     p.set_defaults(func=_simulate)
 
 

@@ -198,7 +198,7 @@ def log_events(rec: rr.RecordingStream, name: str, trace: AxisTrace, move_metric
                 path,
                 rr.TextLog(
                     f"{tag} start at t = {move.t_start:.6f} s: x0 = {x0}, target {move.target:.6g} m, "
-                    f"T* = {plan.duration:.9f} s (planned arrival t = {move.t_start + plan.duration:.6f} s)",
+                    f"T* = {plan.duration:.9f} s (planned arrival t = {move.t_start + _planned(move):.6f} s)",
                     level="INFO",
                 ),
             )
@@ -222,6 +222,12 @@ def log_events(rec: rr.RecordingStream, name: str, trace: AxisTrace, move_metric
         t_arr = move.t_start + rel
         rec.set_time(TIMELINE, duration=t_arr)
         took = t_arr - move.t_start
-        extra = "" if plan is None else f", T* = {plan.duration:.9f} s, measured - T* = {took - plan.duration:+.3e} s"
+        extra = "" if plan is None else (f", T* = {plan.duration:.9f} s, measured - planned = "
+                                         f"{took - _planned(move):+.3e} s")
         rec.log(path, rr.TextLog(f"{tag} arrived at t = {t_arr:.6f} s (after {took:.6f} s{extra})"))
     rec.reset_time()
+
+
+def _planned(move) -> float:
+    """The arrival the controllers planned for a move [s after its start]: T_sync in a synchronized run, else T*."""
+    return move.plan.duration if move.planned_time is None else move.planned_time

@@ -40,6 +40,7 @@ import contextlib
 
 import numpy as np
 
+from .line import run_line_bench
 from .peers import bench_casadi, bench_ruckig
 from .planning import PAPER_AXIS, axes_of, bench_controllers, bench_min_time, bench_plan, gantry
 from .rows import Row, finite_json, machine, table
@@ -65,7 +66,8 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     mode over bare stepping) and ``callback_overhead_ratio`` (callback mode), spreads; ``callback_floor_ratio``
     (no-op Python callback over bare, spread); ``sim_overhead_by_mode`` ({mode: median ratio});
     ``sim_per_step_us`` ({name: spread}); ``ruckig`` (see :func:`~.peers.bench_ruckig`, or None);
-    ``casadi`` ({cases, worst_gap, speed_ratio, ...} or None); ``sweep_scaling_2v1`` (or None); ``repeats``,
+    ``casadi`` ({cases, worst_gap, speed_ratio, ...} or None); ``line`` (see :func:`~.line.run_line_bench`);
+    ``sweep_scaling_2v1`` (or None); ``repeats``,
     ``machine``, ``quick``.
     """
     log = log or (lambda _msg: None)
@@ -113,6 +115,10 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
         cas = bench_casadi(3 if quick else 20, rng)
         rows += _casadi_rows(cas)
 
+    log("straight lines")
+    line, line_table = run_line_bench([ids[n].model for n in ("x", "y", "z")], quick, seed)
+    rows += line_table
+
     sc = None
     if scaling:
         log("sweep scaling")
@@ -139,6 +145,7 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
         "sim_per_step_us": sim["per_step_us"],
         "ruckig": rk,
         "casadi": cas,
+        "line": line,
         "sweep_scaling_2v1": None if sc is None else sc["ratio"],
         "sweep_scaling": sc,
         "repeats": repeats,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 
 import casadi  # noqa: F401 - in the test extra: the CasADi rows must run, not be skipped
 import numpy as np
@@ -39,6 +40,15 @@ EXPECTED_ROWS = [
     "CasADi OCP N=200 RK4, worst T gap (theirs - ours), 3 cases",
     "CasADi OCP solve vs plan()",
 ]
+LINE_ROWS = [
+    *(row for n in (50, 200, 1000) for row in (
+        f"plan_line vs toppra N={n}, undamped, 5 lines: worst ours/theirs - 1",
+        f"  toppra N={n} solve (median T gap ...)")),
+    "  plan_line on the same lines",
+    "gantry (0.05, 0.0, 0.02) -> (0.3, -0.2, 0.1): t_line vs T_sync",
+    "  synchronized move off the line, planned",
+    "plan_line (3D gantry line)",
+]
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +79,9 @@ def test_every_row_is_printed_by_name(quick):
     for line, row in zip(table_lines[1:], rows, strict=True):
         assert line.startswith(f"| {row.figure} | "), row.figure
     figures = [r.figure for r in rows]
-    expected = EXPECTED_ROWS + [f"controller {name} per tick" for name in CONTROLLERS]
+    expected = EXPECTED_ROWS + [f"controller {name} per tick" for name in CONTROLLERS] + LINE_ROWS
+    # toppra's solve rows name the T gap they measured: compare them by their fixed part
+    figures = [re.sub(r"\(median T gap [^)]*\)", "(median T gap ...)", f) for f in figures]
     assert sorted(figures) == sorted(expected)  # no row missing, none unaccounted for
 
 

@@ -30,14 +30,6 @@ from ..core.axis import AxisModel
 from ..core.discrete import TickMap
 
 
-def _zoh_map(model: AxisModel, h: float) -> TickMap:
-    """The continuous axis's exact zero-order-hold map (used where no identified map is given)."""
-    from ..core.arcs import phi1_f, phi2_f
-
-    z = model.a * h
-    return TickMap(h, h * phi1_f(z), math.exp(z), model.b * h * h * phi2_f(z), model.b * h * phi1_f(z))
-
-
 class PathController:
     """Tracks a line or path plan with every axis.
 
@@ -65,7 +57,8 @@ class PathController:
         self.models = tuple(models)
         self.period = float(period)
         self.segments = list(getattr(plan, "segments", (plan,)))
-        self.maps = tuple(tick_maps) if tick_maps is not None else tuple(_zoh_map(m, period) for m in self.models)
+        self.maps = (tuple(tick_maps) if tick_maps is not None
+                     else tuple(TickMap.zero_order_hold(m.a, m.b, period) for m in self.models))
         self.t_start = float(t_start)
         self.k = 0  # the segment being tracked
         self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)

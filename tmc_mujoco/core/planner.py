@@ -229,6 +229,25 @@ class Solution:
         return self.t1 + self.t2
 
 
+def _switching(a, a_pos, a_neg, xi, v, xi_lo, shape, feasible):
+    """``(s, acc_b, near, on_curve)`` of :func:`solve`: the switching function (recomputed in double-double next to
+    the curve), the input of the curve's branch at v, and which states are near / on the curve (``near`` and
+    ``on_curve`` are None when no state is near: the common case, whose mask passes are then skipped)."""
+    gamma = curve_position(a, a_pos, a_neg, v)
+    acc_b = np.where(v < 0.0, a_pos, a_neg)  # the input of the curve's branch at v
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = xi - gamma
+        scale = np.maximum(np.abs(xi), np.abs(gamma))
+        near = feasible & (np.abs(s) <= NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
+    idx = np.flatnonzero(near)
+    if idx.size == 0:
+        return s, acc_b, None, None
+    lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
+    for i in idx:
+        s[i] = refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
+    return s, acc_b, near, near & (np.abs(s) <= ON_CURVE_REL * scale)
+
+
 def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     """Arc durations of the minimum-time solution from ``(xi, v)`` to the origin.
 
@@ -253,22 +272,11 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     all_feasible = bool(feasible.all())
     nan_in = np.isnan(xi) | np.isnan(v)
     any_nan = bool(nan_in.any())
-    gamma = curve_position(a, a_pos, a_neg, v)
-    acc_b = np.where(v < 0.0, a_pos, a_neg)  # the input of the curve's branch at v
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = xi - gamma
-        scale = np.maximum(np.abs(xi), np.abs(gamma))
-        near = feasible & (np.abs(s) <= NEAR_REL * scale * (1.0 + 1.0 / (1.0 + a * v / acc_b)))
-    idx = np.flatnonzero(near)
-    any_near = idx.size > 0
-    if any_near:
-        lo = np.zeros_like(xi) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape).ravel()
-        for i in idx:
-            s[i] = refined_s(a, float(acc_b[i]), float(xi[i]), float(lo[i]), float(v[i]))
-        on_curve = near & (np.abs(s) <= ON_CURVE_REL * scale)
-    else:
-        on_curve = near  # all False
+    s, acc_b, near, on_curve = _switching(a, a_pos, a_neg, xi, v, xi_lo, shape, feasible)
+    any_near = near is not None
     any_on_curve = any_near and bool(on_curve.any())
+    if not any_near:
+        near = on_curve = np.zeros(xi.shape, dtype=bool)
     right = s > 0.0
     acc1 = np.where(right, a_neg, a_pos)
     acc2 = np.where(right, a_pos, a_neg)

@@ -127,8 +127,14 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
                         f"{sc['loadavg_1min_before']:.2f})", sc["cases_per_s_2"], "cases/s",
                         sc["ratio"], "1 worker", GOALS["scaling"]))
 
+    figures = _figures(plan, plan_gantry, mt, ctl, sim, rk, cas, line, sc, repeats, quick, mach)
+    return figures, rows
+
+
+def _figures(plan, plan_gantry, mt, ctl, sim, rk, cas, line, sc, repeats, quick, mach) -> dict:
+    """The JSON figures of :func:`run_bench` from what each benchmark returned."""
     ratios, modes = sim["ratios"], sim["modes"]
-    figures = {
+    return {
         "plan_latency_us": plan.median,
         "plan_latency": plan,
         "plan_latency_gantry": plan_gantry,
@@ -152,7 +158,6 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
         "quick": quick,
         "machine": mach,
     }
-    return figures, rows
 
 
 def _controller_rows(ctl: dict[str, Spread | str]) -> list[Row]:

@@ -1,6 +1,6 @@
 """MJCF loading and identification of decoupled prismatic axes.
 
-Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoco.axis.AxisModel`
+Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoco.core.axis.AxisModel`
 ``x1' = x2, x2' = a*x2 + b*u`` with
 
 * ``m_eff`` = the joint's diagonal entry of the dense mass matrix ``mj_fullM`` at the keyframe (carried body

@@ -230,9 +230,8 @@ class Solution:
 
 
 def _switching(a, a_pos, a_neg, xi, v, xi_lo, shape, feasible):
-    """``(s, acc_b, near, on_curve)`` of :func:`solve`: the switching function (recomputed in double-double next to
-    the curve), the input of the curve's branch at v, and which states are near / on the curve (``near`` and
-    ``on_curve`` are None when no state is near: the common case, whose mask passes are then skipped)."""
+    """``(s, acc_b, near, on_curve)`` for :func:`solve`: s (double-double next to the curve), the branch's input at
+    v, the states near and on the curve (both None if none is near, the common case: its passes are skipped)."""
     gamma = curve_position(a, a_pos, a_neg, v)
     acc_b = np.where(v < 0.0, a_pos, a_neg)  # the input of the curve's branch at v
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -263,8 +262,7 @@ def solve(a: float, a_pos: float, a_neg: float, xi, v, xi_lo=None) -> Solution:
     xi, v = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(v, dtype=float))
     shape = xi.shape
     # Nothing below writes into xi or v: ravel copies only what is not contiguous (a broadcast input).
-    xi = np.ravel(xi)
-    v = np.ravel(v)
+    xi, v = np.ravel(xi), np.ravel(v)
     # Masks that are all True or all False in the common case (every state feasible, none near the curve, none nan)
     # are tested once and their np.where passes skipped: on 10^6 states each full pass costs about one np.log1p.
 

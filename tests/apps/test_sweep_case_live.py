@@ -4,10 +4,7 @@ the package's: on standard error only when it is a terminal."""
 
 import concurrent.futures as cf
 import io
-import shutil
 import signal
-import socket
-import subprocess
 import sys
 import time
 
@@ -60,42 +57,6 @@ def test_live_flags_need_case(tmp_path, capsys, nothing_runs, flag):
 def test_bad_connect_url_is_refused_before_the_case(capsys, nothing_runs):
     assert cli.main(["sweep", "gantry", "--case", "3", "--connect", "http://x"]) == 2
     assert "viewer URL 'http://x' must start with" in capsys.readouterr().err
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture
-def sink(tmp_path):
-    """A ``rerun`` process listening on a loopback port that saves what it receives: (port, file, process)."""
-    exe = shutil.which("rerun")
-    if exe is None:
-        pytest.skip("the rerun command is not installed")
-    port, saved = _free_port(), tmp_path / "received.rrd"
-    proc = subprocess.Popen([exe, "--bind", "127.0.0.1", "--port", str(port), "--save", str(saved)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 30.0
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-                break
-            except OSError:
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    pytest.fail("the rerun sink did not start")
-                time.sleep(0.05)
-        yield port, saved, proc
-    finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
 
 
 def test_case_connect_streams_the_case(sink, tmp_path, capsys):

@@ -104,16 +104,14 @@ class PathRun(_Run):
         """``compute(k)``: at an event tick the moves due and the loads (as the ordinary run), then the path
         controller's inputs for every axis from the tick's state, recorded as the ordinary run records them."""
         d = self.d
-        qpos, qvel, ctrl, qfrc = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
         idx = [(ax.ident.qpos_index, ax.ident.dof_index, ax.ident.ctrl_index, ax.ident.hold) for ax in self.axes]
         events = set(self.events())
         period = self.period
 
         def compute(k: int) -> None:
             if k in events:
-                self._start_moves(k)
-                for ax in self.axes:
-                    qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
+                self.at_event(k)
             q, v = qpos.tolist(), qvel.tolist()
             us = self.path_ctl(k * period, [q[i[0]] for i in idx], [v[i[1]] for i in idx])
             for (_, _, ic, hold), u in zip(idx, us, strict=True):

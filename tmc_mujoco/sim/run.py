@@ -228,6 +228,15 @@ class _Run:
             self._moves[ax.name].append((k, x0, target, when))
             self._targets[ax.name].append((k, ax.controller.target))
 
+    def at_event(self, k: int) -> None:
+        """Tick k starts a move or changes a load: the moves due start, every axis gets the tick's load."""
+        self._start_moves(k)
+        qfrc = self.d.qfrc_applied
+        for ax in self.axes:
+            # The disturbance is an external force on the joint, not part of the actuator's input: the motor's
+            # limits bound the controller, not the load.
+            qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
+
     def _make_compute(self):
         """``compute(k)``, the work of tick k: at an event tick (a reference step or a disturbance edge) start the
         moves due and set the loads; then call every controller on the tick's state, set the inputs and record.
@@ -239,7 +248,6 @@ class _Run:
         d = self.d
         # Memoryviews of d's arrays (valid while d lives): their tolist() and item writes cost half numpy's.
         qpos, qvel, ctrl = memoryview(d.qpos), memoryview(d.qvel), memoryview(d.ctrl)
-        qfrc = d.qfrc_applied
         axes = [(ax.controller, ax.ident.qpos_index, ax.ident.dof_index, ax.ident.ctrl_index, ax.ident.hold)
                 for ax in self.axes]
         events = set(self.events())
@@ -248,11 +256,7 @@ class _Run:
 
         def compute(k: int) -> None:
             if k in events:
-                self._start_moves(k)
-                for ax in self.axes:
-                    # The disturbance is an external force on the joint, not part of the actuator's input: the
-                    # motor's limits bound the controller, not the load.
-                    qfrc[ax.ident.dof_index] = ax.ident.gear * ax.dist[k]
+                self.at_event(k)
             q, v = qpos.tolist(), qvel.tolist()
             for ctl, iq, iv, ic, hold in axes:
                 u = ctl(q[iq], v[iv])

@@ -1,11 +1,14 @@
-"""MuJoCo with dry friction and velocity caps: identification, the per-sign tick map, runs at h = 2 ms."""
+"""MuJoCo with dry friction and velocity caps: identification, the friction law near standstill, runs at 2 ms."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import mujoco
 import numpy as np
 import pytest
 
+from tmc_mujoco.control.exact import ExactSampled
 from tmc_mujoco.errors import ModelError
 from tmc_mujoco.metrics import run_metrics
 from tmc_mujoco.scenario import from_dict, load, resolve
@@ -76,26 +79,129 @@ def test_cap_on_a_frictionless_copy_arrives_exactly_at_2ms(tmp_path):
         assert abs(mm.final_error[0]) <= 1e-9 and mm.switches <= 3 and mm.switches_after == 0
     assert np.max(np.abs(res.axes["x"].velocity)) <= 0.8 * (1 + 1e-12)
 
-def test_friction_run_at_2ms_slides_on_plan_and_stops_without_creep(tmp_path):
-    """What holds on MuJoCo's friction today: the move follows the plan while sliding and ends at rest near the
-    target, held by the friction (noslip: no creep). Not exact: see the xfail below."""
-    res = run(_inline(tmp_path, v_max=0.8), mode="batched")
-    ax = res.axes["x"]
-    for mm in run_metrics(res)["x"]:
-        assert abs(mm.final_error[0]) <= 5e-5 and mm.final_error[1] == pytest.approx(0.0, abs=1e-12)
-    assert np.max(np.abs(ax.velocity)) <= 0.8 * (1 + 1e-12)
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 
-@pytest.mark.xfail(strict=True, reason=(
-    "MuJoCo's frictionloss is Coulomb's law only while the constraint saturates: below |v| ~ (|b*u| + F)*timeconst "
-    "(~0.05 m/s here: solreffriction 0.02 s, solimp dmax 0.95, b_ref = 105/s) the noslip solver tracks the "
-    "reference acceleration -b_ref*v (input-independent decay), and below (|b*u| - F)/b_ref it pushes against the "
-    "brake; the last ~5 ticks of every move run there, so the landing misses by ~1e-6..1e-5 m (measured 6e-6 m, "
-    "7 sign changes, 2 kg / 1.5 N / 2 ms). Exact landing needs that regularized law in the tick map."))
-def test_friction_run_at_2ms_is_exact(tmp_path):
-    res = run(_inline(tmp_path), mode="batched")
+
+def _model_with(integrator="RK4", solref=None):
+    xml = XML.format(noslip='noslip_iterations="20"').replace('integrator="RK4"', f'integrator="{integrator}"')
+    if solref:
+        xml = xml.replace('frictionloss="1.5"', f'frictionloss="1.5" solreffriction="{solref}"')
+    return mujoco.MjModel.from_xml_string(xml)
+
+
+def test_identification_reads_the_friction_reference():
+    m = _model_with()
+    tm = identify_tick_map(m, identify_axes(m, ["x"])["x"], 2e-3, m.qpos0)
+    # MuJoCo's reference damping for solref (timeconst 0.02 s, dampratio 1) and solimp dmax 0.95: 2/(dmax*timeconst)
+    assert tm.soft.ref == pytest.approx(2.0 / (0.95 * 0.02), rel=1e-12)
+    assert tm.soft.friction == pytest.approx(1.5 / 2.0, rel=1e-12) and tm.soft.n_sub == 2 and tm.soft.rk4
+    m = _model_with("Euler", "0.002 1")
+    tm = identify_tick_map(m, identify_axes(m, ["x"])["x"], 1e-3, m.qpos0)
+    assert tm.soft.ref == pytest.approx(2.0 / (0.95 * 0.002), rel=1e-12)
+    assert tm.soft.k == pytest.approx(2.0 / (2.0 + 1e-3 * 1.0), rel=1e-12) and not tm.soft.rk4  # implicit damping
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_tick_map_is_mujocos_friction_through_standstill(integrator):
+    m = _model_with(integrator)
+    ident = identify_axes(m, ["x"])["x"]
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    for period in (1e-3, 2e-3):
+        tm = identify_tick_map(m, ident, period, m.qpos0)
+        for _ in range(60):
+            v0 = rng.uniform(-0.3, 0.3) * rng.choice([1.0, 0.1, 0.01])
+            u, n = rng.uniform(-5.0, 5.0), int(rng.integers(1, 200))
+            mujoco.mj_resetData(m, d)
+            d.qvel[0], d.ctrl[0] = v0, u
+            mujoco.mj_step(m, d, n * round(period / m.opt.timestep))
+            x, v = tm.advance(0.0, v0, u, n)
+            assert abs(d.qpos[0] - x) <= 1e-13 and abs(d.qvel[0] - v) <= 1e-12
+
+
+def _move(m, ident, period, x0, v0, target, v_max=float("inf")):
+    """One move with the exact law from the control loop written here, MuJoCo as the plant: (ticks to arrive or
+    None, sign changes of u, final error, highest |velocity|)."""
+    tm = identify_tick_map(m, ident, period, m.qpos0)
+    model = dataclasses.replace(ident.model, v_max=v_max)
+    c = ExactSampled(model, period, tick_map=tm)
+    c.set_target(target)
+    d = mujoco.MjData(m)
+    d.qpos[0], d.qvel[0] = x0, v0
+    n_sub, us, arrived, top = round(period / m.opt.timestep), [], None, 0.0
+    for k in range(int(model.plan((x0 - target, v0)).duration / period) + 100):
+        d.ctrl[0] = u = c(float(d.qpos[0]), float(d.qvel[0]))
+        us.append(u)
+        mujoco.mj_step(m, d, n_sub)
+        top = max(top, abs(float(d.qvel[0])))
+        at = abs(d.qpos[0] - target) <= 1e-9 and abs(d.qvel[0]) <= 1e-9
+        arrived = (k + 1 if arrived is None else arrived) if at else None
+    changes = sum(1 for a, b in zip(us, us[1:], strict=False) if a * b < 0.0)
+    return arrived, changes, abs(float(d.qpos[0]) - target), top, c.approach_engaged
+
+
+MOVES = [(0.0, 0.0, 0.5, float("inf")), (0.5, 0.0, -0.3, float("inf")), (0.0, 0.0, 0.5, 0.8),
+         (0.5, 0.0, -0.3, 0.8), (0.1, 0.4, -0.2, float("inf")), (0.0, -0.3, 0.4, float("inf")),
+         (0.0, 0.0, 0.01, float("inf"))]
+
+
+@pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
+@pytest.mark.parametrize("solref, late", [("0.002 1", 2), (None, 4)])
+def test_frictional_moves_land_exactly_at_2ms(integrator, solref, late):
+    """Exact landing on MuJoCo's own friction, with at most 3 input sign changes and nothing after arrival.
+    Stiff friction (solreffriction at 2 timesteps) arrives within 2 periods of the Coulomb T*; MuJoCo's default
+    (0.02 s) weakens every stop near standstill, which costs up to ~4 periods here (see the optimum test below)."""
+    m = _model_with(integrator, solref)
+    ident = identify_axes(m, ["x"])["x"]
+    for x0, v0, target, v_max in MOVES:
+        t_star = dataclasses.replace(ident.model, v_max=v_max).plan((x0 - target, v0)).duration
+        arrived, changes, err, top, approach = _move(m, ident, 2e-3, x0, v0, target, v_max)
+        assert arrived is not None and arrived * 2e-3 <= t_star + late * 2e-3, (x0, v0, target, v_max)
+        assert err <= 1e-12 and changes <= 3 and not approach
+        assert top <= v_max * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+def test_frictional_scenario_runs_land_exactly(tmp_path, mode):
+    res = run(_inline(tmp_path, v_max=0.8), mode=mode)
     for mm in run_metrics(res)["x"]:
-        assert mm.arrival_time is not None and mm.arrival_time <= mm.analytic_time + 2 * 0.002
-        assert abs(mm.final_error[0]) <= 1e-9 and mm.switches <= 3
+        assert mm.arrival_time is not None and mm.arrival_time <= mm.analytic_time + 4 * 0.002
+        assert abs(mm.final_error[0]) <= 1e-9 and abs(mm.final_error[1]) <= 1e-12
+        assert mm.switches <= 3 and mm.switches_after == 0
+    assert np.max(np.abs(res.axes["x"].velocity)) <= 0.8 * (1 + 1e-12)
+
+
+@pytest.mark.slow
+def test_arrival_on_default_friction_is_the_discrete_optimum():
+    """No bang / free / bang / free sequence one period shorter lands on MuJoCo (default friction, 2 ms): the
+    extra periods against the Coulomb T* are the plant's, not the controller's. Searched next to the controller's
+    switch with scipy's bounded least squares on mj_step."""
+    from scipy.optimize import least_squares
+
+    m = _model_with()
+    ident = identify_axes(m, ["x"])["x"]
+    arrived, *_ = _move(m, ident, 2e-3, 0.0, 0.0, 0.5)
+    plan = ident.model.plan((-0.5, 0.0))
+    d = mujoco.MjData(m)
+    n = arrived - 1
+    best = np.inf
+    for n1 in range(int(plan.switch_time / 2e-3) - 4, int(plan.switch_time / 2e-3) + 3):
+        mujoco.mj_resetData(m, d)
+        d.ctrl[0] = 5.0
+        mujoco.mj_step(m, d, 2 * n1)
+        qpos, qvel = d.qpos.copy(), d.qvel.copy()
+
+        def end(u, qpos=qpos, qvel=qvel, n1=n1):
+            d.qpos[:], d.qvel[:], d.time = qpos, qvel, 0.0
+            for ctrl, ticks in ((u[0], 1), (-5.0, n - n1 - 2), (u[1], 1)):
+                d.ctrl[0] = ctrl
+                mujoco.mj_step(m, d, 2 * ticks)
+            return [(d.qpos[0] - 0.5) * 1e3, d.qvel[0] * 1e3]
+
+        sol = least_squares(end, [0.0, 0.0], bounds=([-5.0, -5.0], [5.0, 5.0]), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        best = min(best, float(np.max(np.abs(sol.fun))) * 1e-3)
+    assert best > 1e-7  # nothing lands in one period fewer (the controller lands to 1e-12)
+
 
 def test_bundled_gantry_cruises_at_its_caps_and_arrives():
     sc = load(resolve("gantry"))

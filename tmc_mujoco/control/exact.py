@@ -54,6 +54,11 @@ _REST_HOLD_TICKS = 1000
 # tick than the zero-order hold of the continuous axis).
 _FEWER_TICKS = 2
 _EXTRA_TICKS = 3
+# A simulator's dry friction near zero velocity (TickMap.soft) is piecewise affine in the two free inputs of a tick
+# plan: Newton from the sliding solution settles in a few iterations once it stays in one piece.
+_SOFT_TOL = 1e-13
+_SOFT_ITER = 12
+_SOFT_LEAD = 4
 
 
 class ExactSampled(AxisController):
@@ -198,10 +203,13 @@ class ExactSampled(AxisController):
         if arcs and arcs[0].kind == "cruise":  # the hold input of the map the plant steps, not of the continuous axis
             u1 = self.tick_map.hold_input(math.copysign(m.v_max, arcs[0].x0[1]))
         first_change = plan.first_change
-        if first_change >= 2.0 * h:
+        # the tick plan takes over two ticks before the first change; on a map with the simulator's friction law
+        # (weaker braking near standstill) the change comes earlier than the continuous plan's: a few ticks more
+        lead = 2.0 + (_SOFT_LEAD if self.tick_map.soft is not None else 0)
+        if first_change >= lead * h:
             # u1 until its first change is two ticks away, if the state follows the model's arc (then each tick's
             # plan is the tail of this one); promised a tick short of that, so rounding cannot move the decision.
-            self._hold = ("follow", max(1, int((first_change - 3.0 * h) / h) + 1), u1)
+            self._hold = ("follow", max(1, int((first_change - (lead + 1.0) * h) / h) + 1), u1)
             self._arc_start = (xi, x2)
             return u1
         if arcs and len(arcs) > 2 and arcs[1].kind == "cruise":
@@ -237,6 +245,8 @@ class ExactSampled(AxisController):
         u, count = blocks[0]
         if u is None:  # the landing tick: the input that stops the axis, from the measured state (one tick)
             tm = self.tick_map
+            if tm.soft is not None:
+                return self._promise(xi, v, [(self._stop_input(xi, v), 1)] + list(blocks[1:]))
             if tm.coulomb:  # sliding toward rest: the friction of v's sign
                 end = tm.sliding(xi, v, 0.0, 1, math.copysign(1.0, v))[1] if v != 0.0 else 0.0
             else:
@@ -348,11 +358,13 @@ class ExactSampled(AxisController):
         u1, u2 = plan.controls if u1 is None else (u1, plan.controls[1])
         gp, gv = self._gp, self._gv
         limited = m.limited
+        soft = self.tick_map.soft is not None
         if limited:  # ticks slide with the approach's velocity sign; each candidate is checked on the real map
             sigma = -math.copysign(1.0, plan.acc2)
             tm = _Sliding(self.tick_map, sigma)
         n_star = max(1, math.ceil(plan.duration / h - 1e-9))
         k1 = int(plan.switch_time / h)
+        reached = False
         for n in range(max(1, n_star - _FEWER_TICKS), n_star + _EXTRA_TICKS + 1):
             if n == 1:  # one tick: the state must lie on the one-tick line
                 u = -tm.advance(xi, v, 0.0, 1)[1] / gv  # velocity zero after one tick
@@ -361,20 +373,29 @@ class ExactSampled(AxisController):
                     return [(self._snap(u), 1)]
                 continue
             candidates = [(u1, k1, u2), (u1, k1 - 1, u2), (u1, k1 + 1, u2), (u2, n - 2, u2)]
-            for first, n1, second in candidates:
-                n2 = n - 2 - n1
-                if n1 < 0 or n2 < 0:
+            if soft:
+                candidates[3:3] = [(u1, k1 - j, u2) for j in range(2, _SOFT_LEAD + 2)]
+            pairs = [(first, n1, second, n - 2 - n1, _free_pair(tm, gp, gv, xi, v, first, n1, second, n - 2 - n1))
+                     for first, n1, second in candidates if 0 <= n1 <= n - 2]
+            if soft:
+                # The friction law near standstill only ever weakens the input (measured): no exact plan is
+                # shorter than the shortest sliding one (with either sign: a plan that overshoots on the continuous
+                # axis may stop short on the map), so the (costly) refinement starts there.
+                other = _Sliding(self.tick_map, sigma=-sigma)
+                alts = [_free_pair(other, gp, gv, xi, v, first, n1, second, n2) for first, n1, second, n2, _ in pairs]
+                if not reached and not any(p and lo <= p[0] <= hi and lo <= p[1] <= hi
+                                           for p in [q for *_, q in pairs] + alts):
                     continue
-                x, w = tm.advance(xi, v, first, n1)
-                x, w = tm.advance(x, w, 0.0, 1)
-                x, w = tm.advance(x, w, second, n2)
-                fx, fv = tm.advance(x, w, 0.0, 1)  # final state with u_a = u_b = 0
-                ga_x, ga_v = tm.propagate(gp, gv, n2 + 1)  # effect of u_a on the final state
-                det = ga_x * gv - ga_v * gp
-                if det == 0.0:
+                reached = True
+            for i, (first, n1, second, n2, pair) in enumerate(pairs):
+                if pair is None:
                     continue
-                u_a = (-fx * gv + fv * gp) / det
-                u_b = (-ga_x * fv + ga_v * fx) / det
+                u_a, u_b = pair
+                if soft:  # the sliding solutions are only where the exact one starts from
+                    refined = self._refine(xi, v, (first, n1), (second, n2), [pair, alts[i]], lo, hi)
+                    if refined is None:
+                        continue
+                    u_a, u_b = refined
                 if lo <= u_a <= hi and lo <= u_b <= hi:
                     if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1))):
                         continue
@@ -386,6 +407,61 @@ class ExactSampled(AxisController):
                         blocks += [(second, n2)] * (n2 > 0) + [(None, 1)]  # u_b: from the state it meets
                     return blocks
         return None
+
+    def _refine(self, xi, v, block1, block2, guesses, lo, hi):
+        """(u_a, u_b) that land the tick sequence exactly on the map's regularized friction law (Newton from the
+        sliding solutions ``guesses``; the map is piecewise affine in them, so the iteration ends once it stays in
+        one piece), or None if no pair within [lo, hi] does."""
+        tm = self.tick_map
+        x1, w1 = tm.advance(xi, v, *block1)
+
+        def end(ua, ub):
+            x, w = tm.advance(x1, w1, ua, 1)
+            x, w = tm.advance(x, w, block2[0], block2[1])
+            return np.array(tm.advance(x, w, ub, 1))
+
+        tol = np.array([self._scale_x, self._scale_v]) * _SOFT_TOL
+        du = 1e-7 * max(abs(lo), abs(hi))
+        def stop(ua):  # the u_b that ends at rest after u_a, a start in the piece the landing is in
+            x, w = tm.advance(x1, w1, ua, 1)
+            return self._stop_input(*tm.advance(x, w, block2[0], block2[1]))
+
+        # from the sliding solution, with the landing input that stops there, and from either block's input for
+        # u_a (the switching tick often rides one)
+        guesses = [(min(max(g[0], lo), hi), min(max(g[1], lo), hi)) for g in guesses if g is not None]
+        starts = [lambda g=g: g for g in guesses] + [lambda g=g: (g[0], stop(g[0])) for g in guesses[:1]] + \
+            [lambda: (block1[0], stop(block1[0])), lambda: (block2[0], stop(block2[0]))]
+        for start in (make() for make in starts):
+            u, best = np.array(start), math.inf
+            for _ in range(_SOFT_ITER):
+                f = end(*u)
+                if np.all(np.abs(f) <= tol):
+                    return float(u[0]), float(u[1])
+                size = float(np.max(np.abs(f) / tol))
+                if size > 0.5 * best:  # not converging (a bound, or a piece where an input has no effect)
+                    break
+                best = size
+                jac = np.column_stack([(end(u[0] + du, u[1]) - f) / du, (end(u[0], u[1] + du) - f) / du])
+                if not abs(np.linalg.det(jac)) > 0.0:
+                    break
+                # projected onto the bounds: a plan that rides a bound for its free tick has its solution there
+                u = np.clip(u - np.linalg.solve(jac, f), lo, hi)
+        return None
+
+    def _stop_input(self, xi, v):
+        """The input whose tick ends at rest from (xi, v) on the map's friction law (bracketed root in u)."""
+        m, tm = self.model, self.tick_map
+
+        def v_end(u):
+            return tm.advance(xi, v, u, 1)[1]
+
+        lo, hi = m.u_min, m.u_max
+        f_lo, f_hi = v_end(lo), v_end(hi)
+        if f_lo == 0.0 or f_hi == 0.0 or (f_lo > 0.0) == (f_hi > 0.0):
+            return lo if abs(f_lo) <= abs(f_hi) else hi
+        (u_pos, s_pos), (u_neg, s_neg) = ((lo, f_lo), (hi, f_hi)) if f_lo > 0.0 else ((hi, f_hi), (lo, f_lo))
+        u, _ = roots.illinois_f(v_end, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
+        return u
 
     def _snap(self, u):
         """Clip to the bounds, and a value within the slack of a bound is that bound: riding a bound uses it exactly."""
@@ -426,6 +502,20 @@ class ExactSampled(AxisController):
                     return False
         # to the rest band: the dead-beat pair's rounding (~1e-12 of the scales) is what the landing leaves anyway
         return abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v
+
+
+def _free_pair(tm, gp, gv, xi, v, first, n1, second, n2):
+    """(u_a, u_b) of the sequence n1 x first, u_a, n2 x second, u_b that ends at the target on an affine map ``tm``
+    (a 2x2 linear solve: the final state is affine in the two free inputs), or None if they do not determine it."""
+    x, w = tm.advance(xi, v, first, n1)
+    x, w = tm.advance(x, w, 0.0, 1)
+    x, w = tm.advance(x, w, second, n2)
+    fx, fv = tm.advance(x, w, 0.0, 1)  # final state with u_a = u_b = 0
+    ga_x, ga_v = tm.propagate(gp, gv, n2 + 1)  # effect of u_a on the final state
+    det = ga_x * gv - ga_v * gp
+    if det == 0.0:
+        return None
+    return (-fx * gv + fv * gp) / det, (-ga_x * fv + ga_v * fx) / det
 
 
 class _Sliding:

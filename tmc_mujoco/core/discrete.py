@@ -31,6 +31,10 @@ sign of delta, so it always opposes the motion): each tick is still the affine m
 in place of u (:meth:`TickMap.sliding`). :meth:`TickMap.advance` follows the sign: where the velocity reaches 0 within
 the horizon it stops there (the crossing instant from the effective arc, exact for the zero-order hold of the
 continuous axis), sticks if ``|u| <= coulomb``, and otherwise slides on with the other sign.
+
+A simulator's dry friction is Coulomb's law only while its friction constraint saturates: near zero velocity it
+follows a regularized law (:mod:`.soft_friction`). A map that carries that law (``soft``) steps it substep by substep
+wherever a period can touch the unsaturated band, and uses the closed form above everywhere else.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from .arcs import arc, arc_f, log1p_ratio_f, phi1_f, phi2_f
+from .soft_friction import SoftFriction
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,7 @@ class TickMap:
         delta: dv+/du [m/s per unit of u], nonzero.
         c1, c2: the state-independent part [m], [m/s] (rounding of the gravity hold, say).
         coulomb: dry friction in input units (>= 0), not part of the six numbers above (see the module docstring).
+        soft: the simulator's law near zero velocity, substep by substep (None: Coulomb's law down to v = 0).
     """
 
     period: float
@@ -66,6 +72,7 @@ class TickMap:
     c1: float = 0.0
     c2: float = 0.0
     coulomb: float = 0.0
+    soft: SoftFriction | None = None
 
     def __post_init__(self):
         for name in ("period", "alpha", "beta", "gamma", "delta", "c1", "c2", "coulomb"):
@@ -83,6 +90,9 @@ class TickMap:
             raise InvalidParameter("tick map delta = dv+/du must be nonzero: the input does not move the axis")
         if self.coulomb < 0.0:
             raise InvalidParameter(f"tick map coulomb must be >= 0 (input units), got {self.coulomb!r}")
+        if self.soft is not None and (self.coulomb == 0.0 or abs(self.soft.n_sub * self.soft.step - self.period)
+                                      > 1e-12 * self.period):
+            raise InvalidParameter("tick map soft friction needs coulomb > 0 and n_sub*step equal to the period")
         lam = math.log(self.beta)
         p1, p2 = phi1_f(lam), phi2_f(lam)
         h = self.period
@@ -124,6 +134,8 @@ class TickMap:
         with friction the velocity's sign is followed through 0."""
         if n == 0:
             return x, v
+        if self.soft is not None:
+            return self._advance_soft(x, v, u, n)
         if self.coulomb != 0.0:
             return self._advance_friction(x, v, u, float(n))
         dx, v_n = arc_f(self._a_eff, self._acc_u * u + self._acc_c, 0.0, v, n * self.period)
@@ -153,6 +165,42 @@ class TickMap:
             x, _ = self.sliding(x, v, u, n0, sigma)
             v, n = 0.0, n - n0
         return x, v
+
+    def _advance_soft(self, x: float, v: float, u: float, n: int) -> tuple[float, float]:
+        soft = self.soft
+        v_bwd, v_fwd = soft.edges(u)
+        stuck = v_bwd <= 0.0 <= v_fwd  # the friction can hold the axis at rest under u
+        while n > 0:
+            if v == 0.0 and stuck:
+                return x, 0.0
+            margin = soft.margin(v, u)
+            if v >= v_fwd + margin or v <= v_bwd - margin:  # sliding clear of the band: the closed form
+                sigma = 1.0 if v >= v_fwd + margin else -1.0  # the regime, not v's sign: v_fwd < 0 under a push
+                edge = v_fwd + margin if sigma > 0.0 else v_bwd - margin
+                x_n, v_n = self.sliding(x, v, u, n, sigma)
+                if sigma * (v_n - edge) >= 0.0:
+                    return x_n, v_n
+                k = int(min(n, self._time_to(v, edge, u, sigma) / self.period))
+                while k > 0:  # the last whole period clear of the band (rounding may put k one too far)
+                    x_k, v_k = self.sliding(x, v, u, k, sigma)
+                    if sigma * (v_k - edge) >= 0.0:
+                        x, v, n = x_k, v_k, n - k
+                        break
+                    k -= 1
+                if k > 0:
+                    continue
+            x, v = soft.period(x, v, u)
+            n -= 1
+        return x, v
+
+    def _time_to(self, v: float, edge: float, u: float, sigma: float) -> float:
+        """The instant the effective arc sliding with sign sigma from velocity v reaches ``edge`` (inf: never)."""
+        den = self._acc_u * (u - sigma * self.friction_offset) + self._acc_c + self._a_eff * v
+        d = edge - v
+        ratio = self._a_eff * d / den if den != 0.0 else -math.inf
+        if den == 0.0 or ratio <= -1.0 or d / den < 0.0:
+            return math.inf
+        return d / den * log1p_ratio_f(ratio)
 
     def hold_input(self, v: float) -> float:
         """The input that keeps the velocity ``v`` for one period (a cruise): ``((1 - beta)*v - c2)/delta``, plus

@@ -14,7 +14,12 @@ Dry friction (``frictionloss``, accepted with noslip, see :mod:`.model`) makes t
 velocity only: sliding, it is the constant force ``-frictionloss*sgn(v)``, i.e. the input offset
 ``-sgn(v)*frictionloss/gear``. So the six numbers are probed with the friction off, the map gets
 ``coulomb = frictionloss/|gear|`` (:class:`~tmc_mujoco.core.discrete.TickMap` follows the sign), and one probe per
-sign with the friction on, sliding fast enough that MuJoCo's friction constraint is saturated, checks it.
+sign with the friction on, sliding fast enough that MuJoCo's friction constraint is saturated, checks it. Near zero
+velocity the constraint is not saturated and MuJoCo steps the regularized law of
+:class:`~tmc_mujoco.core.soft_friction.SoftFriction`: its numbers are read from ``mj_forward`` (the frictionless
+acceleration, the friction row's reference ``efc_aref = -r*v``), the mass matrix and one ``mj_step`` (the implicit
+damping factor of the Euler family), and the substeps are checked against ``mj_step`` at velocities across the band
+under several inputs, to 1e-12.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import mujoco
 import numpy as np
 
 from ..core.discrete import TickMap
+from ..core.soft_friction import SoftFriction
 from ..errors import ModelError
 from .model import AxisIdentification
 
@@ -109,14 +115,67 @@ def identify_tick_map(
             f"{name}: the axis's velocity depends on its position (dv/dx = {col_x[1]:.3g} 1/s^2 per period): a "
             "spring (joint stiffness) or another position-dependent force acts on it"
         )
-    tm = TickMap(period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]),
-                 float(c[0]), float(c[1]), coulomb=friction / abs(ident.gear))
+    args = (period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]), float(c[0]), float(c[1]))
+    tm = TickMap(*args, coulomb=friction / abs(ident.gear))
     if friction:
+        q0 = np.asarray(qpos0, dtype=float)
+        soft = _soft_friction(m, d, q0, ident, n_sub, friction, du)
         m.dof_frictionloss[ident.dof_index] = friction
-        # the friction constraint's time constant (solreffriction, at least 2 timesteps as MuJoCo enforces it)
-        timeconst = max(float(m.dof_solref[ident.dof_index, 0]), 2.0 * m.opt.timestep)
-        _check_sliding(tm, _period_map(m, d, np.asarray(qpos0, dtype=float), ident, n_sub), du, timeconst, name)
+        step = _period_map(m, d, q0, ident, n_sub)
+        _check_sliding(tm, step, du, 1.0 / (soft.ref + soft.p), name)
+        _check_soft(soft, step, du, name)
+        tm = TickMap(*args, coulomb=tm.coulomb, soft=soft)
     return tm
+
+
+def _soft_friction(m, d, q0, ident: AxisIdentification, n_sub: int, friction: float, du: float) -> SoftFriction:
+    """The regularized friction law of the axis (see :mod:`tmc_mujoco.core.soft_friction`), read off the model with
+    the friction off (``m`` as probed) and, for the reference damping, one evaluation with it on."""
+    dof, cadr = ident.dof_index, ident.ctrl_index
+
+    def forward(v: float, u: float) -> float:
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = q0
+        d.qvel[dof], d.ctrl[cadr] = v, u
+        mujoco.mj_forward(m, d)
+        return float(d.qacc[dof])
+
+    s = forward(0.0, 0.0)
+    p = (forward(_PROBE_VEL, 0.0) - s) / _PROBE_VEL
+    q = (forward(0.0, du) - s) / du
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    mass = float(full[dof, dof])  # the mass matrix is diagonal in the axis's row (refusals)
+    rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    k = 1.0
+    if not rk4:  # the Euler family: one step is v + h*k*qacc, k the implicit damping factor
+        acc = forward(0.0, du)
+        mujoco.mj_step(m, d)
+        k = (float(d.qvel[dof])) / (m.opt.timestep * acc)
+    m.dof_frictionloss[dof] = friction
+    forward(_PROBE_VEL, 0.0)
+    rows = np.flatnonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF) & (d.efc_id == dof))
+    ref = -float(d.efc_aref[rows[0]]) / _PROBE_VEL
+    m.dof_frictionloss[dof] = 0.0
+    return SoftFriction(float(m.opt.timestep), n_sub, bool(rk4), p, q, s, friction / mass, ref, k)
+
+
+def _check_soft(soft: SoftFriction, step, du: float, name: str) -> None:
+    """The regularized law's substeps must be MuJoCo's across the unsaturated band, under inputs below and above the
+    friction and of either sign."""
+    for u in (-2.0 * du, -0.3 * du, 0.0, 0.4 * du, 1.7 * du):
+        v_bwd, v_fwd = soft.edges(u)
+        width = v_fwd - v_bwd
+        for v in np.linspace(v_bwd - 2.0 * width, v_fwd + 2.0 * width, 9):
+            got = step(0.0, float(v), u)
+            want = np.array(soft.period(0.0, float(v), u))
+            scale = width + abs(v) + abs(soft.q * u) * soft.step * soft.n_sub
+            if np.any(np.abs(got - want) > 1e-12 * np.array([scale * soft.step * soft.n_sub, scale])):
+                raise ModelError(
+                    f"{name}: near zero velocity MuJoCo's friction (frictionloss) is not the clipped reference law "
+                    f"the exact controller steps (at v = {v:.3g} m/s, u = {u:.3g}: {got} against {want}); a solver "
+                    "option (noslip_iterations too low, a custom solref) or another constraint changes it"
+                )
 
 
 def _check_sliding(tm: TickMap, step, du: float, timeconst: float, name: str) -> None:

@@ -1,0 +1,132 @@
+"""The regularized dry friction law and the tick map that steps it, against integrations written here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tmc_mujoco.core.discrete import TickMap
+from tmc_mujoco.core.soft_friction import SoftFriction
+from tmc_mujoco.errors import InvalidParameter
+
+# 2 kg + 0.1 kg armature, damping 1 N*s/m, gear 2, friction 1.5 N, MuJoCo's default friction reference 105/s
+MASS, DAMP, GEAR, FRIC, REF = 2.1, 1.0, 2.0, 1.5, 2.0 / (0.95 * 0.02)
+P, Q, FA = -DAMP / MASS, GEAR / MASS, FRIC / MASS
+
+
+def law(v, u):
+    """The friction force is whatever keeps the acceleration nearest the reference -REF*v, up to FRIC."""
+    a0 = P * v + Q * u
+    return float(np.median([a0 - FA, -REF * v, a0 + FA]))
+
+
+def brute_step(x, v, u, h, rk4, k=1.0):
+    if not rk4:
+        v = v + h * k * law(v, u)
+        return x + h * v, v
+    k1 = law(v, u)
+    k2 = law(v + h / 2 * k1, u)
+    k3 = law(v + h / 2 * k2, u)
+    k4 = law(v + h * k3, u)
+    vs = (v, v + h / 2 * k1, v + h / 2 * k2, v + h * k3)
+    return x + h * (vs[0] + 2 * vs[1] + 2 * vs[2] + vs[3]) / 6, v + h * (k1 + 2 * k2 + 2 * k3 + k4) / 6
+
+
+def soft_map(h, n_sub, rk4):
+    """The tick map, its six numbers probed from the frictionless substeps written here (as identification does)."""
+    k = MASS / (MASS + h * DAMP) if not rk4 else 1.0
+
+    def frictionless(x, v, u):
+        for _ in range(n_sub):
+            if rk4:
+                f = lambda w: P * w + Q * u  # noqa: E731
+                k1, k2 = f(v), f(v + h / 2 * f(v))
+                k3 = f(v + h / 2 * k2)
+                k4 = f(v + h * k3)
+                x += h * (v + 2 * (v + h / 2 * k1) + 2 * (v + h / 2 * k2) + (v + h * k3)) / 6
+                v += h * (k1 + 2 * k2 + 2 * k3 + k4) / 6
+            else:
+                v = v + h * k * (P * v + Q * u)
+                x = x + h * v
+        return np.array([x, v])
+
+    c = frictionless(0.0, 0.0, 0.0)
+    col_v, col_u = frictionless(0.0, 1.0, 0.0) - c, frictionless(0.0, 0.0, 1.0) - c
+    soft = SoftFriction(h, n_sub, rk4, P, Q, 0.0, FA, REF, k)
+    return TickMap(h * n_sub, col_v[0], col_v[1], col_u[0], col_u[1], coulomb=FRIC / GEAR, soft=soft), k
+
+
+def test_regime_edges_are_where_the_clip_changes_sides():
+    soft = SoftFriction(1e-3, 1, True, P, Q, 0.0, FA, REF)
+    for u in (-5.0, -0.2, 0.0, 0.5, 4.0):
+        v_bwd, v_fwd = soft.edges(u)
+        # hand-solved: -REF*v = a0 -+ FA at the edges
+        assert -REF * v_fwd == pytest.approx(P * v_fwd + Q * u - FA, rel=1e-12, abs=1e-12)
+        assert -REF * v_bwd == pytest.approx(P * v_bwd + Q * u + FA, rel=1e-12, abs=1e-12)
+        for v in (v_fwd + 1e-6, v_bwd - 1e-6, 0.5 * (v_fwd + v_bwd)):
+            assert soft.acceleration(v, u) == pytest.approx(law(v, u), rel=1e-14, abs=1e-14)
+        # the friction holds the axis at rest exactly when the input is within the friction
+        assert (v_bwd <= 0.0 <= v_fwd) == (abs(Q * u) <= FA)
+
+
+def test_fine_substeps_follow_the_clipped_ode():
+    soft = SoftFriction(1e-5, 1, True, P, Q, 0.0, FA, REF)
+    for v0, u in ((0.2, -4.0), (0.03, -1.0), (-0.05, 0.3), (0.0, 3.0)):
+        sol = solve_ivp(lambda t, y, u=u: [y[1], law(y[1], u)], (0.0, 0.05), [0.0, v0], method="LSODA",
+                        rtol=1e-12, atol=1e-14)
+        x, v = 0.0, v0
+        for _ in range(5000):
+            x, v = soft.substep(x, v, u)
+        assert x == pytest.approx(sol.y[0, -1], abs=1e-8) and v == pytest.approx(sol.y[1, -1], abs=1e-8)
+
+
+@pytest.mark.parametrize("rk4, n_sub", [(True, 1), (True, 2), (False, 1), (False, 2)])
+def test_tick_map_follows_the_law_through_the_band(rk4, n_sub):
+    h = 1e-3
+    tm, k = soft_map(h, n_sub, rk4)
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(150):
+        v0 = rng.uniform(-0.4, 0.4) * rng.choice([1.0, 0.1, 0.01])
+        u = rng.uniform(-5.0, 5.0)
+        n = int(rng.integers(1, 120))
+        x, v = 0.0, v0
+        for _ in range(n * n_sub):
+            x, v = brute_step(x, v, u, h, rk4, k)
+        got = tm.advance(0.0, v0, u, n)
+        worst = max(worst, abs(got[0] - x), abs(got[1] - v))
+    assert worst <= 1e-13
+
+
+def test_a_stop_under_a_brake_is_weaker_than_coulombs_near_standstill():
+    # the physics behind the exact controller's extra ticks: below v_bwd the friction opposes the brake
+    tm, _ = soft_map(1e-3, 1, True)
+    coulomb = TickMap(tm.period, tm.alpha, tm.beta, tm.gamma, tm.delta, coulomb=tm.coulomb)
+    x_soft, v_soft = tm.advance(0.0, 0.3, -5.0, 100)
+    x_coul, v_coul = coulomb.advance(0.0, 0.3, -5.0, 100)
+    assert v_coul < 0.0 and v_soft < 0.0  # both reversed: |u| beyond the friction
+    assert x_soft > x_coul
+
+
+def test_at_rest_within_the_friction_it_stays():
+    tm, _ = soft_map(1e-3, 2, True)
+    assert tm.advance(0.25, 0.0, 0.5, 1000) == (0.25, 0.0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"friction": 0.0}, r"^soft friction needs step > 0"),
+    ({"ref": 0.2}, r"^soft friction reference damping 0.2 1/s must exceed"),
+    ({"q": float("nan")}, r"^soft friction q must be a finite number"),
+])
+def test_bad_parameters_are_refused(kwargs, match):
+    args = {"step": 1e-3, "n_sub": 1, "rk4": True, "p": -0.5, "q": 1.0, "s": 0.0, "friction": 0.7, "ref": 100.0}
+    args.update(kwargs)
+    with pytest.raises(InvalidParameter, match=match):
+        SoftFriction(**args)
+
+
+def test_soft_law_needs_friction_and_the_period():
+    soft = SoftFriction(1e-3, 2, True, P, Q, 0.0, FA, REF)
+    with pytest.raises(InvalidParameter, match=r"^tick map soft friction needs coulomb > 0"):
+        TickMap(1e-3, 1e-3, 1.0, 1e-6, 1e-3, coulomb=0.75, soft=soft)

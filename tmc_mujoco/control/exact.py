@@ -25,6 +25,9 @@ _BOUND_SLACK = 1e-9
 # target: one ulp of position, amplified by the dead-beat gain (~1/(b h^2)), is ~1e-13 m/s. On an unstable axis (a > 0)
 # that drift grows like e^(a t) and is corrected (one dead-beat pair) only once it leaves the band: ~8/a seconds later.
 _REST_TOL = 1e-9
+# A frictional axis slower than this (relative to the move's velocity scale) whose friction stops it within the
+# rest band is at rest too: chasing the last 1e-8 m/s with inputs of +-the friction would only hunt.
+_FRICTION_REST = 1e-6
 # How closely (relative to the move's scales) the measured state must follow the plan for it to be kept.
 _FOLLOW_TOL = 1e-12
 # The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the
@@ -160,9 +163,22 @@ class ExactSampled(AxisController):
             self._approach.set_target(self.target, self.model.u_max / self.base_model.u_max)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
-        if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
+        if self._at_rest(xi, x2):
             return 0.0
         return self._approach(x1, x2)
+
+    def _at_rest(self, xi, v):
+        """Whether (xi, v) (scalars or arrays) is at the target for good: within the rest band, or, on a frictional
+        axis, slow enough that the friction stops it inside the band under the hold input (in the band where it is
+        not saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
+        xi, v = np.abs(xi), np.abs(v)
+        band = _REST_TOL * self._scale_x
+        rest = (xi <= band) & (v <= _REST_TOL * self._scale_v)
+        tm, m = self.tick_map, self.model
+        if tm.coulomb and m.friction_acc > 0.0:
+            coast = v / (tm.soft.ref + tm.soft.p) if tm.soft is not None else v * v / (2.0 * m.friction_acc)
+            rest = rest | ((v <= _FRICTION_REST * self._scale_v) & (xi + coast <= band))
+        return bool(rest) if np.ndim(rest) == 0 else rest
 
     def _tick_end(self, xi, v, u):
         return self.tick_map.advance(xi, v, u, 1)
@@ -186,7 +202,7 @@ class ExactSampled(AxisController):
                 return u_held
             if queue:  # the block is done: the plan's next one
                 return self._promise(xi, x2, queue)
-        if abs(xi) <= _REST_TOL * self._scale_x and abs(x2) <= _REST_TOL * self._scale_v:
+        if self._at_rest(xi, x2):
             self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
         if self.corrections == 0 and self._departed(x2):
@@ -267,7 +283,7 @@ class ExactSampled(AxisController):
         kind, _, u = self._hold
         xi = np.asarray(x1, dtype=float) - self.target
         v = np.asarray(x2, dtype=float)
-        rest = (np.abs(xi) <= _REST_TOL * self._scale_x) & (np.abs(v) <= _REST_TOL * self._scale_v)
+        rest = self._at_rest(xi, v)
         if kind == "rest":
             return rest
         if kind != "follow":
@@ -293,37 +309,62 @@ class ExactSampled(AxisController):
 
     def _correct(self) -> bool:
         """Refit the velocity map to the ticks seen (see _FIT_TICKS) and plan on it from now on; False if the ticks
-        do not determine one map (no variation in v or u, or a residual a constant map cannot explain)."""
+        do not determine one map (no variation in v or u, or a residual a constant map cannot explain).
+
+        With dry friction the sliding ticks (one velocity sign throughout) are fitted with the friction as a third
+        unknown, ``v+ = beta*v + delta*u - sigma*g + c2`` with c2 the map's own: a constant load is then taken for
+        a friction error (they look the same while the sign holds). The simulator's friction law near standstill
+        (``soft``) is carried over with the fitted drift, gain and friction."""
         tm = self.tick_map
         if len(self._seen) < _FIT_MIN_TICKS:
             return False
         v, u, v_next = (np.array(c) for c in zip(*self._seen, strict=True))
-        if tm.coulomb:  # fit the sliding ticks on the input the friction leaves
-            moving = v != 0.0
-            v, v_next = v[moving], v_next[moving]
-            u = u[moving] - np.sign(v) * tm.friction_offset
+        sigma = np.sign(v)
+        if tm.coulomb:  # the ticks that slide throughout, clear of the band where the friction is not saturated
+            clear, top = 0.0, float(np.max(np.abs(u)))
+            if tm.soft is not None:
+                clear = 2.0 * max(abs(e) for w in (-top, top) for e in tm.soft.edges(w))
+            sliding = (sigma != 0.0) & (sigma == np.sign(v_next)) & (np.abs(v) > clear) & (np.abs(v_next) > clear)
+            v, u, v_next, sigma = v[sliding], u[sliding], v_next[sliding], sigma[sliding]
             if v.size < _FIT_MIN_TICKS:
                 return False
         span = float(np.ptp(u))
         if not span > 1e-6 * float(np.max(np.abs(u))):
             # One input only: a gain error and a constant load (a disturbance) look the same; wait for the next.
             return False
-        rows = np.column_stack([v, u, np.ones_like(v)])
-        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
-        effect = float(np.max(np.abs(delta * u)))
-        if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= _FIT_TOL * effect):
-            return False  # a load acted during the window: not a model error
-        if float(np.max(np.abs(rows @ (beta, delta, c2) - v_next))) > _FIT_TOL * effect:
+        if tm.coulomb:
+            rows = np.column_stack([v, u, -sigma])
+            (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
+            effect = float(np.max(np.abs(delta * u)))
+            fit = rows @ (beta, delta, g) + tm.c2
+            coulomb = float(g / delta) if delta * tm.delta > 0.0 else -1.0
+            if not (beta > 0.0 and coulomb >= -_FIT_TOL * float(np.max(np.abs(u)))):
+                return False
+            coulomb = max(coulomb, 0.0)
+        else:
+            rows = np.column_stack([v, u, np.ones_like(v)])
+            (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
+            effect = float(np.max(np.abs(delta * u)))
+            if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= _FIT_TOL * effect):
+                return False  # a load acted during the window: not a model error
+            fit, coulomb = rows @ (beta, delta, c2), 0.0
+        if float(np.max(np.abs(fit - v_next))) > _FIT_TOL * effect:
             return False
         beta, delta = float(beta), float(delta)
         lam0, lam = math.log(tm.beta), math.log(beta)
         ratio = delta / tm.delta
+        soft = None
+        if tm.soft is not None and coulomb > 0.0:  # the simulator's friction law on the fitted axis
+            p, q = tm.soft.p + (lam - lam0) / self.period, tm.soft.q * ratio
+            k = tm.soft.k if tm.soft.rk4 else 1.0 / (1.0 - tm.soft.step * p)  # Euler's implicit damping m/(m + h*c)
+            soft = dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
         self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
-                                tm.c1, tm.c2, coulomb=tm.coulomb)
+                                tm.c1, tm.c2, coulomb=coulomb, soft=soft)
         self._gp, self._gv = self.tick_map.input_response(1)
         base = self.base_model
         scale = self.model.u_max / base.u_max
-        self.base_model = dataclasses.replace(base, a=base.a + (lam - lam0) / self.period, b=base.b * ratio)
+        self.base_model = dataclasses.replace(base, a=base.a + (lam - lam0) / self.period, b=base.b * ratio,
+                                              coulomb=coulomb)
         self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
         self._hold, self._queue = (None, 1, 0.0), []
         self.corrections += 1

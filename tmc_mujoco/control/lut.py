@@ -174,6 +174,10 @@ class LutSampled(AxisController):
 
     def __init__(self, model, period, table_size: int = 257, cubic: bool = True, margin: float = 0.02):
         super().__init__(model, period)
+        if model.limited:  # its table is the plain curve, its landing the frictionless dead-beat pair
+            raise InvalidParameter(
+                f"the lookup-table law (paper Remark 3) has no velocity cap or dry friction; this axis has v_max "
+                f"{model.v_max!r} m/s and coulomb {model.coulomb!r}: use the exact controller")
         a, b, h = model.a, model.b, self.period
         z = a * h
         self._e = math.exp(z)

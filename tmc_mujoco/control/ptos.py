@@ -27,6 +27,9 @@ from ..core import planner, roots
 from ..errors import InvalidParameter
 from .base import AxisController, Option
 
+# Below this speed [m/s] a frictional axis counts as at rest for the friction feed-forward.
+_REST_VELOCITY = 1e-9
+
 
 class PTOS(AxisController):
     """Proximate time-optimal servomechanism.
@@ -148,4 +151,9 @@ class PTOS(AxisController):
         m = self.model
         e = self.target - x1
         acc_cmd = self.k2 * (self.f(e) - x2) - m.a * x2
-        return self._clip(acc_cmd / m.b)
+        u = acc_cmd / m.b
+        if m.coulomb and u != 0.0:
+            # Coulomb feed-forward: the friction of the velocity's sign, or of the push's at rest (where a residue
+            # of the friction law's decay, ~1e-20 m/s, has no direction)
+            u += math.copysign(m.coulomb, x2 if abs(x2) > _REST_VELOCITY else u)
+        return self._clip(u)

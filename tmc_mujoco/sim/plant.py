@@ -116,13 +116,13 @@ def identify_tick_map(
             "spring (joint stiffness) or another position-dependent force acts on it"
         )
     args = (period, float(col_v[0]), float(col_v[1]), float(col_u[0]), float(col_u[1]), float(c[0]), float(c[1]))
-    tm = TickMap(*args, coulomb=friction / abs(ident.gear))
+    tm = TickMap(*args, coulomb=friction / abs(ident.gear * gain_scale))  # in the probed copy's input units
     if friction:
         q0 = np.asarray(qpos0, dtype=float)
         soft = _soft_friction(m, d, q0, ident, n_sub, friction, du)
         m.dof_frictionloss[ident.dof_index] = friction
         step = _period_map(m, d, q0, ident, n_sub)
-        _check_sliding(tm, step, du, 1.0 / (soft.ref + soft.p), name)
+        _check_sliding(tm, step, du, soft, name)
         _check_soft(soft, step, du, name)
         tm = TickMap(*args, coulomb=tm.coulomb, soft=soft)
     return tm
@@ -178,12 +178,12 @@ def _check_soft(soft: SoftFriction, step, du: float, name: str) -> None:
                 )
 
 
-def _check_sliding(tm: TickMap, step, du: float, timeconst: float, name: str) -> None:
+def _check_sliding(tm: TickMap, step, du: float, soft: SoftFriction, name: str) -> None:
     """One period sliding each way with the friction on must be the map with the friction's input offset."""
-    # Fast enough that the friction constraint stays saturated under either input: it is below about
-    # (|input acceleration| + friction acceleration)*timeconst; 4x that plus the period's own velocity change.
-    acc = abs(tm.delta) / tm.period * (du + tm.coulomb)
-    v_probe = 4.0 * acc * (timeconst + tm.period) + _PROBE_VEL
+    # Fast enough that the friction constraint stays saturated under either input: twice the farthest edge of the
+    # unsaturated band, plus the period's own velocity change.
+    edges = [abs(e) for u in (du, -du) for e in soft.edges(u)]
+    v_probe = 2.0 * max(edges) + 2.0 * soft.margin(0.0, du) + _PROBE_VEL
     for sigma in (1.0, -1.0):
         for u in (du, -du):
             got = step(0.0, sigma * v_probe, u)

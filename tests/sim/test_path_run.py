@@ -46,7 +46,7 @@ def test_disturbance_and_model_error_keep_it_on_the_line():
     extra = {"mismatch": {"a": 1.2, "b": 0.8},
              "disturbances": [{"axis": "y", "start": 0.1, "stop": 0.3, "amplitude": 3.0}]}
     r = tmc.run(_scenario([[0.0, 0.0, 0.0], [0.1, 0.4, -0.05]], **extra))
-    assert r.path.max_deviation < 1e-4
+    assert r.path.max_deviation < 2e-6  # measured 0.54 um (tests/sim/test_path_robust.py: each effect alone)
     for i, name in enumerate("xyz"):
         assert abs(r.axes[name].position[-1] - [0.1, 0.4, -0.05][i]) <= 1e-9
 

@@ -13,14 +13,41 @@ goal at rest, so the same law lands on it exactly and holds it (the hold input i
 The plan to track is made for it (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`): its switch and its end
 fall on ticks, so no input has to change inside a tick, and its bounds are narrowed a little for the simulator's own
 map. A polyline's next segment starts at the first tick at which every axis is at the corner at rest (to 1e-9), so
-an axis that lags at a corner is waited for instead of being left behind. A saturated axis (a load, or a controller
-model that over-estimates the gain) is clipped and falls behind while the others keep to the plan: the tool then
-leaves the line (measured 11 mm with b over-estimated by 20 %); the re-plan from the projected state exists but is
-off (:attr:`PathController.SATURATION_TOL`).
+an axis that lags at a corner is waited for instead of being left behind.
+
+Model error and loads. Each tick the controller compares the velocity each axis reached with its map's prediction
+for the input applied: the difference, as an input, is what the axis lost (a load, a gain or damping error). A
+low-passed copy is added to the next input (a disturbance observer, :attr:`PathController.OBSERVER_GAIN`); after an
+input of at least half a bound, the input the map needed over the one applied is the axis's authority. When an input
+would still be clipped, the rest of the segment is re-planned from the state projected on the line (tick-aligned,
+from the projected path speed), every saturated axis's bounds narrowed to its authority less
+:attr:`PathController.MARGIN`: the axes then move together on the slower line instead of one lagging on the old
+clock. An axis less damped than its model brakes worse than planned, which a clipped input would show only once the
+braking has started, too late to stop by the goal; so the lost input is also fitted as load + gain + damping parts
+(:class:`_DampingFit`), and where the fit shows less damping before the braking starts, the segment is re-planned on
+the fitted drift. Past the plan, an axis whose deadbeat input is far beyond its bound (it overshot) goes bang-bang on
+its switching curve until the deadbeat fits again: a saturated two-tick deadbeat winds up and rings for seconds.
+
+Dry friction (a model's ``coulomb``): along a segment it is an input offset of each axis's direction of motion, so
+the plan is made on the bounds less that offset (:func:`sliding_models`) and the offset is added to the input while
+the plan moves. Near standstill the simulator's friction is not Coulomb's (a soft constraint): the stop ends a few
+tens of nm off, stuck, and the observer builds the input up until the axis breaks free and lands.
+
+Measured on the bundled gantry (1 ms ticks; the tool's largest distance from the line over every physics step, the
+arrival after the true plant's exact line time, on (0,0,0)->(0.3,0.2,0.1) / ->(0.1,0.4,-0.05); in brackets with the
+input clipped and the plan kept, as before): b x 1.2 (the plant weaker than the model) 4.0 / 1.2 um, 32 ticks
+(134 mm and never arriving / 11 mm, 414 ticks); b x 0.8 0.4 / 0.5 um, 118-141 ticks (0.2 / 0.1 um, 98-109: the
+plan believes a weaker axis); a x 0.8 3-4 nm, 11-16 ticks (38 mm and never / 7.8 mm, 396); a x 1.2 < 1 nm, 1 tick
+(3.0 / 1.3 mm, 822 / 192); a load of 10 % of the binding axis's bound against it for 0.2 s while it accelerates
+0.15 / 0.11 um, 32-35 ticks (69 mm and never / 10 mm, 430); final error < 1e-16 m in all. With a few percent of
+each drive's force as dry friction: 0.3-3 um, 32-110 ticks (the stops crawl), final error < 1e-16 m. Not covered: a
+load that pushes an axis on while it brakes on its bound overshoots the goal, since what is left of the bound cannot
+stop it in time (7.9 mm for 10 % of x's bound from 0.4 s to 0.6 s on the first line; it lands 149 ticks late).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -28,6 +55,8 @@ import numpy as np
 
 from ..core.axis import AxisModel
 from ..core.discrete import TickMap
+from ..core.line_ticks import tick_aligned_line
+from ..errors import TmcError
 
 
 class PathController:
@@ -39,13 +68,28 @@ class PathController:
         plan: a :class:`~tmc_mujoco.core.line.LinePlan` or :class:`~tmc_mujoco.core.path.PathPlan`.
         tick_maps: the exact one-period map of each axis (as the simulator steps it), or None.
         t_start: time [s] of the plan's start.
+        headroom: relative narrowing of every bound in a re-plan, as in the plan given
+            (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`).
     """
 
     name = "path"
-    #: An input beyond its bound by more than this (relative) triggers a re-plan from the projected state. Off
-    #: (inf) by default: measured on the gantry, re-planning at every saturated tick left the line by ~0.9 mm, while
-    #: clipping with the bound headroom of the run's plan stays within 0.2-4 um.
-    SATURATION_TOL = math.inf
+    #: An input beyond its bound by more than this (relative) is clipped: the axis falls behind the plan, so the
+    #: rest of the segment is re-planned from the projected state on the axis's measured authority.
+    SATURATION_TOL = 1e-9
+    #: Relative narrowing of a re-planned axis's bounds below its measured authority: the deadbeat's room to pull
+    #: the axes back onto the new plan (and to absorb an authority that keeps falling, as damping error does).
+    MARGIN = 0.02
+
+    #: Weight of the newest tick in the estimate of each axis's lost input (a low-pass; see :meth:`_inputs`).
+    #: With the two-tick deadbeat on a map whose gain is off by a factor g, the loop's spectral radius is 0.80 at
+    #: g = 1, 0.90 at g = 1.25 and 1.02 at g = 1.3 (a weight of 1, no filter, is unstable above g = 1).
+    OBSERVER_GAIN = 0.2
+
+    #: Ticks into a segment's plan before a fitted drift may re-plan it (the fit needs the speed to have grown).
+    DRIFT_TICKS = 20
+
+    #: Past the plan, an axis whose deadbeat input exceeds its bound this many times over goes bang-bang instead.
+    FAR = 2.0
 
     #: A corner is reached when every axis is within (1e-9 m, 1e-9 m/s) of it: the deadbeat lands to rounding.
     CORNER_TOL = (1e-9, 1e-9)
@@ -53,9 +97,10 @@ class PathController:
     CORNER_WAIT = 50
 
     def __init__(self, models: Sequence[AxisModel], period: float, plan, tick_maps: Sequence[TickMap] | None = None,
-                 t_start: float = 0.0):
+                 t_start: float = 0.0, headroom: float = 3e-4):
         self.models = tuple(models)
         self.period = float(period)
+        self.headroom = float(headroom)
         self.segments = list(getattr(plan, "segments", (plan,)))
         self.maps = (tuple(tick_maps) if tick_maps is not None
                      else tuple(TickMap.zero_order_hold(m.a, m.b, period) for m in self.models))
@@ -64,6 +109,13 @@ class PathController:
         self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)
         self.replans = 0
         self.corner_ticks: list[int] = []  # ticks (from the start) at which each further segment started
+        self.authority = [1.0] * len(self.models)  # response to a large input over the model's, per axis
+        self.bound_scale = [1.0] * len(self.models)  # of each axis's bounds in the re-plans
+        self.deficit = [0.0] * len(self.models)  # input the axis lost on the tick before (load, model error)
+        self.fits = [_DampingFit(m) for m in self.models]
+        self.drift = [m.a for m in self.models]  # of each axis in the re-plans
+        self._last = None  # (velocities, inputs, friction offsets) of the tick before
+        self._held_friction = [0.0] * len(self.models)  # the friction offsets in this tick's inputs
 
     def _reference(self, tau: float) -> np.ndarray:
         # past its end a segment's plan is its corner at rest: the next one starts only from there (see __call__)
@@ -74,6 +126,7 @@ class PathController:
         h = self.period
         if t < self.t_start - 0.5 * h:
             return [0.0] * len(self.models)
+        self._measure(vs)
         seg = self.segments[self.k]
         if self.clock >= seg.duration * (1.0 - 1e-12) and self.k + 1 < len(self.segments) and self._at_corner(
                 seg, xs, vs):
@@ -82,21 +135,84 @@ class PathController:
             # recover from, and it winds up and overshoots the next corner.
             self.ticks = 0
             self.k += 1
+            for fit in self.fits:  # from rest at the corner: what held the axes there says nothing of the move
+                fit.reset()
             self.corner_ticks.append(int(round((t - self.t_start) / h)))
-        u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * h))
-        if self._saturated(u) and self.clock + 2.0 * h < self.segments[self.k].duration:
-            # A load or a model error asks for more than a bound: re-plan the rest of the segment from the state
-            # projected on the line (its time-optimal tail from the measured path speed), so the axes stay together
-            # on the line rather than on the old clock.
-            if self._replan(xs, vs):
-                u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * h))
+        if self._drift_changed():
+            self._replan(xs, vs, [])
+        u = self._inputs(xs, vs)
+        over = self._saturated(u)
+        if over and self.clock + 2.0 * h < self.segments[self.k].duration and self._replan(xs, vs, over):
+            # A load or a model error asks for more than a bound: the rest of the segment from the state projected
+            # on the line, on the authority each saturated axis showed, so the axes stay together on the line
+            # rather than one lagging on the old clock.
+            u = self._inputs(xs, vs)
+        elif over and self.clock + 2.0 * h >= self.segments[self.k].duration:
+            # Past the plan, a saturated two-tick deadbeat onto the goal winds up and rings for seconds: the axis
+            # goes bang-bang on its switching curve instead, until the deadbeat fits within the bounds again.
+            goal = self.segments[self.k].goal
+            for i in over:
+                m = self.models[i]
+                if not m.u_min * self.FAR <= u[i] <= m.u_max * self.FAR:
+                    u[i] = float(m.control(xs[i], vs[i], goal[i]))
         self.ticks += 1
-        return [min(max(ui, m.u_min), m.u_max) for m, ui in zip(self.models, u, strict=True)]
+        out = [min(max(ui, m.u_min), m.u_max) for m, ui in zip(self.models, u, strict=True)]
+        self._last = (list(vs), out, self._held_friction)
+        return out
+
+    def _inputs(self, xs, vs) -> list[float]:
+        """The deadbeat inputs onto the plan two ticks ahead, each plus the input its axis lost on the tick before
+        (a disturbance observer: a load, a gain or a damping error changes little from one tick to the next) and
+        its friction offset."""
+        self._held_friction = self._friction()
+        u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * self.period))
+        return [ui + di + fi for ui, di, fi in zip(u, self.deficit, self._held_friction, strict=True)]
+
+    def _friction(self) -> list[float]:
+        """Per axis, the input that cancels its dry friction over this tick: the friction offset of the segment's
+        direction while the plan moves (from a tick before to two after), 0 at rest (the friction then holds)."""
+        seg, h = self.segments[self.k], self.period
+        moving = any(p[1] != 0.0 for p in seg.path_at(np.array([self.clock - h, self.clock, self.clock + 2.0 * h])))
+        return [math.copysign(tm.friction_offset, di) if moving and di != 0.0 else 0.0
+                for tm, di in zip(self.maps, seg.direction, strict=True)]
 
     @property
     def clock(self) -> float:
         """Time [s] on the current segment's plan."""
         return self.ticks * self.period
+
+    def _measure(self, vs) -> None:
+        """From the tick before, per axis: the input its map (without friction) needed for the velocity reached, so
+        the input lost (into the observer and the fit) and, after an input of at least half a bound, the authority
+        (needed over applied: a small input says little about the gain). At rest a sticking friction is lost input
+        too: the observer then builds the input up until the axis breaks free, so a stop short of the goal is not
+        held there."""
+        if self._last is None:
+            return
+        for i, (tm, v, v_prev, u, f) in enumerate(zip(self.maps, vs, *self._last, strict=True)):
+            u_slide = u - f  # the input the axis's frictionless part saw
+            lost = (tm.beta * v_prev + tm.delta * u_slide + tm.c2 - v) / tm.delta
+            self.deficit[i] += self.OBSERVER_GAIN * (lost - self.deficit[i])
+            m = self.models[i]
+            if abs(u_slide) >= 0.5 * (m.u_max if u_slide > 0.0 else -m.u_min):
+                self.authority[i] = (u_slide - lost) / u_slide
+            self.fits[i].add(u_slide, v_prev, lost)
+
+    def _drift_changed(self) -> bool:
+        """Whether, before the current segment brakes, an axis has shown less damping than the drift its plan used
+        by enough to matter at the segment's top speed: it would brake worse than planned, and that shows as a
+        saturated input only once the braking has started, too late to stop by the goal. (More damping than
+        believed only makes braking easier; the saturated acceleration re-plans for that.)"""
+        seg = self.segments[self.k]
+        t_brake = next((a.t0 for a in seg.arcs if a.kind == "brake"), 0.0)
+        if self.clock + 2.0 * self.period >= t_brake or self.ticks < self.DRIFT_TICKS:
+            return False
+        for i, (m, fit) in enumerate(zip(self.models, self.fits, strict=True)):
+            a_fit = fit.drift()
+            if a_fit > self.drift[i] and (a_fit - self.drift[i]) * seg.v_peak * abs(seg.direction[i]) > (
+                    0.5 * self.MARGIN * abs(m.b) * min(m.u_max, -m.u_min)):
+                return True
+        return False
 
     def _at_corner(self, seg, xs, vs) -> bool:
         """Every axis at the segment's end at rest, within :data:`CORNER_TOL` (or the wait ran out)."""
@@ -105,33 +221,42 @@ class PathController:
         tol_x, tol_v = self.CORNER_TOL
         return all(abs(x - g) <= tol_x and abs(v) <= tol_v for x, v, g in zip(xs, vs, seg.goal, strict=True))
 
-    def _saturated(self, u) -> bool:
+    def _saturated(self, u) -> list[int]:
+        """The axes whose input is beyond a bound by more than :attr:`SATURATION_TOL`."""
         tol = self.SATURATION_TOL
-        return any(ui > m.u_max * (1.0 + tol) or ui < m.u_min * (1.0 + tol) for m, ui in zip(self.models, u,
-                                                                                               strict=True))
+        return [i for i, (m, ui) in enumerate(zip(self.models, u, strict=True))
+                if ui > m.u_max * (1.0 + tol) or ui < m.u_min * (1.0 + tol)]
 
-    def _replan(self, xs, vs) -> bool:
-        from ..core.line import plan_line
-        from ..errors import TmcError
-
+    def _replan(self, xs, vs, over: list[int]) -> bool:
+        """The rest of the current segment, tick-aligned from the projected state, each axis in ``over`` on bounds
+        narrowed to its measured authority less :attr:`MARGIN`. False (the old plan kept) off the segment or when
+        the projected speed cannot stop by the goal."""
         seg = self.segments[self.k]
         d = np.asarray(seg.direction)
-        p0, goal = np.asarray(seg.start), np.asarray(seg.goal)
+        p0 = np.asarray(seg.start)
         s = float((np.asarray(xs) - p0) @ d)
         v = max(float(np.asarray(vs) @ d), 0.0)
         if not 0.0 < s < seg.length:
             return False
+        for i in over:
+            # a load stronger than the bound shows no authority at all: a twentieth of the bound keeps a plan
+            authority = min(max(self.authority[i], 0.05), 1.0)
+            self.bound_scale[i] = min(self.bound_scale[i], authority * (1.0 - self.MARGIN))
+        self.drift = [max(a, fit.drift()) for a, fit in zip(self.drift, self.fits, strict=True)]
+        axes = [dataclasses.replace(m.scaled(bound_scale=f), a=a) for m, f, a in
+                zip(sliding_models(self.models, seg.direction), self.bound_scale, self.drift, strict=True)]
         try:
-            new = plan_line(self.models, tuple(p0 + s * d), tuple(goal), v0=v)
+            new = tick_aligned_line(axes, tuple(p0 + s * d), seg.goal, self.period, self.headroom, v0=v)
         except TmcError:  # too fast to stop by the goal: keep the old plan, the inputs clipped
             return False
         self.segments[self.k] = new
-        self.ticks = -1  # so that the reference two ticks ahead is the new plan one tick in
+        self.ticks = 0  # the new plan starts at this tick's (projected) state
         self.replans += 1
         return True
 
     def _deadbeat(self, xs, vs, ref) -> list[float]:
-        """Per axis, the first of two constant inputs that carry (x, v) to ``ref`` in two ticks of its map."""
+        """Per axis, the first of two constant inputs that carry (x, v) to ``ref`` in two ticks of its map (without
+        its friction)."""
         out = []
         for tm, x, v, (xr, vr) in zip(self.maps, xs, vs, ref, strict=True):
             # after one tick with u0: x1 = x + al v + ga u0 + c1, v1 = be v + de u0 + c2; then u1 the same way
@@ -146,6 +271,21 @@ class PathController:
             det = m00 * m11 - m01 * m10
             out.append((rx * m11 - m01 * rv) / det)
         return out
+
+
+def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> list[AxisModel]:
+    """Each axis as it slides along ``direction``: its dry friction, an input offset of the motion's sign
+    (``-|b|*coulomb*sgn(v)`` is ``b*(u - sgn(b)*coulomb*sgn(v))``), moved into its bounds, so that the line planner
+    (which knows no friction) plans the accelerations the axis really has. Axes without friction, or not moving,
+    are returned as they are."""
+    out = []
+    for m, di in zip(models, direction, strict=True):
+        if m.coulomb == 0.0 or di == 0.0:
+            out.append(m)
+            continue
+        off = math.copysign(m.coulomb, m.b) * math.copysign(1.0, di)
+        out.append(AxisModel(m.a, m.b, m.u_max - off, m.u_min - off, v_max=m.v_max))
+    return out
 
 
 def held_deviation_bound(plan, models: Sequence[AxisModel], period: float, samples: int = 4000) -> float:
@@ -170,3 +310,43 @@ def held_deviation_bound(plan, models: Sequence[AxisModel], period: float, sampl
             terms.append(h ** (k + 2) / fact * float(np.linalg.norm(perp)) * acc)
         worst = max(worst, sum(terms))
     return worst
+
+
+class _DampingFit:
+    """Least squares, with forgetting, of an axis's lost input per tick as ``c + theta_u*u + theta_v*v``: a load is
+    ``c``, a gain error ``theta_u`` (input lost in proportion to the input), a damping error ``theta_v`` (in
+    proportion to the velocity); the axis's true drift is then ``a - b*theta_v``. A load and a gain error cannot be
+    told apart while the input sits on a bound, but the velocity's part can. The regressors are scaled to the bound
+    and to 1 m/s; a small ridge keeps an unexcited direction at 0 (at rest, or before the speed has grown). A fit
+    that does not explain its ticks (a load switched on or off among them) is not believed."""
+
+    FORGET = 0.995
+    RIDGE = 1e-4
+    #: Root-mean-square residual (relative to the bound) above which the fit is not believed.
+    TRUST = 1e-3
+
+    def __init__(self, model: AxisModel):
+        self.model = model
+        self.scale = max(model.u_max, -model.u_min)
+        self.reset()
+
+    def reset(self) -> None:
+        self.gram, self.rhs, self.sq, self.weight = np.zeros((3, 3)), np.zeros(3), 0.0, 0.0
+
+    def add(self, u: float, v: float, lost: float) -> None:
+        phi, y = np.array([1.0, u / self.scale, v]), lost / self.scale
+        f = self.FORGET
+        self.gram = f * self.gram + np.outer(phi, phi)
+        self.rhs = f * self.rhs + phi * y
+        self.sq = f * self.sq + y * y
+        self.weight = f * self.weight + 1.0
+
+    def drift(self) -> float:
+        """The fitted drift a [1/s] (the model's where the fit is not believed)."""
+        if self.weight == 0.0:
+            return self.model.a
+        theta = np.linalg.solve(self.gram + self.RIDGE * np.eye(3), self.rhs)
+        residual = max(self.sq - float(theta @ self.rhs), 0.0) / self.weight
+        if residual > self.TRUST**2:
+            return self.model.a
+        return self.model.a - self.model.b * float(theta[2]) * self.scale

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from ..errors import InfeasibleStateError
 from .line import ACCELERATE, BRAKE, CRUISE, LinePlan, plan_line
 
 
@@ -36,8 +37,10 @@ def _split_scaled(axes, direction, lam_up: float, lam_down: float):
     return out
 
 
-def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, max_iter: int = 30) -> LinePlan:
-    """The line plan from ``start`` to ``goal`` at rest whose switch and end fall on ticks of ``period`` [s].
+def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, max_iter: int = 30,
+                      v0: float = 0.0) -> LinePlan:
+    """The line plan from ``start`` (at path speed ``v0``) to ``goal`` at rest whose switch and end fall on ticks of
+    ``period`` [s].
 
     Args:
         axes: the axis models (as :func:`~tmc_mujoco.core.line.plan_line`).
@@ -45,13 +48,17 @@ def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, 
         period: control period h [s].
         headroom: relative narrowing of every bound before the tick alignment (kept for the simulator's map).
         max_iter: Newton iterations at most.
+        v0: path speed at the start [m/s] (a re-plan from a moving state; as :func:`~tmc_mujoco.core.line.plan_line`).
 
     Returns:
         The aligned plan, or the plan on bounds narrowed by ``headroom`` where no alignment is found (a cruise at
         a velocity cap, a phase shorter than two ticks, no convergence).
+
+    Raises:
+        InfeasibleStateError: ``v0`` too fast to stop by the goal on the narrowed bounds (from ``plan_line``).
     """
     base = [ax.scaled(bound_scale=1.0 - headroom) for ax in axes]
-    plan = plan_line(base, start, goal)
+    plan = plan_line(base, start, goal, v0)
     if plan.length == 0.0 or any(a.kind == CRUISE for a in plan.arcs):
         return plan
     t_acc, t_brk = _phase_times(plan)
@@ -61,7 +68,10 @@ def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, 
     s = [0.0, 0.0]  # log of (lambda_u, lambda_d) relative to the narrowed bounds
 
     def times(su: float, sd: float) -> tuple[LinePlan, float, float]:
-        p = plan_line(_split_scaled(base, plan.direction, math.exp(su), math.exp(sd)), start, goal)
+        try:
+            p = plan_line(_split_scaled(base, plan.direction, math.exp(su), math.exp(sd)), start, goal, v0)
+        except InfeasibleStateError:  # from a moving start, narrower brakes may no longer stop by the goal
+            return plan, math.nan, math.nan
         return (p, *_phase_times(p)) if not any(a.kind == CRUISE for a in p.arcs) else (p, math.nan, math.nan)
 
     h = 1e-7

@@ -13,7 +13,8 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..control.path import PathController, held_deviation_bound
+from ..control.path import PathController, held_deviation_bound, sliding_models
+from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
 from ..errors import ScenarioError
@@ -29,7 +30,8 @@ class PathTrace:
     """What a path run adds to its :class:`~tmc_mujoco.result.RunResult`.
 
     Attributes:
-        plan: the plan on the plant's own models (``t_line = plan.duration``).
+        plan: the plan on the plant's own models, their dry friction taken off their bounds along each segment
+            (``t_line = plan.duration``).
         controller_plan: the plan the controller tracked (on its models: they differ under model error).
         t_start: start of the move [s].
         step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
@@ -37,7 +39,8 @@ class PathTrace:
         deviation: the tool's distance from the polyline at every physics step [m], shape (M,).
         max_deviation: its maximum [m]; held_bound: the bound under a held input [m]
             (:func:`~tmc_mujoco.control.path.held_deviation_bound`).
-        replans: how often the controller re-planned from the projected state (a bound was exceeded).
+        replans: how often the controller re-planned from the projected state (a bound was exceeded, or an axis
+            showed less damping than its model).
     """
 
     plan: PathPlan
@@ -68,18 +71,24 @@ def polyline_distance(points: np.ndarray, waypoints) -> np.ndarray:
 HEADROOM = 3e-4
 
 
-def controller_plan(models, waypoints, period: float) -> PathPlan:
-    """The plan the controller tracks: each segment's line with its switch and its end on ticks
-    (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
-    segment ends at rest on a tick, where the next one starts."""
-    nominal = plan_path(models, waypoints)
+def sliding_path(models, waypoints, plan=plan_line) -> PathPlan:
+    """The path through ``waypoints``, each segment planned by ``plan(axes, start, goal)`` on the axes as they slide
+    along it (:func:`~tmc_mujoco.control.path.sliding_models`: dry friction moved into the bounds)."""
+    nominal = plan_path(models, waypoints)  # validates the waypoints
     segments, starts, t = [], [], 0.0
     for seg in nominal.segments:
-        seg = tick_aligned_line(models, seg.start, seg.goal, period, HEADROOM)
+        seg = plan(sliding_models(models, seg.direction), seg.start, seg.goal)
         segments.append(seg)
         starts.append(t)
         t += seg.duration
     return PathPlan(nominal.waypoints, tuple(segments), tuple(starts))
+
+
+def controller_plan(models, waypoints, period: float) -> PathPlan:
+    """The plan the controller tracks: each segment's line with its switch and its end on ticks
+    (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
+    segment ends at rest on a tick, where the next one starts."""
+    return sliding_path(models, waypoints, lambda axes, p, q: tick_aligned_line(axes, p, q, period, HEADROOM))
 
 
 class PathRun(_Run):
@@ -94,9 +103,10 @@ class PathRun(_Run):
         models = [ax.controller.base_model for ax in self.axes]
         maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
                                   gain_scale=scenario.mismatch_b) for ax in self.axes]
-        self.true_plan = plan_path([ax.ident.model for ax in self.axes], spec.waypoints)
+        self.true_plan = sliding_path([ax.ident.model for ax in self.axes], spec.waypoints)
         self.ctl_plan = controller_plan(models, spec.waypoints, self.period)
-        self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start)
+        self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start,
+                                       headroom=HEADROOM)
         n_steps = self.n_ticks * self.n_sub + 1
         self.step_pos = np.empty((n_steps, len(self.axes)))
 

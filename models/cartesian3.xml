@@ -22,14 +22,20 @@
 
   <!-- 1 ms RK4: the time-optimal controller is checked against closed-form arcs to ~1e-9, which the explicit
        4th-order integrator reaches at this step for time constants of ~1 s (local error ~ (h/tau)^5). -->
-  <option timestep="0.001" integrator="RK4"/>
+  <!-- noslip: MuJoCo's dry friction (frictionloss) is a soft constraint that creeps at rest without it; with it the
+       friction holds exactly and slides by Coulomb's law (tmc_mujoco refuses frictionloss without noslip). -->
+  <option timestep="0.001" integrator="RK4" noslip_iterations="20"/>
   <!-- gravity: MuJoCo default 0 0 -9.81 m/s^2, acts along -Z, i.e. only on the z axis. -->
 
   <default>
     <!-- No contacts anywhere: carriages overlap their rails by design, and contact forces would couple the
          axes and break the decoupled axis model. -->
     <geom type="box" contype="0" conaffinity="0"/>
-    <joint type="slide" limited="true"/>
+    <!-- Dry friction of the guides and drives: a few percent of each drive's force (frictionloss per axis below).
+         solreffriction 0.002 s, the stiffest time constant MuJoCo allows at this timestep (2 steps): below a
+         velocity of ~(F + |force|)/m * timeconst/2 the friction constraint is not saturated and brakes weaker than
+         Coulomb's law; the default 0.02 s would make that band ~10x wider and every stop ~2-4 ms slower. -->
+    <joint type="slide" limited="true" solreffriction="0.002 1"/>
     <motor gear="1"/>  <!-- gear 1: ctrl is the joint force [N] -->
 
     <default class="frame">
@@ -38,21 +44,21 @@
     <default class="x">
       <!-- damping 20 N*s/m: time constant m_x/c_x = 21.05/20 = 1.05 s.
            armature 0.05 kg: reflected rotor inertia of the x drive (small but nonzero). -->
-      <joint axis="1 0 0" range="-0.5 0.5" damping="20" armature="0.05"/>
+      <joint axis="1 0 0" range="-0.5 0.5" damping="20" frictionloss="2.0" armature="0.05"/>
       <geom rgba="0.85 0.45 0.15 1"/>
       <!-- +-60 N continuous drive force on the axis that carries all 21 kg. -->
       <motor ctrlrange="-60 60"/>
     </default>
     <default class="y">
       <!-- damping 8 N*s/m: time constant m_y/c_y = 9.03/8 = 1.13 s.  armature 0.03 kg. -->
-      <joint axis="0 1 0" range="-0.4 0.4" damping="8" armature="0.03"/>
+      <joint axis="0 1 0" range="-0.4 0.4" damping="8" frictionloss="1.2" armature="0.03"/>
       <geom rgba="0.20 0.55 0.85 1"/>
       <!-- +-40 N. -->
       <motor ctrlrange="-40 40"/>
     </default>
     <default class="z">
       <!-- damping 4 N*s/m: time constant m_z/c_z = 3.02/4 = 0.755 s.  armature 0.02 kg. -->
-      <joint axis="0 0 1" range="-0.3 0.3" damping="4" armature="0.02"/>
+      <joint axis="0 0 1" range="-0.3 0.3" damping="4" frictionloss="1.5" armature="0.02"/>
       <geom rgba="0.25 0.75 0.40 1"/>
       <!-- +-50 N: the hold force is m_z*g = 3.0 kg * 9.81 m/s^2 = 29.43 N (armature carries no weight), leaving
            +20.57 N upward and -79.43 N downward beyond the hold. -->

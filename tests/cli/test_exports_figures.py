@@ -178,14 +178,14 @@ def test_figure_draws_the_run_and_its_switching_curves(short):
 def test_move_controller_plot_and_trajectory(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     summ, fig, traj = tmp_path / "s.json", tmp_path / "m.png", tmp_path / "m.npz"
-    assert main(["move", "0.2", "0.1", "0.1", "--controller", "lut", "--mode", "batched", "--decimate", "5",
+    assert main(["move", "0.2", "0.1", "0.1", "--controller", "exact", "--mode", "batched", "--decimate", "5",
                  "--no-rrd", "--summary", str(summ), "--plot", str(fig), "--trajectory", str(traj)]) == 0
     out = capsys.readouterr().out
-    assert "controller lut" in out
+    assert "controller exact" in out
     import json
 
     data = json.loads(summ.read_text())
-    assert data["controller"] == "lut"
+    assert data["controller"] == "exact"
     cols = _read(traj)
     for name, target in zip("xyz", (0.2, 0.1, 0.1), strict=True):
         arrival = data["axes"][name]["moves"][0]["arrival_time"]
@@ -193,6 +193,9 @@ def test_move_controller_plot_and_trajectory(tmp_path, capsys):
         after = cols["time"] >= arrival
         np.testing.assert_allclose(cols[f"{name}.position"][after], target, atol=1e-6)
     assert fig.read_bytes().startswith(b"\x89PNG")
+    # the lookup-table law knows no friction, which the bundled gantry has: refused in one line
+    assert main(["move", "0.2", "0.1", "0.1", "--controller", "lut", "--no-rrd"]) == 2
+    assert capsys.readouterr().err.strip().endswith("coulomb 2.0: use the exact controller")
 
 
 def test_move_refuses_controllers_that_cannot_synchronize(capsys):

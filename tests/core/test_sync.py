@@ -370,7 +370,9 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
         # each axis's own T* planned here from the summary's model and move, not read from the summary
         for n, mv in zip(move_app.GANTRY_AXES, moves, strict=True):
             ax = axes[n]
-            own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"]).plan(tuple(mv["x0"]), mv["target"]).duration
+            limits = {"v_max": ax["v_max"] if ax["v_max"] is not None else math.inf, "coulomb": ax["coulomb"]}
+            own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], **limits).plan(
+                tuple(mv["x0"]), mv["target"]).duration
             assert mv["own_time"] == pytest.approx(own, rel=1e-12, abs=1e-15), (n, k)
             mv["own_time"] = own
         t_sync = max(mv["own_time"] for mv in moves)

@@ -191,7 +191,11 @@ def test_constant_input_matches_closed_form(name, u):
     for _ in range(steps):
         mujoco.mj_step(m, d)
     ax = axes[name]
-    x1, x2 = _closed_form(ax.model.a, ax.model.b * u, steps * m.opt.timestep)
+    # sliding from rest in u's direction (|u| beats the friction): Coulomb's friction is the constant input offset
+    # frictionloss/gear against the motion
+    assert abs(u) > ax.frictionloss / abs(ax.gear)
+    x1, x2 = _closed_form(ax.model.a, ax.model.b * (u - math.copysign(ax.frictionloss / abs(ax.gear), u)),
+                          steps * m.opt.timestep)
     lo, hi = ax.joint_range
     assert lo < d.qpos[ax.qpos_index] < hi  # the joint limit must not interfere with the check
     assert d.qvel[ax.dof_index] == pytest.approx(x2, abs=1e-12)

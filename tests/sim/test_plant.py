@@ -21,18 +21,22 @@ from tmc_mujoco.sim.plant import identify_tick_map
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 
 
-def _variant(tmp_path, name, integrator="RK4", mismatch=None):
-    """A bundled scenario with its model's integrator replaced (and a [mismatch] table), as files in tmp_path."""
+def _variant(tmp_path, name, integrator="RK4", mismatch=None, frictionless=False):
+    """A bundled scenario with its model's integrator replaced (and a [mismatch] table, and without its dry
+    friction), as files in tmp_path."""
     src = bundled_scenarios()[name]
     model = load(src).model
     xml = re.sub(r'integrator="\w+"', f'integrator="{integrator}"', model.read_text())
-    mpath = tmp_path / f"{model.stem}_{integrator}.xml"
+    if frictionless:
+        xml = re.sub(r' frictionloss="[^"]*"', "", xml)
+    mpath = tmp_path / f"{model.stem}_{integrator}{'_dry' * frictionless}.xml"
     mpath.write_text(xml)
-    text = re.sub(r'(?m)^model = ".*"$', f'model = "{mpath}"', src.read_text())
+    text, n = re.subn(r'(?m)^model = "[^"]*"', f'model = "{mpath}"', src.read_text())
+    assert n == 1, "the scenario's model line was not replaced"
     text = re.sub(r"(?ms)^\[mismatch\].*?(?=^\[|\Z)", "", text)
     if mismatch:
         text += f"\n[mismatch]\na = {mismatch[0]}\nb = {mismatch[1]}\n"
-    path = tmp_path / f"{name}_{integrator}.toml"
+    path = tmp_path / f"{name}_{integrator}{'_dry' * frictionless}.toml"
     path.write_text(text)
     return load(path)
 
@@ -97,8 +101,9 @@ def test_every_integrator_arrives_within_ticks_of_t_star_without_chattering(tmp_
 @pytest.mark.parametrize("name", ["gantry", "paper"])
 def test_the_exact_law_arrives_at_the_discrete_plants_optimum(tmp_path, name, integrator):
     """On the plant it plans on, the law needs exactly the fewest ticks any input sequence needs (min_ticks,
-    checked against a linear program in tests/core/test_min_ticks.py)."""
-    result = run(_variant(tmp_path, name, integrator))
+    checked against a linear program in tests/core/test_min_ticks.py; an affine map's, so the gantry without its
+    friction: tests/sim/test_friction_limits.py checks the frictional optimum)."""
+    result = run(_variant(tmp_path, name, integrator, frictionless=True))
     h = result.control_period
     checked = 0
     for trace, mms in zip(result.axes.values(), run_metrics(result).values(), strict=True):
@@ -110,11 +115,15 @@ def test_the_exact_law_arrives_at_the_discrete_plants_optimum(tmp_path, name, in
 
 
 @pytest.mark.parametrize("mismatch", [(0.5, 0.5), (0.5, 2.0), (2.0, 0.5), (2.0, 2.0), (1.0, 0.45), (1.0, 0.7)])
-def test_gantry_model_error_arrives_and_stays(tmp_path, mismatch):
-    result = run(_variant(tmp_path, "gantry", "implicitfast", mismatch))
+@pytest.mark.parametrize("frictionless", [True, False])
+def test_gantry_model_error_arrives_and_stays(tmp_path, mismatch, frictionless):
+    result = run(_variant(tmp_path, "gantry", "implicitfast", mismatch, frictionless))
+    # measured worst 1.65 without friction; 2.33 with it (z, a and b x 0.5: the move is handed to the
+    # friction-compensated PTOS approach)
+    bound = 1.7 if frictionless else 2.4
     for axis, mm in _moves(result):
         assert mm.arrival_time is not None, (axis, mm.index)
-        assert mm.arrival_time <= 1.7 * mm.analytic_time + 0.002, (axis, mm.index)  # measured worst 1.65
+        assert mm.arrival_time <= bound * mm.analytic_time + 0.002, (axis, mm.index)
         assert mm.switches_after <= 1, (axis, mm.index)
 
 
@@ -132,7 +141,7 @@ def test_penalty_shrinks_with_the_error(tmp_path):
     # inputs to tell a gain from a load; later moves plan on the fitted map and arrive within a tick or two).
     worst = []
     for err in (0.2, 0.05, 0.005):
-        result = run(_variant(tmp_path, "gantry", "RK4", (1.0 + err, 1.0 + err)))
+        result = run(_variant(tmp_path, "gantry", "RK4", (1.0 + err, 1.0 + err), frictionless=True))
         worst.append(max(mm.arrival_time / mm.analytic_time for _, mm in _moves(result)))
     assert worst == sorted(worst, reverse=True)
     assert worst[0] <= 1.35 and worst[-1] <= 1.06

@@ -22,9 +22,12 @@ from tmc_mujoco.errors import TmcError
 # "controller NAME per tick" row per controller.
 EXPECTED_ROWS = [
     "plan() latency, paper axis, 1000 calls in batches of 100",
-    "plan() latency, gantry axes, 1000 calls in batches of 100",
+    "plan() latency, gantry axes without friction, 1000 calls",
+    "plan() latency, gantry axes with dry friction, 1000 calls",
+    "plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, 1000 calls",
     "min_time, paper axis, 1e+05 states",
     "min_time, gantry z (asymmetric), 1e+05 states",
+    "min_time, gantry z with dry friction (per-state loop), 1e+03 states",
     "gantry demo sim.run (mode callback), 12000 steps",  # scenarios/gantry.toml: 12 s at the 1 ms timestep
     "gantry demo sim.run (mode batched), 12000 steps",
     "  per step: bare mj_step",
@@ -96,11 +99,12 @@ def test_json_schema_and_the_casadi_check(quick):
                       ("controller_us", dict)):
         assert isinstance(data[key], kind), key
     # Every timing is repeated: a median with its spread, the ratios too (issue: "Performance you can trust").
-    for key in ("plan_latency", "plan_latency_gantry", "sim_overhead_ratio", "callback_overhead_ratio",
+    for key in ("plan_latency", "plan_latency_gantry", "plan_latency_gantry_plain", "plan_latency_gantry_capped",
+                "sim_overhead_ratio", "callback_overhead_ratio",
                 "callback_floor_ratio"):
         assert _is_spread(data[key]), key
     assert data["plan_latency"]["median"] == data["plan_latency_us"]
-    for which in ("paper", "gantry_z"):
+    for which in ("paper", "gantry_z", "gantry_z_friction"):
         assert all(_is_spread(v) for v in data["min_time"][which].values())
     assert data["repeats"] == 3 and all(_is_spread(v) for v in data["sim_per_step_us"].values())
     assert set(data["controller_us"]) == set(CONTROLLERS) == set(data["controller"])  # every controller timed

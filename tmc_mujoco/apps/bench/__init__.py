@@ -37,6 +37,8 @@ that cannot be written fails at once, not after minutes of benchmarking. The com
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import math
 
 import numpy as np
 
@@ -59,8 +61,10 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     """Run every benchmark; ``(figures, rows)``.
 
     ``figures`` (JSON-ready after :func:`~.rows.finite_json`; a spread is ``{median, min, max, n}``):
-    ``plan_latency_us`` (paper axis, median, float), ``plan_latency`` and ``plan_latency_gantry`` (spreads);
-    ``min_time_states_per_s``, ``min_time_vs_log1p`` (medians) and ``min_time`` ({paper, gantry_z}:
+    ``plan_latency_us`` (paper axis, median, float), ``plan_latency``, ``plan_latency_gantry`` (its dry friction),
+    ``plan_latency_gantry_plain`` (without it) and ``plan_latency_gantry_capped`` (friction and caps) (spreads);
+    ``min_time_states_per_s``, ``min_time_vs_log1p`` (medians) and ``min_time`` ({paper, gantry_z (without its
+    friction), gantry_z_friction}:
     {states_per_s, vs_log1p} spreads);
     ``controller_us`` ({name: median µs}) and ``controller`` ({name: spread}); ``sim_overhead_ratio`` (batched
     mode over bare stepping) and ``callback_overhead_ratio`` (callback mode), spreads; ``callback_floor_ratio``
@@ -82,20 +86,35 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
 
     log("plan() latency")
     axes = axes_of(ids)
+    plain = [(label, dataclasses.replace(m, coulomb=0.0, v_max=math.inf), ps, vs) for label, m, ps, vs in axes[1:]]
+    capped = [(label, dataclasses.replace(m, v_max=cap), ps, vs)
+              for (label, m, ps, vs), cap in zip(axes[1:], (0.25, 0.3, 0.4), strict=True)]
     plan = bench_plan(axes[:1], n_plan, rng)
+    plan_plain = bench_plan(plain, n_plan, rng)
     plan_gantry = bench_plan(axes[1:], n_plan, rng)
+    plan_capped = bench_plan(capped, n_plan, rng)
     rows.append(Row.timed(f"plan() latency, paper axis, {n_plan} calls in batches of 100", plan, "µs",
                           plan.median / 4.0, "goal 4 µs", GOALS["plan"]))
-    rows.append(Row.timed(f"plan() latency, gantry axes, {n_plan} calls in batches of 100", plan_gantry, "µs",
-                          plan_gantry.median / plan.median, "paper axis"))
+    rows.append(Row.timed(f"plan() latency, gantry axes without friction, {n_plan} calls", plan_plain, "µs",
+                          plan_plain.median / plan.median, "paper axis"))
+    rows.append(Row.timed(f"plan() latency, gantry axes with dry friction, {n_plan} calls", plan_gantry, "µs",
+                          plan_gantry.median / plan_plain.median, "without friction"))
+    rows.append(Row.timed(f"plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, {n_plan} calls",
+                          plan_capped, "µs", plan_capped.median / plan_plain.median, "without friction"))
 
     log("min_time")
+    # the asymmetric row is the closed form's (the gantry's z without its friction); friction and a cap take
+    # the per-state loop, timed on fewer states
+    z_plain = dataclasses.replace(ids["z"].model, coulomb=0.0)
     mt = {"paper": bench_min_time(PAPER_AXIS, n_states, rng, repeats, 5.0, 6.0),
-          "gantry_z": bench_min_time(ids["z"].model, n_states, rng, repeats, 0.5, 1.0)}
+          "gantry_z": bench_min_time(z_plain, n_states, rng, repeats, 0.5, 1.0),
+          "gantry_z_friction": bench_min_time(ids["z"].model, n_states // 100, rng, repeats, 0.5, 1.0)}
     rows.append(Row.timed(f"min_time, paper axis, {n_states:.0e} states", mt["paper"][0], "states/s",
                           mt["paper"][1], "np.log1p", GOALS["min_time"]))
     rows.append(Row.timed(f"min_time, gantry z (asymmetric), {n_states:.0e} states", mt["gantry_z"][0], "states/s",
                           mt["gantry_z"][1], "np.log1p", GOALS["min_time_asym"]))
+    rows.append(Row.timed(f"min_time, gantry z with dry friction (per-state loop), {n_states // 100:.0e} states",
+                          mt["gantry_z_friction"][0], "states/s", mt["gantry_z_friction"][1], "np.log1p"))
 
     log("controllers")
     ctl = bench_controllers(repeats)
@@ -127,17 +146,21 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
                         f"{sc['loadavg_1min_before']:.2f})", sc["cases_per_s_2"], "cases/s",
                         sc["ratio"], "1 worker", GOALS["scaling"]))
 
-    figures = _figures(plan, plan_gantry, mt, ctl, sim, rk, cas, line, sc, repeats, quick, mach)
+    figures = _figures(plan, (plan_plain, plan_gantry, plan_capped), mt, ctl, sim, rk, cas, line, sc, repeats, quick,
+                       mach)
     return figures, rows
 
 
-def _figures(plan, plan_gantry, mt, ctl, sim, rk, cas, line, sc, repeats, quick, mach) -> dict:
+def _figures(plan, gantry_plans, mt, ctl, sim, rk, cas, line, sc, repeats, quick, mach) -> dict:
     """The JSON figures of :func:`run_bench` from what each benchmark returned."""
     ratios, modes = sim["ratios"], sim["modes"]
+    plan_plain, plan_gantry, plan_capped = gantry_plans
     return {
         "plan_latency_us": plan.median,
         "plan_latency": plan,
         "plan_latency_gantry": plan_gantry,
+        "plan_latency_gantry_plain": plan_plain,
+        "plan_latency_gantry_capped": plan_capped,
         "min_time_states_per_s": mt["paper"][0].median,
         "min_time_vs_log1p": mt["paper"][1].median,
         "min_time_gantry_z_states_per_s": mt["gantry_z"][0].median,

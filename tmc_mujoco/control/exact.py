@@ -167,18 +167,33 @@ class ExactSampled(AxisController):
             return 0.0
         return self._approach(x1, x2)
 
-    def _at_rest(self, xi, v):
-        """Whether (xi, v) (scalars or arrays) is at the target for good: within the rest band, or, on a frictional
-        axis, slow enough that the friction stops it inside the band under the hold input (in the band where it is
-        not saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
+    def _at_rest(self, xi, v) -> bool:
+        """Whether (xi, v) is at the target for good: within the rest band, or, on a frictional axis, slow enough
+        that the friction stops it inside the band under the hold input (in the band where the friction is not
+        saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
+        xi, v = abs(xi), abs(v)
+        band = _REST_TOL * self._scale_x
+        if xi > band:
+            return False
+        if v <= _REST_TOL * self._scale_v:
+            return True
+        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and xi + self._coast(v) <= band
+
+    def _at_rest_many(self, xi, v) -> np.ndarray:
+        """:meth:`_at_rest` over arrays."""
         xi, v = np.abs(xi), np.abs(v)
         band = _REST_TOL * self._scale_x
         rest = (xi <= band) & (v <= _REST_TOL * self._scale_v)
+        if self.tick_map.coulomb != 0.0:
+            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= band)
+        return rest
+
+    def _coast(self, v):
+        """How far a frictional axis at speed |v| (small) moves on under the hold input before it sticks."""
         tm, m = self.tick_map, self.model
-        if tm.coulomb and m.friction_acc > 0.0:
-            coast = v / (tm.soft.ref + tm.soft.p) if tm.soft is not None else v * v / (2.0 * m.friction_acc)
-            rest = rest | ((v <= _FRICTION_REST * self._scale_v) & (xi + coast <= band))
-        return bool(rest) if np.ndim(rest) == 0 else rest
+        if tm.soft is not None:
+            return v / (tm.soft.ref + tm.soft.p)
+        return v * v / (2.0 * m.friction_acc) if m.friction_acc > 0.0 else math.inf
 
     def _tick_end(self, xi, v, u):
         return self.tick_map.advance(xi, v, u, 1)
@@ -283,7 +298,7 @@ class ExactSampled(AxisController):
         kind, _, u = self._hold
         xi = np.asarray(x1, dtype=float) - self.target
         v = np.asarray(x2, dtype=float)
-        rest = self._at_rest(xi, v)
+        rest = self._at_rest_many(xi, v)
         if kind == "rest":
             return rest
         if kind != "follow":

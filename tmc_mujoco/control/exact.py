@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import contextlib
 import dataclasses
 import math
 
@@ -12,7 +13,7 @@ from ..core import roots
 from ..core.arcs import phi1_f
 from ..core.discrete import TickMap
 from ..core.planner import switching_function_f
-from ..errors import InfeasibleStateError
+from ..errors import InfeasibleStateError, InvalidParameter
 from .base import AxisController
 from .ptos import PTOS
 
@@ -372,7 +373,8 @@ class ExactSampled(AxisController):
         if tm.soft is not None and coulomb > 0.0:  # the simulator's friction law on the fitted axis
             p, q = tm.soft.p + (lam - lam0) / self.period, tm.soft.q * ratio
             k = tm.soft.k if tm.soft.rk4 else 1.0 / (1.0 - tm.soft.step * p)  # Euler's implicit damping m/(m + h*c)
-            soft = dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
+            with contextlib.suppress(InvalidParameter):  # a fit no such law describes: Coulomb's to standstill
+                soft = dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
         self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
                                 tm.c1, tm.c2, coulomb=coulomb, soft=soft)
         self._gp, self._gv = self.tick_map.input_response(1)

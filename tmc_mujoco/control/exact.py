@@ -372,8 +372,9 @@ class ExactSampled(AxisController):
         soft = None
         if tm.soft is not None and coulomb > 0.0:  # the simulator's friction law on the fitted axis
             p, q = tm.soft.p + (lam - lam0) / self.period, tm.soft.q * ratio
-            k = tm.soft.k if tm.soft.rk4 else 1.0 / (1.0 - tm.soft.step * p)  # Euler's implicit damping m/(m + h*c)
+            den = 1.0 if tm.soft.rk4 else 1.0 - tm.soft.step * p  # Euler's implicit damping m/(m + h*c) = 1/den
             with contextlib.suppress(InvalidParameter):  # a fit no such law describes: Coulomb's to standstill
+                k = tm.soft.k if tm.soft.rk4 else (1.0 / den if den > 0.0 else -1.0)
                 soft = dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
         self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
                                 tm.c1, tm.c2, coulomb=coulomb, soft=soft)

@@ -27,7 +27,7 @@ EXPECTED_ROWS = [
     "plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, 1000 calls",
     "min_time, paper axis, 1e+05 states",
     "min_time, gantry z (asymmetric), 1e+05 states",
-    "min_time, gantry z with dry friction (per-state loop), 1e+03 states",
+    "min_time, gantry z with dry friction, 1e+05 states",
     "gantry demo sim.run (mode callback), 12000 steps",  # scenarios/gantry.toml: 12 s at the 1 ms timestep
     "gantry demo sim.run (mode batched), 12000 steps",
     "  per step: bare mj_step",

@@ -62,7 +62,8 @@ def test_min_time_equals_plan_elementwise():
     t = m.min_time(x1[:, None], x2[None, :], 0.5)
     for i, a in enumerate(x1):
         for j, b in enumerate(x2):
-            assert t[i, j] == m.plan((a, b), 0.5).duration
+            # the array path (numpy) and the scalar plan (libm) may differ by a few ulps
+            assert t[i, j] == pytest.approx(m.plan((a, b), 0.5).duration, rel=2e-15, abs=0.0)
 
 
 def test_velocity_bounds_widened_by_friction_not_narrowed_by_the_cap():

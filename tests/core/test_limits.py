@@ -167,7 +167,8 @@ def test_min_time_array_equals_scalar_elementwise():
         for j in range(v.shape[1]):
             w = float(v[0, j])
             want = limits.duration(ax, float(xi[i, 0]), w) if limits.feasible(ax, w) else math.inf
-            assert t[i, j] == want
+            # numpy's exp/log1p and libm's differ in the last bit for a few % of arguments: a few ulps
+            assert t[i, j] == (want if math.isinf(want) else pytest.approx(want, rel=2e-15, abs=0.0))
     assert np.isinf(t[:, 0]).all() and np.isinf(t[:, -1]).all() and math.isnan(limits.min_time(ax, math.nan, 0.0))
 
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import planner
+from . import limits_array, planner
 from .arcs import SCALAR_OPS, log1p_ratio_f, psi_f
 from .planner import NEAR_REL, ON_CURVE_REL, on_curve_time, refined_s
 
@@ -265,20 +265,9 @@ def duration(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> float:
 
 
 def min_time(ax: _Axis, xi, v, xi_lo=None) -> np.ndarray:
-    """:func:`duration` elementwise over arrays (a loop over states: each is a few closed forms and at most one
-    Newton solve); inf where infeasible, nan where an input is nan."""
-    xi, v = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(v, dtype=float))
-    lo = np.zeros(xi.shape) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), xi.shape)
-    out = np.empty(xi.shape)
-    for i in np.ndindex(xi.shape):
-        x, w = float(xi[i]), float(v[i])
-        if math.isnan(x) or math.isnan(w):
-            out[i] = math.nan
-        elif not (math.isfinite(x) and math.isfinite(w) and feasible(ax, w)):
-            out[i] = math.inf
-        else:
-            out[i] = duration(ax, x, w, float(lo[i]))
-    return out
+    """:func:`duration` elementwise over arrays (vectorized in :mod:`.limits_array`); inf where infeasible, nan
+    where an input is nan."""
+    return limits_array.min_time(ax, xi, v, xi_lo)
 
 
 def switching_function(ax: _Axis, xi, v):

@@ -103,17 +103,17 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
                           plan_capped, "µs", plan_capped.median / plan_plain.median, "without friction"))
 
     log("min_time")
-    # the asymmetric row is the closed form's (the gantry's z without its friction); friction and a cap take
-    # the per-state loop, timed on fewer states
+    # the asymmetric row is the closed form's (the gantry's z without its friction); with the friction it is the
+    # piecewise plan of core.limits_array
     z_plain = dataclasses.replace(ids["z"].model, coulomb=0.0)
     mt = {"paper": bench_min_time(PAPER_AXIS, n_states, rng, repeats, 5.0, 6.0),
           "gantry_z": bench_min_time(z_plain, n_states, rng, repeats, 0.5, 1.0),
-          "gantry_z_friction": bench_min_time(ids["z"].model, n_states // 100, rng, repeats, 0.5, 1.0)}
+          "gantry_z_friction": bench_min_time(ids["z"].model, n_states, rng, repeats, 0.5, 1.0)}
     rows.append(Row.timed(f"min_time, paper axis, {n_states:.0e} states", mt["paper"][0], "states/s",
                           mt["paper"][1], "np.log1p", GOALS["min_time"]))
     rows.append(Row.timed(f"min_time, gantry z (asymmetric), {n_states:.0e} states", mt["gantry_z"][0], "states/s",
                           mt["gantry_z"][1], "np.log1p", GOALS["min_time_asym"]))
-    rows.append(Row.timed(f"min_time, gantry z with dry friction (per-state loop), {n_states // 100:.0e} states",
+    rows.append(Row.timed(f"min_time, gantry z with dry friction, {n_states:.0e} states",
                           mt["gantry_z_friction"][0], "states/s", mt["gantry_z_friction"][1], "np.log1p"))
 
     log("controllers")

@@ -22,8 +22,10 @@ def line_summary(tmp_path_factory):
 
 def test_line_summary(line_summary):
     s = line_summary
-    # the line is x-bound everywhere here: T equals x's own T* from (0, 0) to 0.3 (the x axis of the golden move)
-    x = AxisModel(s["axes"]["x"]["a"], s["axes"]["x"]["b"], s["axes"]["x"]["u_max"])
+    # the line is x-bound everywhere here: T equals x's own T* from (0, 0) to 0.3 as it slides forward, its dry
+    # friction taken off both bounds (the x axis of the golden move, with friction)
+    ax = s["axes"]["x"]
+    x = AxisModel(ax["a"], ax["b"], ax["u_max"] - ax["coulomb"], ax["u_min"] - ax["coulomb"])
     assert s["t_line"] == pytest.approx(x.plan((0.0, 0.0), 0.3).duration, rel=1e-12)
     assert 0.0 <= s["max_path_deviation"] < 1e-5
     assert s["waypoints"] == [[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]
@@ -31,7 +33,7 @@ def test_line_summary(line_summary):
         mv = s["axes"][name]["moves"][0]
         assert mv["analytic_time"] == s["t_line"]
         assert mv["target"] == goal and abs(mv["final_error"][0]) <= 1e-9
-        assert mv["arrival_time"] - s["t_line"] <= 3e-3  # within 3 ticks (measured 2.01)
+        assert mv["arrival_time"] - s["t_line"] <= 3e-3  # within 3 ticks (measured 1.39)
 
 
 def test_via_points(tmp_path):

@@ -1,6 +1,6 @@
-"""Path moves on the bundled gantry under model error (+-20 % on a or b inside the controller), under a load pulse
-and with dry friction: the tool's distance from the line (from every physics step, measured here from the
-waypoints), the arrival against the exact line time of the true plant, and the goal."""
+"""Path moves on the bundled gantry (dry friction on every guide) under model error (+-20 % on a or b inside the
+controller), under a load pulse, and nominal: the tool's distance from the line (from every physics step, measured
+here from the waypoints), the arrival against the exact line time of the true plant, and the goal."""
 
 from __future__ import annotations
 
@@ -40,19 +40,20 @@ def _arrival_ticks(r, goal, tol=1e-6):
 
 POLYLINE = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.1, 0.0], [0.3, 0.2, 0.1]]
 
-# (waypoints, scenario extra, deviation bound [m], lateness bound [ticks]); measured in the comments, and before the
-# observer and the re-plans (the input clipped, the plan kept)
+# (waypoints, scenario extra, deviation bound [m], lateness bound [ticks]); measured on the bundled gantry with its
+# dry friction in the comments, and in brackets before the observer and the re-plans (frictionless: the input
+# clipped, the plan kept)
 CASES = {
-    "b x 0.8": (LINE, {"mismatch": {"b": 0.8}}, 2e-6, 150),  # 0.54 um, 118 ticks (0.11 um, 98: the plan believes
-    # a weaker axis)
-    "b x 1.2": (LINE, {"mismatch": {"b": 1.2}}, 1e-5, 60),  # 1.2 um, 32 ticks (11 mm, 414 ticks)
-    "a x 0.8": (LINE, {"mismatch": {"a": 0.8}}, 1e-6, 30),  # 0.004 um, 11 ticks (7.8 mm, 396 ticks)
-    "a x 1.2": (LINE, {"mismatch": {"a": 1.2}}, 1e-6, 5),  # 0.000 um, 1.4 ticks (1.3 mm, 192 ticks)
-    "load on y": (LINE, {"disturbances": [{"axis": "y", "start": 0.1, "stop": 0.3, "amplitude": -4.0}]}, 1e-6,
-                  60),  # 0.11 um, 32 ticks (10 mm, 430 ticks)
-    "b x 1.2 diagonal": (DIAGONAL, {"mismatch": {"b": 1.2}}, 2e-5, 60),  # 4.0 um, 32 ticks (134 mm, never)
+    "b x 0.8": (LINE, {"mismatch": {"b": 0.8}}, 1e-6, 100),  # 0.47 um, 82 ticks (0.11 um, 98: the plan believes a
+    # weaker axis)
+    "b x 1.2": (LINE, {"mismatch": {"b": 1.2}}, 4e-6, 20),  # 1.75 um, 10 ticks (11 mm, 414 ticks)
+    "a x 0.8": (LINE, {"mismatch": {"a": 0.8}}, 1e-8, 25),  # 3.4 nm, 15 ticks (7.8 mm, 396 ticks)
+    "a x 1.2": (LINE, {"mismatch": {"a": 1.2}}, 2e-7, 5),  # 95 nm, 2.4 ticks (1.3 mm, 192 ticks)
+    "load on y": (LINE, {"disturbances": [{"axis": "y", "start": 0.1, "stop": 0.3, "amplitude": -4.0}]}, 3e-7,
+                  45),  # 0.11 um, 34 ticks (10 mm, 430 ticks)
+    "b x 1.2 diagonal": (DIAGONAL, {"mismatch": {"b": 1.2}}, 6e-6, 20),  # 2.9 um, 12 ticks (134 mm, never)
     "load on x diagonal": (DIAGONAL, {"disturbances": [{"axis": "x", "start": 0.1, "stop": 0.3, "amplitude": -6.0}]},
-                           1e-6, 60),  # 0.15 um, 35 ticks (69 mm, never)
+                           3e-7, 50),  # 0.15 um, 38 ticks (69 mm, never)
 }
 
 
@@ -83,46 +84,31 @@ def test_on_the_line_and_at_the_goal_under_model_error_and_load(case):
 @pytest.mark.parametrize("extra", [{"mismatch": {"b": 1.2}}, {"mismatch": {"a": 1.2}}])
 def test_polyline_under_model_error(extra):
     r = _run(POLYLINE, duration=3.0, **extra)
-    assert _polyline_distance(r.path.step_pos, POLYLINE).max() <= 2e-5  # measured 6.9 um (b), 1 nm (a)
+    assert _polyline_distance(r.path.step_pos, POLYLINE).max() <= 1e-5  # measured 4.6 um (b), 95 nm (a)
     arrival = _arrival_ticks(r, POLYLINE[-1])
-    assert arrival is not None and arrival - _true_line_time(r, POLYLINE) / H <= 200  # measured 143 ticks, 66
+    assert arrival is not None and arrival - _true_line_time(r, POLYLINE) / H <= 160  # measured 123 ticks, 75
     for n, g in zip("xyz", POLYLINE[-1], strict=True):
         assert abs(r.axes[n].position[-1] - g) <= 1e-9
 
 
 def test_a_load_that_pushes_while_braking_overshoots_but_lands():
     # x pushed on by 10 % of its bound while it brakes on its bound: it cannot stop by the goal (a known limit,
-    # measured 7.9 mm past it); past the plan it goes bang-bang back and lands, 149 ticks late (it rang for
+    # measured 8.2 mm past it); past the plan it goes bang-bang back and lands, 174 ticks late (it rang for
     # seconds with the saturated deadbeat alone)
     r = _run(DIAGONAL, disturbances=[{"axis": "x", "start": 0.4, "stop": 0.6, "amplitude": 6.0}])
     assert 1e-3 < _polyline_distance(r.path.step_pos, DIAGONAL).max() < 1e-2
     arrival = _arrival_ticks(r, DIAGONAL[-1])
-    assert arrival is not None and arrival - _true_line_time(r, DIAGONAL) / H <= 250
+    assert arrival is not None and arrival - _true_line_time(r, DIAGONAL) / H <= 220
     for n, g in zip("xyz", DIAGONAL[-1], strict=True):
         assert abs(r.axes[n].position[-1] - g) <= 1e-9
 
 
-# dry friction on every guide [N] (a few percent of each drive's force), with the noslip solver MuJoCo needs for it
-FRICTION = {"x": 2.0, "y": 1.2, "z": 1.5}
-
-
-def _frictional_gantry(tmp_path):
-    xml = (models_dir() / "cartesian3.xml").read_text()
-    if "frictionloss" not in xml:
-        xml = xml.replace('integrator="RK4"/>', 'integrator="RK4" noslip_iterations="20"/>')
-        xml = xml.replace('<joint type="slide" limited="true"/>',
-                          '<joint type="slide" limited="true" solreffriction="0.002 1"/>')
-        for damping, name in (("20", "x"), ("8", "y"), ("4", "z")):
-            xml = xml.replace(f'damping="{damping}" armature', f'damping="{damping}" frictionloss="{FRICTION[name]}" '
-                              "armature")
-    (tmp_path / "cartesian3.xml").write_text(xml)
-    return tmp_path
-
-
-def test_dry_friction_on_the_line_and_at_the_goal(tmp_path):
-    r = _run(LINE, models=_frictional_gantry(tmp_path))
+def test_dry_friction_on_the_line_and_at_the_goal():
+    r = _run(LINE)  # the bundled gantry has dry friction on every guide
     assert all(r.axes[n].model.coulomb > 0.0 for n in "xyz")
-    assert _polyline_distance(r.path.step_pos, LINE).max() <= 2e-6  # measured 0.32 um
+    # y, the binding axis, brakes on its bound for its last 209 ticks to land on its planned tick through the
+    # friction's band, and leaves the line meanwhile (measured 3.2 um)
+    assert _polyline_distance(r.path.step_pos, LINE).max() <= 5e-6
     # the true line time: each axis's friction, which opposes its motion along the line, taken off its bounds
     direction = np.sign(np.subtract(LINE[1], LINE[0]))
     sliding = [AxisModel(m.a, m.b, m.u_max - c, m.u_min - c) for m, c in
@@ -130,7 +116,6 @@ def test_dry_friction_on_the_line_and_at_the_goal(tmp_path):
                 for n, di in zip("xyz", direction, strict=True))]
     t_true = plan_line(sliding, *LINE).duration
     arrival = _arrival_ticks(r, LINE[1])
-    # the stops crawl through the friction's soft band near standstill (measured 44 ticks)
-    assert arrival is not None and 0.0 <= arrival - t_true / H <= 80
+    assert arrival is not None and 0.0 <= arrival - t_true / H <= 3.0  # measured 0.56 ticks
     for n, g in zip("xyz", LINE[1], strict=True):
         assert abs(r.axes[n].position[-1] - g) <= 1e-9

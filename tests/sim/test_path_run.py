@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import tmc_mujoco as tmc
@@ -18,12 +19,14 @@ def _scenario(waypoints, duration=1.2, **extra):
 def test_line_on_time_on_the_line_and_at_the_goal():
     r = tmc.run(_scenario([[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]))
     p, h = r.path, r.control_period
-    # the goal is 10 um; every physics step is within the held-input bound (measured 0.02 nm here)
-    assert p.max_deviation <= max(p.held_bound, 1e-12) < 1e-5
+    # the goal is 10 um. With dry friction the held-input bound (0.08 nm) no longer bounds every physics step: to
+    # land on its planned tick through the friction's band, x brakes on its bound for its last 24 ticks and leaves
+    # the line (measured 0.56 um)
+    assert p.held_bound < 1e-9 and p.max_deviation < 1e-6
     metrics = tmc.run_metrics(r)
     for i, name in enumerate("xyz"):
         arrival = metrics[name][0].arrival_time
-        assert arrival is not None and abs(arrival - p.plan.duration) <= 3.0 * h  # measured 2.01 ticks
+        assert arrival is not None and abs(arrival - p.plan.duration) <= 3.0 * h  # measured 1.39 ticks
         assert abs(r.axes[name].position[-1] - [0.3, 0.2, 0.1][i]) <= 1e-9
 
 
@@ -31,13 +34,21 @@ def test_polyline_every_axis_on_time_at_each_corner():
     wps = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.1, 0.0], [0.3, 0.2, 0.1]]
     r = tmc.run(_scenario(wps, duration=1.8))
     p, h = r.path, r.control_period
-    assert p.max_deviation < 1e-5
+    assert p.max_deviation < 2e-6  # measured 1.37 um
     metrics = tmc.run_metrics(r)
+    # every axis at rest at its last corner on the tick the controller's plan ends that segment at
+    ctl = p.controller_plan
+    ends = np.cumsum([round(s.duration / h) for s in ctl.segments])
     for name in "yz":  # the axes that move on the last segment (x reached its goal at the second corner)
-        assert abs(metrics[name][0].arrival_time - p.plan.duration) <= 3.0 * h  # measured 2.88 ticks
+        assert metrics[name][0].arrival_time == pytest.approx(ends[-1] * h, abs=1e-9)
+        # Each segment's plan has its switch and its end on ticks (a zero-order hold cannot switch the binding axis
+        # inside a tick), up to ~1.5 ticks longer than the true line's: 1.45 + 0.63 + 1.52 ticks here, so the goal
+        # is reached 3.59 ticks (measured) after the true polyline time though no corner is late.
+        assert 0.0 <= metrics[name][0].arrival_time - p.plan.duration <= 4.0 * h
     # x arrives at the end of the second segment: within 3 ticks of the two segments' planned times
     t_x = p.plan.starts[2]
-    assert abs(metrics["x"][0].arrival_time - t_x) <= 3.0 * h
+    assert metrics["x"][0].arrival_time == pytest.approx(ends[1] * h, abs=1e-9)
+    assert abs(metrics["x"][0].arrival_time - t_x) <= 3.0 * h  # measured 2.07 ticks
     for i, name in enumerate("xyz"):
         assert abs(r.axes[name].position[-1] - wps[-1][i]) <= 1e-9
 

@@ -53,7 +53,11 @@ def test_deviation_every_physics_step_and_speeds(served):
     vel = np.array([result.axes[n].velocity[k] for n in "xyz"])
     assert v[k] == pytest.approx(vel @ d, rel=1e-12)
     # the planned speed: zero at the start and at the corner, the plan's peak in between
-    _, vp = _scalars(ds, "/plots/path/speed_planned")
+    tp, vp = _scalars(ds, "/plots/path/speed_planned")
     seg = result.path.plan.segments[0]
-    assert vp[0] == 0.0 and vp.max() == pytest.approx(max(s.v_peak for s in result.path.plan.segments), rel=1e-3)
+    # sampled at the ticks, the peak is missed by at most the plan's largest acceleration over a sample's spacing
+    # (measured 2.3 mm/s below it, 2.5e-3 of the peak, on the bundled gantry with its dry friction)
+    v_peak = max(s.v_peak for s in result.path.plan.segments)
+    acc = max(np.abs(s.path_at(np.linspace(0.0, s.duration, 2001))[:, 2]).max() for s in result.path.plan.segments)
+    assert vp[0] == 0.0 and v_peak - acc * np.diff(tp).max() <= vp.max() <= v_peak * (1.0 + 1e-12)
     assert seg.v_peak > 0.0

@@ -29,20 +29,27 @@ the fitted drift. Past the plan, an axis whose deadbeat input is far beyond its 
 its switching curve until the deadbeat fits again: a saturated two-tick deadbeat winds up and rings for seconds.
 
 Dry friction (a model's ``coulomb``): along a segment it is an input offset of each axis's direction of motion, so
-the plan is made on the bounds less that offset (:func:`sliding_models`) and the offset is added to the input while
-the plan moves. Near standstill the simulator's friction is not Coulomb's (a soft constraint): the stop ends a few
-tens of nm off, stuck, and the observer builds the input up until the axis breaks free and lands.
+the plan is made on the bounds less that offset (:func:`sliding_models`). Near standstill the simulator's friction is
+not Coulomb's: its constraint is unsaturated and the acceleration is its reference ``-r*v`` whatever the input, which
+weakens the last tick of every stop. Where the map carries that law (``TickMap.soft``), each axis's two inputs are
+solved on it exactly (:mod:`.friction_landing`: clear of the band they are the sliding deadbeat's), and an axis whose
+last two ticks cannot make up the band's loss within its bounds (the binding one) brakes on its bound for the few
+ticks before them that it needs (:meth:`PathController._landing`), so that every axis lands on the plan's tick. The
+observer learns only from ticks on which the input had its sliding effect (elsewhere it holds its estimate), and an
+axis within :attr:`PathController.REST` of a goal at rest gets the hold, which the friction keeps. Under a model error
+the exact pair can amplify the band's misprediction into a two-tick ring; after :attr:`PathController.MAX_FLIPS`
+sign changes past the plan the axis is driven without the band's law, and the observer breaks it free.
 
-Measured on the bundled gantry (1 ms ticks; the tool's largest distance from the line over every physics step, the
-arrival after the true plant's exact line time, on (0,0,0)->(0.3,0.2,0.1) / ->(0.1,0.4,-0.05); in brackets with the
-input clipped and the plan kept, as before): b x 1.2 (the plant weaker than the model) 4.0 / 1.2 um, 32 ticks
-(134 mm and never arriving / 11 mm, 414 ticks); b x 0.8 0.4 / 0.5 um, 118-141 ticks (0.2 / 0.1 um, 98-109: the
-plan believes a weaker axis); a x 0.8 3-4 nm, 11-16 ticks (38 mm and never / 7.8 mm, 396); a x 1.2 < 1 nm, 1 tick
-(3.0 / 1.3 mm, 822 / 192); a load of 10 % of the binding axis's bound against it for 0.2 s while it accelerates
-0.15 / 0.11 um, 32-35 ticks (69 mm and never / 10 mm, 430); final error < 1e-16 m in all. With a few percent of
-each drive's force as dry friction: 0.3-3 um, 32-110 ticks (the stops crawl), final error < 1e-16 m. Not covered: a
-load that pushes an axis on while it brakes on its bound overshoots the goal, since what is left of the bound cannot
-stop it in time (7.9 mm for 10 % of x's bound from 0.4 s to 0.6 s on the first line; it lands 149 ticks late).
+Measured on the bundled gantry, with its dry friction (1 ms ticks; the tool's largest distance from the line over
+every physics step, the arrival after the true plant's exact line time, on (0,0,0)->(0.3,0.2,0.1) / ->(0.1,0.4,-0.05);
+in brackets, frictionless with the input clipped and the plan kept, as before): nominal 0.56 / 3.2 um, 1.4 / 0.6
+ticks (the binding axis braking on its bound before its landing leaves the line), final error < 1e-15 m; b x 1.2 (the
+plant weaker than the model) 2.9 / 1.8 um, 12 / 10 ticks (134 mm and never arriving / 11 mm, 414 ticks); b x 0.8
+0.44 um, 82 ticks on the second (0.1 um, 98: the plan believes a weaker axis); a x 0.8 3.4 nm, 15 ticks (7.8 mm, 396);
+a x 1.2 95 nm, 2.4 ticks (1.3 mm, 192); a load of 10 % of the binding axis's bound against it for 0.2 s while it
+accelerates 0.15 / 0.11 um, 38 / 34 ticks (69 mm and never / 10 mm, 430); final error < 2e-11 m in all. Not covered:
+a load that pushes an axis on while it brakes on its bound overshoots the goal, since what is left of the bound
+cannot stop it in time (8.2 mm for 10 % of x's bound from 0.4 s to 0.6 s on the first line; it lands 174 ticks late).
 """
 
 from __future__ import annotations
@@ -57,6 +64,7 @@ from ..core.axis import AxisModel
 from ..core.discrete import TickMap
 from ..core.line_ticks import tick_aligned_line
 from ..errors import TmcError
+from .friction_landing import exact_pair, landing_ticks, lost_input
 
 
 class PathController:
@@ -95,6 +103,11 @@ class PathController:
     CORNER_TOL = (1e-9, 1e-9)
     #: Ticks past a segment's planned end after which the next one starts anyway (a load holds an axis off).
     CORNER_WAIT = 50
+    #: Sign changes of an axis's input past the plan's end after which its exact landing is given up (see _exact).
+    MAX_FLIPS = 6
+    #: An axis with the simulator's friction this close (m, m/s) to a reference at rest gets the hold input: the
+    #: friction holds it, and landing the last picometres would take an input just past the friction, every tick.
+    REST = (1e-10, 1e-10)
 
     def __init__(self, models: Sequence[AxisModel], period: float, plan, tick_maps: Sequence[TickMap] | None = None,
                  t_start: float = 0.0, headroom: float = 3e-4):
@@ -116,6 +129,9 @@ class PathController:
         self.drift = [m.a for m in self.models]  # of each axis in the re-plans
         self._last = None  # (velocities, inputs, friction offsets) of the tick before
         self._held_friction = [0.0] * len(self.models)  # the friction offsets in this tick's inputs
+        self._next = [None] * len(self.models)  # per soft axis, the second input of the last exact pair
+        self._flips = [0] * len(self.models)  # per axis, sign changes of its input past the current plan's end
+        self._landings: tuple = (None, [])  # (segment, each axis's landing ticks) of the current segment
 
     def _reference(self, tau: float) -> np.ndarray:
         # past its end a segment's plan is its corner at rest: the next one starts only from there (see __call__)
@@ -135,6 +151,7 @@ class PathController:
             # recover from, and it winds up and overshoots the next corner.
             self.ticks = 0
             self.k += 1
+            self._flips = [0] * len(self.models)
             for fit in self.fits:  # from rest at the corner: what held the axes there says nothing of the move
                 fit.reset()
             self.corner_ticks.append(int(round((t - self.t_start) / h)))
@@ -157,6 +174,7 @@ class PathController:
                     u[i] = float(m.control(xs[i], vs[i], goal[i]))
         self.ticks += 1
         out = [min(max(ui, m.u_min), m.u_max) for m, ui in zip(self.models, u, strict=True)]
+        self._count_flips(out)
         self._last = (list(vs), out, self._held_friction)
         return out
 
@@ -165,8 +183,89 @@ class PathController:
         (a disturbance observer: a load, a gain or a damping error changes little from one tick to the next) and
         its friction offset."""
         self._held_friction = self._friction()
-        u = self._deadbeat(xs, vs, self._reference(self.clock + 2.0 * self.period))
-        return [ui + di + fi for ui, di, fi in zip(u, self.deficit, self._held_friction, strict=True)]
+        ref = self._reference(self.clock + 2.0 * self.period)
+        u = self._deadbeat(xs, vs, ref)
+        out = []
+        for i, (ui, di, fi) in enumerate(zip(u, self.deficit, self._held_friction, strict=True)):
+            if self._exact(i):
+                ui, fi = self._soft_input(i, xs[i], vs[i], ref[i]), 0.0
+            out.append(ui + di + fi)
+        return out
+
+    def _exact(self, i: int) -> bool:
+        """Whether axis i is driven on its map's friction law near standstill: it has one, and its input has not
+        changed sign :attr:`MAX_FLIPS` times past the plan's end (a model error the exact pair amplifies there, the
+        band's response being off by more than the two-tick deadbeat tolerates: the axis is then driven as without
+        it, and the observer breaks it free, a few tens of ticks later)."""
+        return self.maps[i].soft is not None and self._flips[i] < self.MAX_FLIPS
+
+    def _count_flips(self, out) -> None:
+        """Past the plan's end, count each axis's input sign changes against the tick before (see :meth:`_exact`)."""
+        if self._last is None or self.clock < self.segments[self.k].duration + self.period:
+            return
+        for i, (u, u_prev) in enumerate(zip(out, self._last[1], strict=True)):
+            self._flips[i] += u * u_prev < 0.0
+
+    def _soft_input(self, i: int, x: float, v: float, ref) -> float:
+        """The first input (before the observer's) of the exact two-tick deadbeat onto ``ref`` on a map with the
+        simulator's friction near standstill (:func:`~.friction_landing.exact_pair`), the axis's bounds less the
+        observer's input, or of its landing (:meth:`_landing`). Where neither lands within the bounds, the sliding
+        deadbeat's (unclipped: a saturated input re-plans, as elsewhere)."""
+        tm, m, d = self.maps[i], self.models[i], self.deficit[i]
+        if ref[1] == 0.0 and abs(x - ref[0]) <= self.REST[0] and abs(v) <= self.REST[1]:
+            self._next[i] = None
+            return 0.0
+        sigma = math.copysign(1.0, self.segments[self.k].direction[i]) if self._held_friction[i] else 0.0
+        landing = self._landing(i, x, v, sigma)
+        if landing is not None:
+            return landing
+        # after a pair that ended at rest, its second input and a hold stay at rest: a first start that keeps the
+        # landing rather than one two ticks later
+        guesses = [(self._next[i], 0.0)] if self._next[i] is not None else []
+        pair, affine = exact_pair(tm, x, v, ref, m.u_min - d, m.u_max - d, sigma=sigma, guesses=guesses)
+        self._next[i] = None if pair is None else pair[1]
+        if pair is not None:
+            return pair[0]
+        if v == 0.0 and ref[1] == 0.0:
+            # stuck off a reference at rest, too close for the exact pair to resolve: the sliding input of the way
+            # to go breaks the friction (the frictionless deadbeat's would not, and nothing would change)
+            return affine[0] + (math.copysign(1.0, ref[0] - x) - sigma) * tm.friction_offset
+        return affine[0]
+
+    def _landing(self, i: int, x: float, v: float, sigma: float) -> float | None:
+        """Within :meth:`_landing_ticks` of the segment's planned stop (and 3 or more ticks before it), the first
+        input of the landing on the goal that brakes on the bound first and ends with two free ticks; None
+        elsewhere, or where it does not land within the bounds."""
+        seg, m, d = self.segments[self.k], self.models[i], self.deficit[i]
+        left = round(seg.duration / self.period) - self.ticks  # ticks to the planned stop (on a tick if aligned)
+        if not 3 <= left <= _braking_ticks(seg, self.period) or left > self._landing_ticks(seg)[i]:
+            return None
+        brake = _brake_bound(m, self.maps[i], sigma)
+        pair, _ = exact_pair(self.maps[i], x, v, (seg.goal[i], 0.0), m.u_min - d, m.u_max - d,
+                             middle=(brake - d, left - 2), sigma=sigma)
+        if pair is None:
+            return None
+        self._next[i] = pair[1]
+        return pair[0]
+
+    def _landing_ticks(self, seg) -> list[int]:
+        """Per axis, the ticks before the segment's planned stop from which its landing leaves the plan
+        (:func:`~.friction_landing.landing_ticks`; 2, the plain deadbeat, for an axis without the simulator's
+        friction, one that does not move, or a plan whose stop is not on a tick)."""
+        if self._landings[0] is not seg:  # only the current segment's: a re-plan replaces it
+            h, n_end = self.period, seg.duration / self.period
+            aligned = abs(n_end - round(n_end)) <= 1e-6
+            states = np.array([seg.state_at(seg.duration - n * h) for n in range(_braking_ticks(seg, h) + 1)])
+            out = []
+            for i, (tm, m, di) in enumerate(zip(self.maps, self.models, seg.direction, strict=True)):
+                if tm.soft is None or di == 0.0 or not aligned:
+                    out.append(2)
+                    continue
+                sigma = math.copysign(1.0, di)
+                out.append(landing_ticks(tm, states[:, i], seg.goal[i], _brake_bound(m, tm, sigma), m.u_min,
+                                         m.u_max, sigma))
+            self._landings = (seg, out)
+        return self._landings[1]
 
     def _friction(self) -> list[float]:
         """Per axis, the input that cancels its dry friction over this tick: the friction offset of the segment's
@@ -190,8 +289,14 @@ class PathController:
         if self._last is None:
             return
         for i, (tm, v, v_prev, u, f) in enumerate(zip(self.maps, vs, *self._last, strict=True)):
-            u_slide = u - f  # the input the axis's frictionless part saw
-            lost = (tm.beta * v_prev + tm.delta * u_slide + tm.c2 - v) / tm.delta
+            if self._exact(i):
+                got = lost_input(tm, v_prev, u, v, self.deficit[i])
+                if got is None:  # the tick touched the friction's band: nothing to learn from it
+                    continue
+                lost, u_slide = got
+            else:
+                u_slide = u - f  # the input the axis's frictionless part saw
+                lost = (tm.beta * v_prev + tm.delta * u_slide + tm.c2 - v) / tm.delta
             self.deficit[i] += self.OBSERVER_GAIN * (lost - self.deficit[i])
             m = self.models[i]
             if abs(u_slide) >= 0.5 * (m.u_max if u_slide > 0.0 else -m.u_min):
@@ -251,6 +356,7 @@ class PathController:
             return False
         self.segments[self.k] = new
         self.ticks = 0  # the new plan starts at this tick's (projected) state
+        self._flips = [0] * len(self.models)
         self.replans += 1
         return True
 
@@ -271,6 +377,17 @@ class PathController:
             det = m00 * m11 - m01 * m10
             out.append((rx * m11 - m01 * rv) / det)
         return out
+
+
+def _braking_ticks(seg, period: float) -> int:
+    """Whole ticks of the segment plan's braking arc."""
+    t_brake = next((a.t0 for a in seg.arcs if a.kind == "brake"), seg.duration)
+    return int((seg.duration - t_brake) / period + 1e-9)
+
+
+def _brake_bound(model: AxisModel, tm: TickMap, sigma: float) -> float:
+    """The input bound that brakes an axis moving with velocity sign ``sigma``."""
+    return model.u_min if sigma * tm.delta > 0.0 else model.u_max
 
 
 def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> list[AxisModel]:

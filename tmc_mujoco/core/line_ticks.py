@@ -5,10 +5,12 @@ two ticks. A zero-order hold cannot reproduce a switch inside a tick: the bindin
 loses up to a tick of acceleration there and has no headroom to make it up, so it arrives late. Here the plan of
 slightly narrowed bounds is made to switch and to end exactly on ticks instead: the accelerating bounds (the input
 bound each axis uses on the upper envelope) are scaled by ``lambda_u`` and the braking ones by ``lambda_d``, and the
-two are solved, by Newton on their logarithms, for the accelerating time ``n_s*h`` and the braking time ``n_b*h``:
-the fewest whole ticks at or above the exact plan's on bounds narrowed by ``headroom``. Each input then changes
-only at ticks, and the sampled controller can follow every arc with the headroom left for the simulator's own
-one-tick map; the plan is at most about a tick longer than the exact one in each phase.
+two are solved, by Newton on their logarithms, for the accelerating time ``n_s*h`` and the braking time ``n_b*h``.
+The tick counts tried are the fewest in all at or above the exact plan's on bounds narrowed by ``headroom``, with the
+switch on the tick before or after its own (neither scale may rise above 1, so this fits only where the plan's
+times are close below whole ticks), and then each phase's own count rounded up. Each input then changes only at
+ticks, and the sampled controller can follow every arc with the headroom left for the simulator's own one-tick map;
+the plan is at most about a tick longer than the exact one in each phase.
 """
 
 from __future__ import annotations
@@ -64,7 +66,31 @@ def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, 
     t_acc, t_brk = _phase_times(plan)
     if t_acc < 2.0 * period or t_brk < 2.0 * period:
         return plan
-    goals = (math.ceil(t_acc / period - 1e-9) * period, math.ceil(t_brk / period - 1e-9) * period)
+    for goals in _tick_goals(t_acc, t_brk, period):
+        aligned = _aligned(base, start, goal, v0, plan, goals, max_iter)
+        if aligned is not None:
+            return aligned
+    return plan
+
+
+def _tick_goals(t_acc: float, t_brk: float, period: float) -> list[tuple[float, float]]:
+    """The (accelerating, braking) times on ticks to try, shortest first: the fewest ticks in all, with the switch
+    on the tick before or after the narrowed plan's, then each phase rounded up on its own (a tick longer where the
+    first do not fit the bounds)."""
+    n_acc, n_brk = t_acc / period - 1e-9, t_brk / period - 1e-9
+    total = math.ceil(n_acc + n_brk)
+    pairs = [(math.floor(n_acc), total - math.floor(n_acc)), (math.ceil(n_acc), total - math.ceil(n_acc)),
+             (math.ceil(n_acc), math.ceil(n_brk))]
+    out = []
+    for na, nb in pairs:
+        if na >= 2 and nb >= 2 and (na * period, nb * period) not in out:
+            out.append((na * period, nb * period))
+    return out
+
+
+def _aligned(base, start, goal, v0: float, plan: LinePlan, goals: tuple[float, float], max_iter: int):
+    """The plan of ``base`` with its two phase scales solved (Newton on their logarithms) for the phase times
+    ``goals``, never above the narrowed bounds; None if that does not converge."""
     s = [0.0, 0.0]  # log of (lambda_u, lambda_d) relative to the narrowed bounds
 
     def times(su: float, sd: float) -> tuple[LinePlan, float, float]:
@@ -85,10 +111,10 @@ def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, 
         j = ((ta_u - ta) / h, (ta_d - ta) / h, (tb_u - tb) / h, (tb_d - tb) / h)
         det = j[0] * j[3] - j[1] * j[2]
         if not (math.isfinite(det) and det != 0.0):
-            break
+            return None
         du = (ra * j[3] - j[1] * rb) / det
         dd = (j[0] * rb - ra * j[2]) / det
         s = [s[0] - du, s[1] - dd]
         if not (s[0] <= 0.0 + 1e-6 and s[1] <= 0.0 + 1e-6):  # never above the narrowed bounds (to the FD step)
-            break
-    return plan
+            return None
+    return None

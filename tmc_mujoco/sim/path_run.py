@@ -66,8 +66,10 @@ def polyline_distance(points: np.ndarray, waypoints) -> np.ndarray:
 
 
 #: Relative narrowing of every bound in the controller's plan, kept for the simulator's own one-tick map (it
-#: differs from the zero-order hold of the continuous axis by O(a*h)); measured: 3e-4 arrives 0.4-2.0 ticks after
-#: the exact line on the bundled gantry, 1e-3 one tick later.
+#: differs from the zero-order hold of the continuous axis by O(a*h)) and for the friction's band at each stop (see
+#: :mod:`tmc_mujoco.control.friction_landing`); measured on the bundled gantry with its friction: 3e-4 arrives 0.6-1.4
+#: ticks after the exact line; 1e-3 a tick later on (0,0,0)->(0.1,0.4,-0.05); 1e-4 leaves y too little to land
+#: through the band at the end of the three-segment polyline of the tests, and it arrives two ticks late.
 HEADROOM = 3e-4
 
 

@@ -74,3 +74,14 @@ def test_bad_maps_are_refused(kw, match):
     args = {"period": 1e-3, "alpha": 1e-3, "beta": 1.0, "gamma": 5e-7, "delta": 1e-3} | kw
     with pytest.raises(InvalidParameter, match=match):
         TickMap(**args)
+
+
+def test_lead_of_semi_implicit_euler_is_half_a_period():
+    # a = 0, semi-implicit Euler: v+ = v + h*b*u, x+ = x + h*v+, so from rest x_n = b*u*h^2*n*(n+1)/2
+    # = b*u*(n*h)^2/2 + (h/2)*v_n: the positions lead the continuous arc by h/2 per unit of velocity gained
+    h, b = 1e-3, 2.0
+    euler = TickMap(h, h, 1.0, h * h * b, h * b)
+    assert euler.lead == pytest.approx(h / 2, rel=1e-9)
+    assert TickMap.zero_order_hold(-0.95, 0.05, h).lead == 0.0
+    x, v = euler.advance(0.0, 0.0, 3.0, 40)
+    assert x == pytest.approx(b * 3.0 * (40 * h) ** 2 / 2 + euler.lead * v, rel=1e-12)

@@ -93,6 +93,12 @@ class PathController:
     #: g = 1, 0.90 at g = 1.25 and 1.02 at g = 1.3 (a weight of 1, no filter, is unstable above g = 1).
     OBSERVER_GAIN = 0.2
 
+    #: Ticks into a segment's plan before a clipped input may re-plan it, on a map whose positions lead its
+    #: effective arc (:attr:`TickMap.lead`). Semi-implicit Euler moves a full input's h*b*u*h further per tick than
+    #: the plan's zero-order hold, so its first deadbeat pair asks for no input and then twice the bound: that is the
+    #: integrator's start, not a lost axis, and a re-plan from it would restart the plan at every tick.
+    START_TICKS = 3
+
     #: Ticks into a segment's plan before a fitted drift may re-plan it (the fit needs the speed to have grown).
     DRIFT_TICKS = 20
 
@@ -118,6 +124,8 @@ class PathController:
         self.maps = (tuple(tick_maps) if tick_maps is not None
                      else tuple(TickMap.zero_order_hold(m.a, m.b, period) for m in self.models))
         self.t_start = float(t_start)
+        # a map whose positions lead its effective arc (semi-implicit Euler) starts every plan with a clipped pair
+        self._leads = any(abs(tm.lead) > 1e-3 * self.period for tm in self.maps)
         self.k = 0  # the segment being tracked
         self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)
         self.replans = 0
@@ -159,7 +167,8 @@ class PathController:
             self._replan(xs, vs, [])
         u = self._inputs(xs, vs)
         over = self._saturated(u)
-        if over and self.clock + 2.0 * h < self.segments[self.k].duration and self._replan(xs, vs, over):
+        if (over and (self.ticks >= self.START_TICKS or not self._leads)
+                and self.clock + 2.0 * h < self.segments[self.k].duration and self._replan(xs, vs, over)):
             # A load or a model error asks for more than a bound: the rest of the segment from the state projected
             # on the line, on the authority each saturated axis showed, so the axes stay together on the line
             # rather than one lagging on the old clock.

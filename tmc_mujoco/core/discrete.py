@@ -124,6 +124,13 @@ class TickMap:
         return self._a_eff
 
     @property
+    def lead(self) -> float:
+        """L [s]: how far this map's positions run ahead of its effective arc per unit of velocity gained under a
+        constant input (``x_n ~ x_eff(t_n) + L*(v_n - v_0)``): 0 for the exact zero-order hold and RK4 (to O(h^5)),
+        ~h/2 for semi-implicit Euler, which moves the position with the new velocity."""
+        return self._pos_u / (self.period * self._acc_u)
+
+    @property
     def friction_offset(self) -> float:
         """The friction as an input offset, with delta's sign: sliding with velocity sign sigma, the input acts as
         ``u - sigma*friction_offset``."""

@@ -9,6 +9,7 @@ References (none taken from the code under test):
 from __future__ import annotations
 
 import decimal
+import math
 from decimal import Decimal
 from fractions import Fraction
 from math import factorial
@@ -126,7 +127,9 @@ def test_scalar_twins_match_references(name):
     worst = 0.0
     for z in zs:
         ref = SERIES[name](z) if abs(z) <= 0.1 else _direct(name, z)
-        worst = max(worst, _rel(f(z), ref))
+        err = _rel(f(z), ref)
+        assert not math.isnan(err), f"{name}_f({z!r}) is nan"  # max() would skip it
+        worst = max(worst, err)
     assert worst <= TOL[name], f"{name}_f: worst rel err {worst:.3e}"
     assert f(0.0) == float(FUNCS[name](0.0))
 

@@ -245,7 +245,8 @@ def illinois_f(
             else:
                 new = x_neg - f_neg * (x_neg - x_pos) / (f_neg - f_pos)
             a, b = (x_pos, x_neg) if x_pos < x_neg else (x_neg, x_pos)
-            if not (a <= new <= b if inclusive else a < new < b):
+            # an infinite end makes the secant point the other end itself: bisect instead
+            if not (a <= new <= b if inclusive else a < new < b) or not math.isfinite(f_pos - f_neg):
                 new = mid
         if not inclusive and (new == x_pos or new == x_neg):
             return (mid if bisect else (x_pos if last == 1 else x_neg)), True
@@ -324,7 +325,7 @@ def illinois(
                 new = np.where(from_pos, p - f_p * (p - q) / (f_p - f_q), q - f_q * (q - p) / (f_q - f_p))
                 a, b = np.where(p < q, p, q), np.where(p < q, q, p)
                 inside = (a <= new) & (new <= b) if inclusive else (a < new) & (new < b)
-                new = np.where(inside, new, mid)
+                new = np.where(inside & np.isfinite(f_p - f_q), new, mid)
             on_end = np.zeros(idx.size, dtype=bool) if inclusive else (new == p) | (new == q)
             stopped = narrow | on_end
             if stopped.any():

@@ -12,6 +12,7 @@ For a = 0 the double integrator's closed form is used (and is checked against th
 from __future__ import annotations
 
 from decimal import Decimal, localcontext
+from fractions import Fraction
 
 PREC = 60
 
@@ -116,3 +117,12 @@ def on_curve_state(a, a_pos, a_neg, v, rel_offset) -> tuple[float, float]:
         ctx.prec = PREC
         g = curve(D(a), D(a_pos), D(a_neg), D(v))
         return float(g * (1 + D(rel_offset))), float(v)
+
+
+def exact_series(coef, z: float, terms: int) -> float:
+    """``sum_{k < terms} coef(k) z^k`` in exact rational arithmetic (``coef(k)`` a Fraction), rounded once."""
+    zf, total, p = Fraction(z), Fraction(0), Fraction(1)
+    for k in range(terms):
+        total += coef(k) * p
+        p *= zf
+    return float(total)

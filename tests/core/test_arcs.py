@@ -16,6 +16,7 @@ from math import factorial
 
 import numpy as np
 import pytest
+from decimal_ref import exact_series
 from scipy.integrate import solve_ivp
 
 from tmc_mujoco.core import arcs
@@ -28,13 +29,7 @@ _N_SERIES = 60
 # --- independent references ------------------------------------------------------------------------------------
 def _series(coef, z: float) -> float:
     """sum_k coef(k) z^k in exact rational arithmetic, rounded once."""
-    zf = Fraction(z)
-    total = Fraction(0)
-    p = Fraction(1)
-    for k in range(_N_SERIES):
-        total += coef(k) * p
-        p *= zf
-    return float(total)
+    return exact_series(coef, z, _N_SERIES)
 
 
 SERIES = {

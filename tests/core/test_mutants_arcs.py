@@ -16,7 +16,7 @@ from math import factorial
 
 import numpy as np
 import pytest
-from decimal_ref import D
+from decimal_ref import D, exact_series
 from decimal_ref import _arc as decimal_arc
 from decimal_ref import curve as decimal_curve
 
@@ -28,11 +28,7 @@ U = 2.0**-104  # unit of a double-double
 
 def _exact_series(coef, z: float, terms: int = 24) -> float:
     """sum_k coef(k) z^k, exact in rationals, rounded once (the first omitted term at |z| = 0.05 is < 1e-31)."""
-    zf, total, p = Fraction(z), Fraction(0), Fraction(1)
-    for k in range(terms):
-        total += coef(k) * p
-        p *= zf
-    return float(total)
+    return exact_series(coef, z, terms)
 
 
 SERIES = {

@@ -49,7 +49,6 @@ def test_via_points(tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--line", "--controller", "lut"], "--controller does not apply to --line"),
-    (["--line", "--mode", "batched"], "callback mode only"),
     (["--via", "0", "0", "0", "--from", "0", "0", "0"], "repeats the point before it"),
     (["--via", "9", "0", "0"], "via point 1 for axis 'x'"),
 ])

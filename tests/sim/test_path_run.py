@@ -62,9 +62,15 @@ def test_disturbance_and_model_error_keep_it_on_the_line():
         assert abs(r.axes[name].position[-1] - [0.1, 0.4, -0.05][i]) <= 1e-9
 
 
-def test_path_refuses_batched_mode():
-    with pytest.raises(tmc.ScenarioError, match="callback mode only"):
-        tmc.run(_scenario([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]), mode="batched")
+def test_batched_path_run_is_bitwise_the_callback_run():
+    sc = _scenario([[0.0, 0.0, 0.0], [0.2, 0.1, 0.0], [0.3, 0.2, 0.1]], duration=1.0)
+    a, b = tmc.run(sc, mode="callback"), tmc.run(sc, mode="batched")
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    np.testing.assert_array_equal(a.ctrl, b.ctrl)
+    np.testing.assert_array_equal(a.path.step_pos, b.path.step_pos)
+    assert a.path.max_deviation == b.path.max_deviation
+    with pytest.raises(tmc.ScenarioError, match="unknown simulation mode 'rollout'"):
+        tmc.run(sc, mode="rollout")
 
 
 def test_line_with_an_euler_family_integrator_arrives_on_the_line(tmp_path):

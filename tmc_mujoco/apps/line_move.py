@@ -104,13 +104,9 @@ def line_move(waypoints, *, rrd: Path | None, summary: Path | str | None, mode: 
 
     Raises:
         InvalidParameter: a point outside a joint's range, repeated consecutive points.
-        ScenarioError: ``mode`` other than ``"callback"`` (a path move runs in callback mode only).
     """
-    from ..errors import ScenarioError
     from .pipeline import simulate_and_write
 
-    if mode != "callback":  # before anything is planned or compiled
-        raise ScenarioError(f"a line move runs in callback mode only, not {mode!r}")
     plan = plan_gantry_path(waypoints)
     return simulate_and_write(
         line_scenario(plan.waypoints, plan.duration), rrd=rrd, summary=summary, mode=mode, tool_path=True,

@@ -3,7 +3,10 @@
 The run is the ordinary one (:mod:`tmc_mujoco.sim.run`: the same model, identification, disturbances, health
 checks and result) with two differences: one controller computes the inputs of all axes together, and the physics is
 stepped one step at a time so the tool's distance from the path is measured after every physics step, not only at
-ticks. Callback mode only: the path controller's output changes every tick, so there is no held stretch to batch.
+ticks. Both modes: ``callback`` (every tick from MuJoCo's control callback) and ``batched``, which here is the same
+run with the controller called from the Python loop before each tick and no callback (the path controller's output
+changes every tick, so the held stretches are one tick long; what it saves is MuJoCo calling into Python at every RK4
+stage). The two give bitwise the same result (tested).
 """
 
 from __future__ import annotations
@@ -167,6 +170,20 @@ class PathRun(_Run):
         finally:
             mujoco.set_mjcb_control(previous)
 
+    def step_loop(self) -> None:
+        """Every tick from the Python loop: the inputs set before the tick, then its physics steps in C (the tool
+        recorded after each)."""
+        m, d, n_sub, compute = self.m, self.d, self.n_sub, self.compute
+        self._record_step(0)
+        for k in range(self.n_ticks):
+            compute(k)
+            for j in range(n_sub):
+                mujoco.mj_step(m, d)
+                self._record_step(k * n_sub + j + 1)
+            self.watch.tick(d, k + 1)
+        self.watch.counters(d, self.n_ticks * self.period)
+        self.compute(self.n_ticks)
+
     def _trace(self, j, ax):
         tr = super()._trace(j, ax)
         # per-axis moves as today, with the path's planned arrival
@@ -186,24 +203,25 @@ class PathRun(_Run):
 
 
 def run(scenario, *, controller: str | None = None, mode: str = "callback"):
-    """:func:`tmc_mujoco.sim.run.run`, and for a scenario with a ``[path]`` the path run (callback mode only).
+    """:func:`tmc_mujoco.sim.run.run`, and for a scenario with a ``[path]`` the path run.
 
     Raises:
-        ScenarioError: a path scenario with ``mode`` other than ``"callback"``; what the ordinary run raises.
+        ScenarioError: an unknown mode; what the ordinary run raises.
     """
     if scenario.path is None:
         return run_axes(scenario, controller=controller, mode=mode)
     if mode not in MODES:
         raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
-    if mode != "callback":
-        raise ScenarioError(f"{scenario.source}: a path move runs in callback mode only, not {mode!r}")
     previous = mujoco.get_mjcb_control()
     mujoco.set_mjcb_control(None)
     try:
         with capture_warnings() as messages:
             m, ids = prepare(scenario)
             r = PathRun(scenario, m, ids, messages)
-            r.step_callback()
+            if mode == "callback":
+                r.step_callback()
+            else:
+                r.step_loop()
         return r.result()
     finally:
         mujoco.set_mjcb_control(previous)

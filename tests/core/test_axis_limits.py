@@ -140,6 +140,23 @@ def test_friction_bounds_the_slow_down_of_a_moving_axis():
         plan_synchronized(axes, [(0, 0), (0, 0.1)], [2.0, 0.3])
 
 
+def test_an_axis_friction_keeps_from_slowing_waits_at_rest_then_moves_at_full_bounds():
+    # z-like: strong downward, weak upward bound; a short move beside a long one. The weak bound must beat the
+    # friction, so scaling cannot stretch the move; from rest it waits (held by its friction) for T_sync - T*.
+    slow = AxisModel(-0.9, 0.05, 60.0, coulomb=2.0)
+    short = AxisModel(-1.3, 0.33, 20.0, u_min=-80.0, coulomb=1.5)
+    t_slow = slow.plan((0.0, 0.0), 0.4).duration  # planned here, independently of the synchronization
+    t_short = short.plan((0.0, 0.0), -0.05).duration
+    assert t_short < 0.5 * t_slow
+    sp = plan_synchronized([slow, short], [(0.0, 0.0), (0.0, 0.0)], [0.4, -0.05])
+    assert sp.t_sync == t_slow and sp.delays[0] == 0.0
+    assert sp.scales[1] == 1.0 and sp.plans[1].duration == t_short
+    assert sp.delays[1] == pytest.approx(t_slow - t_short, rel=1e-15) and sp.arrival_times[1] == t_slow
+    # moving, it cannot wait
+    with pytest.raises(SyncError, match=r"^axis 1: friction bounds the slow-down: .* cannot wait"):
+        plan_synchronized([slow, short], [(0.0, 0.0), (0.0, -0.01)], [0.4, -0.05])
+
+
 # --- the frictional tick map ----------------------------------------------------------------------------------
 
 

@@ -382,3 +382,24 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
                 continue
             assert mv["analytic_time"] == pytest.approx(t_sync, rel=1e-12)
             assert 0.0 <= mv["arrival_time"] - mv["analytic_time"] <= 2 * data["control_period"] + 1e-12
+
+
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+def test_move_whose_short_axis_friction_keeps_from_slowing_waits_and_arrives_together(tmp_path, mode):
+    """(0,0,0) -> (0.1, 0.4, -0.05) on the frictional gantry: z cannot be slowed to T_sync by scaling its bounds
+    (its weak upward bound must beat the friction), so it waits at rest and then moves; every axis arrives within
+    2 ticks of T_sync (the slowest own T*, planned here from the summary's models)."""
+    out = tmp_path / "s.json"
+    assert cli.main(["move", "0.1", "0.4", "-0.05", "--no-rrd", "--mode", mode, "--summary", str(out)]) == 0
+    data = json.loads(out.read_text())
+    own = {}
+    for n, ax in data["axes"].items():
+        model = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], coulomb=ax["coulomb"],
+                          v_max=math.inf if ax["v_max"] is None else ax["v_max"])
+        own[n] = model.plan((0.0, 0.0), [0.1, 0.4, -0.05]["xyz".index(n)]).duration
+    t_sync = max(own.values())
+    assert own["z"] < 0.3 * t_sync
+    for n, ax in data["axes"].items():
+        mv = ax["moves"][0]
+        assert 0.0 <= mv["arrival_time"] - t_sync <= 2 * data["control_period"] + 1e-12, n
+        assert abs(mv["final_error"][0]) <= 1e-9 and mv["switches"] <= 2, n

@@ -78,7 +78,7 @@ def move_table(result, metrics, sync: SyncPlan, start, targets) -> str:
     ]
     for i, name in enumerate(GANTRY_AXES):
         mm = metrics[name][0]
-        planned = sync.plans[i].duration
+        planned = sync.delays[i] + sync.plans[i].duration  # an axis friction keeps from slowing waits first
         bounds = sync.plans[i].axis
         u = result.axes[name].control[:-1]
         arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"

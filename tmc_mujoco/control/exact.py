@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import collections
-import contextlib
 import dataclasses
 import math
 
 import numpy as np
 
 from ..core import roots
-from ..core.arcs import phi1_f
 from ..core.discrete import TickMap
 from ..core.planner import switching_function_f
-from ..errors import InfeasibleStateError, InvalidParameter
+from ..errors import InfeasibleStateError
+from . import soft_plans
 from .base import AxisController
 from .ptos import PTOS
+from .refit import refit_tick_map
+from .soft_plans import free_pair
 
 # Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly
 # the bound; rounding puts it a few ulps beyond, and the clipped input's error (1e-9 of one tick) stays inside the
@@ -61,7 +62,6 @@ _EXTRA_TICKS = 3
 # A simulator's dry friction near zero velocity (TickMap.soft) is piecewise affine in the two free inputs of a tick
 # plan: Newton from the sliding solution settles in a few iterations once it stays in one piece.
 _SOFT_TOL = 1e-13
-_SOFT_ITER = 12
 _SOFT_LEAD = 4
 
 
@@ -129,15 +129,19 @@ class ExactSampled(AxisController):
         # The blocks (input, ticks) of the planned tick sequence that follow the promised one.
         self._queue = []
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
+        self._wait = 0  # ticks of a timed hold before the move starts
         self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
         self._last = None  # (v, u) of the last tick
         self.corrections = 0
 
-    def set_target(self, target, bound_scale=1.0):
+    def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
+        """As :meth:`AxisController.set_target`; with ``delay_ticks`` the move starts that many ticks later, the
+        hold input 0 until then whatever the state (a synchronized move's wait, :attr:`SyncPlan.delays`)."""
         super().set_target(target, bound_scale)
         self._scale_x = self._scale_v = 1.0
         self._hold, self._since, self._queue = (None, 1, 0.0), 0, []
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
+        self._wait = int(delay_ticks)
 
     @property
     def approach_engaged(self) -> bool:
@@ -152,6 +156,10 @@ class ExactSampled(AxisController):
         return u
 
     def _decide(self, x1, x2):
+        if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
+            self._hold, self._since = ("wait", self._wait, 0.0), 0
+            self._wait -= 1
+            return 0.0
         if self._approach is None:
             u = self._exact(x1, x2)
             if u != 0.0 and math.copysign(1.0, u) != self._sign:
@@ -278,7 +286,8 @@ class ExactSampled(AxisController):
         if u is None:  # the landing tick: the input that stops the axis, from the measured state (one tick)
             tm = self.tick_map
             if tm.soft is not None:
-                return self._promise(xi, v, [(self._stop_input(xi, v), 1)] + list(blocks[1:]))
+                stop = soft_plans.stop_input(tm, xi, v, self.model.u_min, self.model.u_max)
+                return self._promise(xi, v, [(stop, 1)] + list(blocks[1:]))
             if tm.coulomb:  # sliding toward rest: the friction of v's sign
                 end = tm.sliding(xi, v, 0.0, 1, math.copysign(1.0, v))[1] if v != 0.0 else 0.0
             else:
@@ -302,6 +311,8 @@ class ExactSampled(AxisController):
         rest = self._at_rest_many(xi, v)
         if kind == "rest":
             return rest
+        if kind == "wait":
+            return np.ones(xi.shape, dtype=bool)
         if kind != "follow":
             return np.zeros(xi.shape, dtype=bool)
         # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of the one
@@ -324,65 +335,19 @@ class ExactSampled(AxisController):
         return abs(v_now - (tm.beta * v + tm.delta * u + tm.c2)) > _FOLLOW_TOL * self._scale_v
 
     def _correct(self) -> bool:
-        """Refit the velocity map to the ticks seen (see _FIT_TICKS) and plan on it from now on; False if the ticks
-        do not determine one map (no variation in v or u, or a residual a constant map cannot explain).
-
-        With dry friction the sliding ticks (one velocity sign throughout) are fitted with the friction as a third
-        unknown, ``v+ = beta*v + delta*u - sigma*g + c2`` with c2 the map's own: a constant load is then taken for
-        a friction error (they look the same while the sign holds). The simulator's friction law near standstill
-        (``soft``) is carried over with the fitted drift, gain and friction."""
+        """Refit the map to the ticks seen (:func:`~tmc_mujoco.control.refit.refit_tick_map`, see _FIT_TICKS) and
+        plan on it, and on the axis model it implies, from now on; False if the ticks determine no map."""
         tm = self.tick_map
-        if len(self._seen) < _FIT_MIN_TICKS:
+        fitted = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL)
+        if fitted is None:
             return False
-        v, u, v_next = (np.array(c) for c in zip(*self._seen, strict=True))
-        sigma = np.sign(v)
-        if tm.coulomb:  # the ticks that slide throughout, clear of the band where the friction is not saturated
-            clear, top = 0.0, float(np.max(np.abs(u)))
-            if tm.soft is not None:
-                clear = 2.0 * max(abs(e) for w in (-top, top) for e in tm.soft.edges(w))
-            sliding = (sigma != 0.0) & (sigma == np.sign(v_next)) & (np.abs(v) > clear) & (np.abs(v_next) > clear)
-            v, u, v_next, sigma = v[sliding], u[sliding], v_next[sliding], sigma[sliding]
-            if v.size < _FIT_MIN_TICKS:
-                return False
-        span = float(np.ptp(u))
-        if not span > 1e-6 * float(np.max(np.abs(u))):
-            # One input only: a gain error and a constant load (a disturbance) look the same; wait for the next.
-            return False
-        if tm.coulomb:
-            rows = np.column_stack([v, u, -sigma])
-            (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
-            effect = float(np.max(np.abs(delta * u)))
-            fit = rows @ (beta, delta, g) + tm.c2
-            coulomb = float(g / delta) if delta * tm.delta > 0.0 else -1.0
-            if not (beta > 0.0 and coulomb >= -_FIT_TOL * float(np.max(np.abs(u)))):
-                return False
-            coulomb = max(coulomb, 0.0)
-        else:
-            rows = np.column_stack([v, u, np.ones_like(v)])
-            (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
-            effect = float(np.max(np.abs(delta * u)))
-            if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= _FIT_TOL * effect):
-                return False  # a load acted during the window: not a model error
-            fit, coulomb = rows @ (beta, delta, c2), 0.0
-        if float(np.max(np.abs(fit - v_next))) > _FIT_TOL * effect:
-            return False
-        beta, delta = float(beta), float(delta)
-        lam0, lam = math.log(tm.beta), math.log(beta)
-        ratio = delta / tm.delta
-        soft = None
-        if tm.soft is not None and coulomb > 0.0:  # the simulator's friction law on the fitted axis
-            p, q = tm.soft.p + (lam - lam0) / self.period, tm.soft.q * ratio
-            den = 1.0 if tm.soft.rk4 else 1.0 - tm.soft.step * p  # Euler's implicit damping m/(m + h*c) = 1/den
-            with contextlib.suppress(InvalidParameter):  # a fit no such law describes: Coulomb's to standstill
-                k = tm.soft.k if tm.soft.rk4 else (1.0 / den if den > 0.0 else -1.0)
-                soft = dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
-        self.tick_map = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta,
-                                tm.c1, tm.c2, coulomb=coulomb, soft=soft)
-        self._gp, self._gv = self.tick_map.input_response(1)
+        self.tick_map = fitted
+        self._gp, self._gv = fitted.input_response(1)
         base = self.base_model
         scale = self.model.u_max / base.u_max
-        self.base_model = dataclasses.replace(base, a=base.a + (lam - lam0) / self.period, b=base.b * ratio,
-                                              coulomb=coulomb)
+        drift = (math.log(fitted.beta) - math.log(tm.beta)) / self.period
+        self.base_model = dataclasses.replace(base, a=base.a + drift, b=base.b * fitted.delta / tm.delta,
+                                              coulomb=fitted.coulomb)
         self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
         self._hold, self._queue = (None, 1, 0.0), []
         self.corrections += 1
@@ -399,6 +364,7 @@ class ExactSampled(AxisController):
                 prev, u_prev = v, self._hold[2]
             self._last = (vals[-1], self._hold[2])
         self._since += len(x1)
+        self._wait = max(0, self._wait - len(x1))
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
             self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))
@@ -420,7 +386,7 @@ class ExactSampled(AxisController):
         soft = self.tick_map.soft is not None
         if limited:  # ticks slide with the approach's velocity sign; each candidate is checked on the real map
             sigma = -math.copysign(1.0, plan.acc2)
-            tm = _Sliding(self.tick_map, sigma)
+            tm = soft_plans.Sliding(self.tick_map, sigma)
         n_star = max(1, math.ceil(plan.duration / h - 1e-9))
         k1 = int(plan.switch_time / h)
         reached = False
@@ -434,14 +400,14 @@ class ExactSampled(AxisController):
             candidates = [(u1, k1, u2), (u1, k1 - 1, u2), (u1, k1 + 1, u2), (u2, n - 2, u2)]
             if soft:
                 candidates[3:3] = [(u1, k1 - j, u2) for j in range(2, _SOFT_LEAD + 2)]
-            pairs = [(first, n1, second, n - 2 - n1, _free_pair(tm, gp, gv, xi, v, first, n1, second, n - 2 - n1))
+            pairs = [(first, n1, second, n - 2 - n1, free_pair(tm, gp, gv, xi, v, first, n1, second, n - 2 - n1))
                      for first, n1, second in candidates if 0 <= n1 <= n - 2]
             if soft:
                 # The friction law near standstill only ever weakens the input (measured): no exact plan is
                 # shorter than the shortest sliding one (with either sign: a plan that overshoots on the continuous
                 # axis may stop short on the map), so the (costly) refinement starts there.
-                other = _Sliding(self.tick_map, sigma=-sigma)
-                alts = [_free_pair(other, gp, gv, xi, v, first, n1, second, n2) for first, n1, second, n2, _ in pairs]
+                other = soft_plans.Sliding(self.tick_map, sigma=-sigma)
+                alts = [free_pair(other, gp, gv, xi, v, first, n1, second, n2) for first, n1, second, n2, _ in pairs]
                 if not reached and not any(p and lo <= p[0] <= hi and lo <= p[1] <= hi
                                            for p in [q for *_, q in pairs] + alts):
                     continue
@@ -451,7 +417,9 @@ class ExactSampled(AxisController):
                     continue
                 u_a, u_b = pair
                 if soft:  # the sliding solutions are only where the exact one starts from
-                    refined = self._refine(xi, v, (first, n1), (second, n2), [pair, alts[i]], lo, hi)
+                    tol = (self._scale_x * _SOFT_TOL, self._scale_v * _SOFT_TOL)
+                    refined = soft_plans.refine_pair(self.tick_map, xi, v, (first, n1), (second, n2),
+                                                     [pair, alts[i]], lo, hi, tol, (m.u_min, m.u_max))
                     if refined is None:
                         continue
                     u_a, u_b = refined
@@ -466,61 +434,6 @@ class ExactSampled(AxisController):
                         blocks += [(second, n2)] * (n2 > 0) + [(None, 1)]  # u_b: from the state it meets
                     return blocks
         return None
-
-    def _refine(self, xi, v, block1, block2, guesses, lo, hi):
-        """(u_a, u_b) that land the tick sequence exactly on the map's regularized friction law (Newton from the
-        sliding solutions ``guesses``; the map is piecewise affine in them, so the iteration ends once it stays in
-        one piece), or None if no pair within [lo, hi] does."""
-        tm = self.tick_map
-        x1, w1 = tm.advance(xi, v, *block1)
-
-        def end(ua, ub):
-            x, w = tm.advance(x1, w1, ua, 1)
-            x, w = tm.advance(x, w, block2[0], block2[1])
-            return np.array(tm.advance(x, w, ub, 1))
-
-        tol = np.array([self._scale_x, self._scale_v]) * _SOFT_TOL
-        du = 1e-7 * max(abs(lo), abs(hi))
-        def stop(ua):  # the u_b that ends at rest after u_a, a start in the piece the landing is in
-            x, w = tm.advance(x1, w1, ua, 1)
-            return self._stop_input(*tm.advance(x, w, block2[0], block2[1]))
-
-        # from the sliding solution, with the landing input that stops there, and from either block's input for
-        # u_a (the switching tick often rides one)
-        guesses = [(min(max(g[0], lo), hi), min(max(g[1], lo), hi)) for g in guesses if g is not None]
-        starts = [lambda g=g: g for g in guesses] + [lambda g=g: (g[0], stop(g[0])) for g in guesses[:1]] + \
-            [lambda: (block1[0], stop(block1[0])), lambda: (block2[0], stop(block2[0]))]
-        for start in (make() for make in starts):
-            u, best = np.array(start), math.inf
-            for _ in range(_SOFT_ITER):
-                f = end(*u)
-                if np.all(np.abs(f) <= tol):
-                    return float(u[0]), float(u[1])
-                size = float(np.max(np.abs(f) / tol))
-                if size > 0.5 * best:  # not converging (a bound, or a piece where an input has no effect)
-                    break
-                best = size
-                jac = np.column_stack([(end(u[0] + du, u[1]) - f) / du, (end(u[0], u[1] + du) - f) / du])
-                if not abs(np.linalg.det(jac)) > 0.0:
-                    break
-                # projected onto the bounds: a plan that rides a bound for its free tick has its solution there
-                u = np.clip(u - np.linalg.solve(jac, f), lo, hi)
-        return None
-
-    def _stop_input(self, xi, v):
-        """The input whose tick ends at rest from (xi, v) on the map's friction law (bracketed root in u)."""
-        m, tm = self.model, self.tick_map
-
-        def v_end(u):
-            return tm.advance(xi, v, u, 1)[1]
-
-        lo, hi = m.u_min, m.u_max
-        f_lo, f_hi = v_end(lo), v_end(hi)
-        if f_lo == 0.0 or f_hi == 0.0 or (f_lo > 0.0) == (f_hi > 0.0):
-            return lo if abs(f_lo) <= abs(f_hi) else hi
-        (u_pos, s_pos), (u_neg, s_neg) = ((lo, f_lo), (hi, f_hi)) if f_lo > 0.0 else ((hi, f_hi), (lo, f_lo))
-        u, _ = roots.illinois_f(v_end, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
-        return u
 
     def _snap(self, u):
         """Clip to the bounds, and a value within the slack of a bound is that bound: riding a bound uses it exactly."""
@@ -561,28 +474,3 @@ class ExactSampled(AxisController):
                     return False
         # to the rest band: the dead-beat pair's rounding (~1e-12 of the scales) is what the landing leaves anyway
         return abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v
-
-
-def _free_pair(tm, gp, gv, xi, v, first, n1, second, n2):
-    """(u_a, u_b) of the sequence n1 x first, u_a, n2 x second, u_b that ends at the target on an affine map ``tm``
-    (a 2x2 linear solve: the final state is affine in the two free inputs), or None if they do not determine it."""
-    x, w = tm.advance(xi, v, first, n1)
-    x, w = tm.advance(x, w, 0.0, 1)
-    x, w = tm.advance(x, w, second, n2)
-    fx, fv = tm.advance(x, w, 0.0, 1)  # final state with u_a = u_b = 0
-    ga_x, ga_v = tm.propagate(gp, gv, n2 + 1)  # effect of u_a on the final state
-    det = ga_x * gv - ga_v * gp
-    if det == 0.0:
-        return None
-    return (-fx * gv + fv * gp) / det, (-ga_x * fv + ga_v * fx) / det
-
-
-class _Sliding:
-    """A tick map seen sliding with one velocity sign: ``advance`` is :meth:`TickMap.sliding` (affine in u)."""
-
-    def __init__(self, tm: TickMap, sigma: float):
-        self._tm, self._sigma = tm, sigma
-        self.propagate = tm.propagate
-
-    def advance(self, x, v, u, n):
-        return self._tm.sliding(x, v, u, n, self._sigma) if n else (x, v)

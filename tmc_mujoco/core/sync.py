@@ -71,9 +71,12 @@ class SyncPlan:
         t_sync: the common arrival time [s], ``max(own_times)``.
         own_times: each axis's own minimum time T* [s] (full bounds).
         scales: each axis's bound scale lambda in (0, 1]; 1 for the slowest axis and for axes at their target.
-        plans: each axis's time-optimal plan on ``axis.scaled(bound_scale=scale)``; ``duration == t_sync`` to
-            :data:`REL_TOL` relative, except 0 for an axis already at its target at rest.
+        plans: each axis's time-optimal plan on ``axis.scaled(bound_scale=scale)``; ``delay + duration == t_sync``
+            to :data:`REL_TOL` relative, except 0 for an axis already at its target at rest.
         slowest: index of the slowest axis (the first one, on ties).
+        delays: each axis's wait at rest before its plan starts [s] (empty: all 0). Nonzero only for an axis that
+            starts at rest and whose dry friction bounds how far scaling its bounds can slow it: it waits, held by
+            its friction, and then makes its own time-optimal move, arriving at ``t_sync``.
     """
 
     t_sync: float
@@ -81,10 +84,13 @@ class SyncPlan:
     scales: tuple[float, ...]
     plans: tuple[MinTimePlan, ...]
     slowest: int
+    delays: tuple[float, ...] = ()
 
     def __post_init__(self):
         n = len(self.own_times)
-        if not (len(self.scales) == len(self.plans) == n and 0 <= self.slowest < n):
+        if not self.delays:
+            object.__setattr__(self, "delays", (0.0,) * n)
+        if not (len(self.scales) == len(self.plans) == len(self.delays) == n and 0 <= self.slowest < n):
             raise InvalidParameter(
                 f"SyncPlan: own_times, scales and plans must have one entry per axis and slowest an index, got "
                 f"{n}, {len(self.scales)}, {len(self.plans)} entries and slowest = {self.slowest}"
@@ -370,7 +376,7 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
     slowest = max(range(n), key=lambda i: own[i])
     t_sync = own[slowest]
 
-    scales, plans = [], []
+    scales, plans, delays = [], [], [0.0] * n
     for i, (axis, x0, t) in enumerate(zip(axes, states, tgts, strict=True)):
         if own[i] >= t_sync or own[i] <= HOLD_FRACTION * t_sync:
             # The slowest axis (and ties) run their own plan. An axis at its target at rest, or within rounding of
@@ -385,13 +391,17 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
         else:
             lam = _scale_for(axis, x0, t, t_sync, own[i], labels[i])
             plan = axis.scaled(bound_scale=lam).plan(x0, t)
-        if not abs(plan.duration - t_sync) <= REL_TOL * t_sync and axis.coulomb and plan.duration < t_sync:
+        short = not abs(plan.duration - t_sync) <= REL_TOL * t_sync and axis.coulomb and plan.duration < t_sync
+        if short and x0[1] == 0.0:  # at rest the friction holds it for free: wait, then the own time-optimal move
+            lam, plan, delays[i] = 1.0, own_plans[i], t_sync - own[i]
+        elif short:
             raise SyncError(
                 f"axis {labels[i]}: friction bounds the slow-down: at the lowest bound scale that still moves it "
                 f"({lam!r}, where the inputs barely exceed the friction and a moving axis coasts) T* = "
-                f"{plan.duration!r} s, short of T_sync = {t_sync!r} s; bound scaling cannot synchronize this move"
+                f"{plan.duration!r} s, short of T_sync = {t_sync!r} s, and moving ({x0[1]!r} m/s) it cannot "
+                "wait; bound scaling cannot synchronize this move"
             )
-        if not abs(plan.duration - t_sync) <= REL_TOL * t_sync:
+        if not abs(delays[i] + plan.duration - t_sync) <= REL_TOL * t_sync:
             raise SyncError(
                 f"axis {labels[i]}: the closest bound scale {lam!r} gives T* = {plan.duration!r} s, not T_sync = "
                 f"{t_sync!r} s to {REL_TOL:g} relative (T*(lambda) is ill-conditioned there: an unstable axis "
@@ -399,7 +409,7 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
             )
         scales.append(lam)
         plans.append(plan)
-    return SyncPlan(t_sync, own, tuple(scales), tuple(plans), slowest)
+    return SyncPlan(t_sync, own, tuple(scales), tuple(plans), slowest, tuple(delays))
 
 
 HOLD_FRACTION = 1e-6  # an axis whose own T* is below this fraction of T_sync holds instead of being stretched

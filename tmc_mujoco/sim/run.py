@@ -215,16 +215,17 @@ class _Run:
                 self._move_idx[ax.name] = j
                 x0 = (float(d.qpos[ax.ident.qpos_index]), float(d.qvel[ax.ident.dof_index]))
                 starting.append((ax, x0, ax.setpoints[j]))
-        scales, planned = [1.0] * len(starting), [None] * len(starting)
+        scales, planned, delays = [1.0] * len(starting), [None] * len(starting), [0.0] * len(starting)
         if self.scenario.synchronized and starting:
             from ..core.sync import plan_synchronized
 
             sp = plan_synchronized([ax.controller.base_model for ax, _, _ in starting],
                                    [x0 for _, x0, _ in starting], [t for _, _, t in starting])
-            scales, planned = sp.scales, sp.arrival_times
-        for (ax, x0, target), scale, when in zip(starting, scales, planned, strict=True):
+            scales, planned, delays = sp.scales, sp.arrival_times, sp.delays
+        for (ax, x0, target), scale, when, delay in zip(starting, scales, planned, delays, strict=True):
             self._approach[ax.name].append(getattr(ax.controller, "approach_engaged", False))  # the move that ends
-            ax.controller.set_target(target, bound_scale=scale)
+            wait = round(delay / self.period)  # an axis friction keeps from being slowed waits at rest instead
+            ax.controller.set_target(target, bound_scale=scale, **({"delay_ticks": wait} if wait else {}))
             self._moves[ax.name].append((k, x0, target, when))
             self._targets[ax.name].append((k, ax.controller.target))
 

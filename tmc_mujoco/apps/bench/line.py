@@ -23,7 +23,7 @@ import numpy as np
 
 from ...core.axis import AxisModel
 from ...core.line import plan_line
-from ...core.sync import SyncError, plan_synchronized
+from ...core.sync import plan_synchronized
 from .rows import Row
 from .timing import Spread, interleaved, ratio
 
@@ -107,11 +107,7 @@ def bench_gantry_lines(models, moves=GANTRY_MOVES, mujoco: bool = True) -> list[
     out = []
     for p0, p1 in moves:
         line = plan_line(models, p0, p1)
-        try:
-            sync = plan_synchronized(models, [(x, 0.0) for x in p0], p1)
-        except SyncError as e:  # with dry friction bound scaling may not slow an axis enough
-            out.append({"start": p0, "goal": p1, "t_line": line.duration, "t_sync": None, "sync_error": str(e)})
-            continue
+        sync = plan_synchronized(models, [(x, 0.0) for x in p0], p1)
         t = np.linspace(0.0, sync.t_sync, 10_001)
         pts = np.stack([p.state_at(t)[:, 0] for p in sync.plans], axis=-1)
         row = {"start": p0, "goal": p1, "t_line": line.duration, "t_sync": sync.t_sync,
@@ -172,10 +168,6 @@ def line_rows(fig: dict) -> list[Row]:
         rows.append(Row.timed("  plan_line on the same lines", tp["ours_us"], "µs"))
     for m in fig["gantry"]:
         where = f"{tuple(m['start'])} -> {tuple(m['goal'])}"
-        if m["t_sync"] is None:
-            rows.append(Row(f"gantry {where}: t_line (no synchronized move: bound scaling cannot slow an axis "
-                            "through its friction to T_sync)", m["t_line"], "s"))
-            continue
         rows.append(Row(f"gantry {where}: t_line vs T_sync", m["t_line"], "s", m["t_line"] / m["t_sync"], "T_sync"))
         measured = (f", measured line {m['line_measured_dev'] * 1e6:.1f} µm vs synchronized "
                     f"{m['sync_measured_dev'] * 1e3:.2f} mm") if "line_measured_dev" in m else ""

@@ -1,0 +1,79 @@
+"""Refitting an axis's one-tick map from the ticks a controller saw: a model error measured, not endured.
+
+The exact law (:class:`~tmc_mujoco.control.exact.ExactSampled`) calls it once a re-plan follows a tick whose velocity
+was not its map's prediction; see its ``_FIT_TICKS`` for when.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+
+import numpy as np
+
+from ..core.arcs import phi1_f
+from ..core.discrete import TickMap
+from ..errors import InvalidParameter
+
+__all__ = ["refit_tick_map"]
+
+
+def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float) -> TickMap | None:
+    """The map ``v+ = beta*v + delta*u + c`` fitted (least squares) to ``seen`` [(v, u, v one tick later)], with
+    alpha and gamma carried over as the effective arc implies; None if the ticks do not determine one map: fewer
+    than ``min_ticks`` usable ticks, one input only (a gain error and a constant load look the same), a constant
+    other than the map's own (a load acted), or a residual above ``tol`` of the input's effect.
+
+    With dry friction the sliding ticks (one velocity sign throughout, clear of the band where the simulator's
+    friction is not saturated) are fitted with the friction as a third unknown, ``v+ = beta*v + delta*u -
+    sigma*g + c2`` with c2 the map's own: a constant load is then taken for a friction error (they look the same
+    while the sign holds). The simulator's friction law near standstill (``soft``) is carried over with the fitted
+    drift, gain and friction."""
+    if len(seen) < min_ticks:
+        return None
+    v, u, v_next = (np.array(c) for c in zip(*seen, strict=True))
+    sigma = np.sign(v)
+    if tm.coulomb:
+        clear, top = 0.0, float(np.max(np.abs(u)))
+        if tm.soft is not None:
+            clear = 2.0 * max(abs(e) for w in (-top, top) for e in tm.soft.edges(w))
+        sliding = (sigma != 0.0) & (sigma == np.sign(v_next)) & (np.abs(v) > clear) & (np.abs(v_next) > clear)
+        v, u, v_next, sigma = v[sliding], u[sliding], v_next[sliding], sigma[sliding]
+        if v.size < min_ticks:
+            return None
+    if not float(np.ptp(u)) > 1e-6 * float(np.max(np.abs(u))):
+        return None
+    if tm.coulomb:
+        rows = np.column_stack([v, u, -sigma])
+        (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
+        fit = rows @ (beta, delta, g) + tm.c2
+        coulomb = float(g / delta) if delta * tm.delta > 0.0 else -1.0
+        if not (beta > 0.0 and coulomb >= -tol * float(np.max(np.abs(u)))):
+            return None
+        coulomb = max(coulomb, 0.0)
+    else:
+        rows = np.column_stack([v, u, np.ones_like(v)])
+        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
+        if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= tol * float(np.max(np.abs(delta * u)))):
+            return None  # a load acted during the window: not a model error
+        fit, coulomb = rows @ (beta, delta, c2), 0.0
+    if float(np.max(np.abs(fit - v_next))) > tol * float(np.max(np.abs(delta * u))):
+        return None
+    beta, delta = float(beta), float(delta)
+    lam0, lam = math.log(tm.beta), math.log(beta)
+    ratio = delta / tm.delta
+    return TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta, tm.c1, tm.c2,
+                   coulomb=coulomb, soft=_soft_on(tm, (lam - lam0) / tm.period, ratio, coulomb))
+
+
+def _soft_on(tm: TickMap, drift: float, ratio: float, coulomb: float):
+    """The simulator's friction law of ``tm`` on the fitted axis (drift added, gain scaled by ratio), or None."""
+    if tm.soft is None or coulomb <= 0.0:
+        return None
+    p, q = tm.soft.p + drift, tm.soft.q * ratio
+    den = 1.0 if tm.soft.rk4 else 1.0 - tm.soft.step * p  # Euler's implicit damping m/(m + h*c) = 1/den
+    with contextlib.suppress(InvalidParameter):  # a fit no such law describes: Coulomb's to standstill
+        k = tm.soft.k if tm.soft.rk4 else (1.0 / den if den > 0.0 else -1.0)
+        return dataclasses.replace(tm.soft, p=p, q=q, friction=coulomb * abs(q), k=k)
+    return None

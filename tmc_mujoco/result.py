@@ -26,6 +26,9 @@ class Move:
         min_ticks: the discrete plant's optimum: the fewest control periods that take ``x0`` exactly to the target
             on the map the simulator steps (:func:`~tmc_mujoco.core.discrete.min_ticks`); None where not computed
             (no plan, a capped or frictional axis, a move longer than the search covers).
+        sync_plan: in a synchronized run, the plan the move ran when it is not ``plan``: the true axis with its
+            bounds scaled (:class:`~tmc_mujoco.core.sync.SyncPlan`); None otherwise.
+        delay: the wait at rest [s] before the move started (``SyncPlan.delays``).
     """
 
     index: int
@@ -37,6 +40,13 @@ class Move:
     planned_time: float | None = None
     final_approach: bool = False
     min_ticks: int | None = None
+    sync_plan: MinTimePlan | None = None
+    delay: float = 0.0
+
+    @property
+    def executed(self) -> MinTimePlan | None:
+        """The plan the move ran: its synchronized one if any, else ``plan`` (it starts ``delay`` after ``t_start``)."""
+        return self.sync_plan if self.sync_plan is not None else self.plan
 
 
 @dataclass(frozen=True)

@@ -403,3 +403,26 @@ def test_move_whose_short_axis_friction_keeps_from_slowing_waits_and_arrives_tog
         mv = ax["moves"][0]
         assert 0.0 <= mv["arrival_time"] - t_sync <= 2 * data["control_period"] + 1e-12, n
         assert abs(mv["final_error"][0]) <= 1e-9 and mv["switches"] <= 2, n
+
+
+def test_a_synchronized_moves_executed_plan_is_the_one_the_axes_ran():
+    """What the recording and the figures draw (switch point, switch time, curve) for a synchronized move is its
+    executed plan (scaled bounds, after any wait): its switch falls within a tick of the measured input's first sign
+    change, which the own full-bound plan's does not for a scaled axis."""
+    from tmc_mujoco.apps.move import move_scenario
+    from tmc_mujoco.sim.path_run import run
+
+    for goal in ((0.3, -0.2, 0.15), (0.1, 0.4, -0.05)):
+        res = run(move_scenario((0.0, 0.0, 0.0), goal, 0.7))
+        h = res.control_period
+        scaled_or_delayed = 0
+        for name, trace in res.axes.items():
+            mv = trace.moves[0]
+            u = np.asarray(trace.control)
+            first = int(np.flatnonzero(u[1:] * u[:-1] < 0.0)[0]) + 1  # the tick the input changes sign
+            t_switch = mv.t_start + mv.delay + mv.executed.switch_time
+            assert abs(res.time[first] - t_switch) <= 1.5 * h, (goal, name)
+            if mv.sync_plan is not None or mv.delay:
+                scaled_or_delayed += 1
+                assert abs(res.time[first] - (mv.t_start + mv.plan.switch_time)) > 5 * h, (goal, name)
+        assert scaled_or_delayed >= 1

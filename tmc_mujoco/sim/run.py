@@ -226,7 +226,7 @@ class _Run:
             self._approach[ax.name].append(getattr(ax.controller, "approach_engaged", False))  # the move that ends
             wait = round(delay / self.period)  # an axis friction keeps from being slowed waits at rest instead
             ax.controller.set_target(target, bound_scale=scale, **({"delay_ticks": wait} if wait else {}))
-            self._moves[ax.name].append((k, x0, target, when))
+            self._moves[ax.name].append((k, x0, target, when, scale, wait * self.period))
             self._targets[ax.name].append((k, ax.controller.target))
 
     def at_event(self, k: int) -> None:
@@ -341,14 +341,15 @@ class _Run:
         mv = []
         starts = self._moves[ax.name]
         approach = [*self._approach[ax.name][1:], getattr(ax.controller, "approach_engaged", False)]
-        for i, (k0, x0, target, planned) in enumerate(starts):
+        for i, (k0, x0, target, planned, scale, delay) in enumerate(starts):
             k1 = starts[i + 1][0] if i + 1 < len(starts) else self.n_ticks
             try:
                 plan = true.plan(x0, target)
+                ran = None if scale == 1.0 else true.scaled(bound_scale=scale).plan(x0, target)
             except InfeasibleStateError:
-                plan = None
+                plan = ran = None
             mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i],
-                           self._min_ticks(ax, plan)))
+                           self._min_ticks(ax, plan), ran, delay))
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
                          tuple(mv))
 

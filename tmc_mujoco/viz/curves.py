@@ -34,12 +34,14 @@ def curve_velocities(trace: AxisTrace, velocities: np.ndarray) -> tuple[np.ndarr
     return np.linspace(v_lo, 0.0, CURVE_SAMPLES), np.linspace(0.0, v_hi, CURVE_SAMPLES)
 
 
-def switching_curve(trace: AxisTrace, target: float, v: np.ndarray) -> np.ndarray:
+def switching_curve(trace: AxisTrace, target: float, v: np.ndarray, model=None) -> np.ndarray:
     """Points ``(x1 [m], x2 [m/s])`` of the switching curve through ``(target, 0)`` at velocities ``v``; (M, 2).
 
-    With friction the branches brake with ``A_pos + F`` (v < 0) and ``A_neg - F`` (v > 0): shifted toward the target.
+    ``model``: the axis model whose curve it is (default the trace's; a synchronized move's is its scaled one, the
+    axis of ``Move.executed``). With friction the branches brake with ``A_pos + F`` (v < 0) and ``A_neg - F``
+    (v > 0): shifted toward the target.
     """
-    m = trace.model
+    m = trace.model if model is None else model
     acc_pos, acc_neg = m.braking_accelerations if m.limited else (m.acc_pos, m.acc_neg)
     x1 = target + planner.curve_position(m.a, acc_pos, acc_neg, v)
     return np.stack([x1, v], axis=-1)

@@ -157,14 +157,15 @@ def log_phase(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
         rec.log(
             f"{root}/switching_curve/{move_name}",
             rr.LineStrips2D(
-                [switching_curve(trace, move.target, neg), switching_curve(trace, move.target, pos)],
+                [switching_curve(trace, move.target, neg, move.executed.axis),
+                 switching_curve(trace, move.target, pos, move.executed.axis)],
                 colors=[(148, 103, 189)],
                 radii=-1.0,
             ),
         )
         rec.log(
             f"{root}/switch_point/{move_name}",
-            rr.Points2D([move.plan.switch_state], colors=[(214, 39, 40)], radii=-5.0),
+            rr.Points2D([move.executed.switch_state], colors=[(214, 39, 40)], radii=-5.0),
         )
         rec.log(f"{root}/target/{move_name}", rr.Points2D([(move.target, 0.0)], colors=[(255, 127, 14)], radii=-5.0))
         if k + 1 < len(trace.moves):
@@ -202,15 +203,16 @@ def log_events(rec: rr.RecordingStream, name: str, trace: AxisTrace, move_metric
                     level="INFO",
                 ),
             )
-            if 0.0 < plan.switch_time < plan.duration:
-                t_sw = move.t_start + plan.switch_time
-                sx, sv = plan.switch_state
+            ran = move.executed
+            if 0.0 < ran.switch_time < ran.duration:
+                t_sw = move.t_start + move.delay + ran.switch_time
+                sx, sv = ran.switch_state
                 rec.set_time(TIMELINE, duration=t_sw)
                 rec.log(
                     path,
                     rr.TextLog(
                         f"{tag} switch (plan) at t = {t_sw:.6f} s: state ({sx:.6g} m, {sv:.6g} m/s), "
-                        f"u {plan.controls[0]:.6g} -> {plan.controls[1]:.6g}",
+                        f"u {ran.controls[0]:.6g} -> {ran.controls[1]:.6g}",
                         level="INFO",
                     ),
                 )

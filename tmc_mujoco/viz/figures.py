@@ -100,10 +100,10 @@ def phase_panel(ax, trace: AxisTrace, time: np.ndarray, *, title: str = "phase p
             continue
         lab = {} if labelled else {"label": "switching curve"}
         for v in curve_velocities(trace, x2[mi]):
-            pts = switching_curve(trace, move.target, v)
+            pts = switching_curve(trace, move.target, v, move.executed.axis)
             ax.plot(pts[:, 0], pts[:, 1], color=_CURVE, lw=1.0, ls="--", **lab)
             lab = {}
-        sw = move.plan.switch_state
+        sw = move.executed.switch_state
         ax.plot([sw[0]], [sw[1]], "D", color=_SWITCH, ms=5, **({} if labelled else {"label": "switch (plan)"}))
         ax.plot([move.target], [0.0], "*", color=_REFERENCE, ms=9, **({} if labelled else {"label": "target"}))
         labelled = True
@@ -141,8 +141,9 @@ def time_panels(axes, trace: AxisTrace, time: np.ndarray, move_metrics, name: st
 
 def _mark_moves(ax, trace: AxisTrace, move_metrics) -> None:
     for move in trace.moves:
-        if move.plan is not None and 0.0 < move.plan.switch_time < move.plan.duration:
-            ax.axvline(move.t_start + move.plan.switch_time, color=_SWITCH, lw=0.7, ls=":")
+        ran = move.executed
+        if ran is not None and 0.0 < ran.switch_time < ran.duration:
+            ax.axvline(move.t_start + move.delay + ran.switch_time, color=_SWITCH, lw=0.7, ls=":")
         arrival = move_metrics[move.index].arrival_time if move.index < len(move_metrics) else None
         if arrival is not None:
             ax.axvline(move.t_start + arrival, color="0.6", lw=0.7)

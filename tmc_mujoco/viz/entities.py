@@ -25,10 +25,11 @@ a duration in seconds):
     growing with the time cursor; storage is linear in the run.
 ``phase/{axis}/switching_curve/move_{k}``
     ``rr.LineStrips2D`` at ``t_start``: two strips, the branches ``v <= 0`` and ``v >= 0`` of the switching curve
-    through ``(target, 0)`` of the true axis model (with friction: its shifted branches), over the velocities the
-    move visits (+20 % margin, always a little around 0), strictly inside the feasible velocity band and the cap.
+    through ``(target, 0)`` of the true axis model (with friction: its shifted branches; in a synchronized move
+    with its bounds scaled as the move ran, ``Move.executed``), over the velocities the move visits (+20 % margin,
+    always a little around 0), strictly inside the feasible velocity band and the cap.
 ``phase/{axis}/switch_point/move_{k}``, ``phase/{axis}/target/move_{k}``
-    ``rr.Points2D`` at ``t_start``: the plan's switch state and ``(target, 0)``.
+    ``rr.Points2D`` at ``t_start``: the executed plan's switch state and ``(target, 0)``.
     Moves without a plan (infeasible start) have no curve, switch point or target entity. The move entities are
     cleared at ``t_end`` (except for the last move) so the phase view shows the current move only.
 ``world/gantry/{body}/{child body}/...``

@@ -63,6 +63,9 @@ _EXTRA_TICKS = 3
 # plan: Newton from the sliding solution settles in a few iterations once it stays in one piece.
 _SOFT_TOL = 1e-13
 _SOFT_LEAD = 4
+# Ticks to go below which a tick plan is refined on the friction law even while the plant departs from the map
+# (above, the refinement, ~1.4 ms, would be repeated every tick for a landing the departures undo).
+_SOFT_NEAR = 12
 
 
 class ExactSampled(AxisController):
@@ -130,6 +133,7 @@ class ExactSampled(AxisController):
         self._queue = []
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
         self._wait = 0  # ticks of a timed hold before the move starts
+        self._adrift = False  # the last re-plan followed a tick off the plan
         self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
         self._last = None  # (v, u) of the last tick
         self.corrections = 0
@@ -217,7 +221,11 @@ class ExactSampled(AxisController):
         self._hold, since = (None, 1, 0.0), self._since
         self._since = 0
         queue, self._queue = self._queue, []
-        if kind == "follow" and since <= horizon and self._follows(xi, x2, since, u_held):
+        promised = kind == "follow" and since <= horizon
+        followed = promised and self._follows(xi, x2, since, u_held)
+        # a plan the state did not follow: the plant is not the map (a load, model error), re-planned every tick
+        self._adrift = promised and not followed
+        if followed:
             # The state is where the plan said: its tail is still the optimum from here (Bellman), so the plan
             # is kept rather than searched again, which could pick another sequence of the same length. A landing
             # in progress is finished even inside the rest band: its last tick takes the residue to rounding.
@@ -416,7 +424,10 @@ class ExactSampled(AxisController):
                 if pair is None:
                     continue
                 u_a, u_b = pair
-                if soft:  # the sliding solutions are only where the exact one starts from
+                exact = not (soft and self._adrift and n > _SOFT_NEAR)
+                if soft and exact:
+                    # the sliding solutions are only where the exact one starts from; a plan re-made every tick
+                    # because the plant is not the map lands inexactly anyway until its last ticks
                     tol = (self._scale_x * _SOFT_TOL, self._scale_v * _SOFT_TOL)
                     refined = soft_plans.refine_pair(self.tick_map, xi, v, (first, n1), (second, n2),
                                                      [pair, alts[i]], lo, hi, tol, (m.u_min, m.u_max))
@@ -424,7 +435,7 @@ class ExactSampled(AxisController):
                         continue
                     u_a, u_b = refined
                 if lo <= u_a <= hi and lo <= u_b <= hi:
-                    if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1))):
+                    if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1)), exact):
                         continue
                     blocks = [(first, n1)] if n1 > 0 else []
                     blocks.append((self._snap(u_a), 1))
@@ -461,9 +472,9 @@ class ExactSampled(AxisController):
         u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
         return self._clip(u)
 
-    def _lands(self, xi, v, blocks) -> bool:
-        """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map, with no
-        tick ending beyond the cap."""
+    def _lands(self, xi, v, blocks, landing: bool = True) -> bool:
+        """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map (unless
+        not ``landing``), with no tick ending beyond the cap."""
         tm, m = self.tick_map, self.model
         cap = m.v_max * (1.0 + _FOLLOW_TOL)
         x, w = xi, v
@@ -473,4 +484,4 @@ class ExactSampled(AxisController):
                 if abs(w) > cap:
                     return False
         # to the rest band: the dead-beat pair's rounding (~1e-12 of the scales) is what the landing leaves anyway
-        return abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v
+        return not landing or (abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v)

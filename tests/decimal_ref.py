@@ -126,3 +126,17 @@ def exact_series(coef, z: float, terms: int) -> float:
         total += coef(k) * p
         p *= zf
     return float(total)
+
+
+#: Arcs (a [1/s], acc [m/s^2], x1 [m], x2 [m/s], t [s]) the arc tests check against the explicit solution: each
+#: sign of a, a ~ 0, and t < 0 (backwards in time).
+ARC_CASES = [
+    (0.0, 1.0, 0.0, 0.0, 2.0),
+    (0.0, -3.0, 1.5, 2.0, 1.3),
+    (-2.0, 4.0, 0.3, -1.0, 3.0),
+    (-10.0, -0.5, 10.0, 7.0, 2.5),
+    (1.0, 6.0, -3.0, 5.0, 0.7),
+    (3.0, -2.0, 1.0, 0.5, 1.2),
+    (1e-9, 1.0, -1.0, 0.2, 4.0),
+    (0.7, 1.0, 2.0, -1.0, -1.5),
+]

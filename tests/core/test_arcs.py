@@ -16,6 +16,7 @@ from math import factorial
 
 import numpy as np
 import pytest
+from decimal_ref import ARC_CASES as BASE_ARC_CASES
 from decimal_ref import exact_series
 from scipy.integrate import solve_ivp
 
@@ -183,19 +184,7 @@ def _integrate(a, acc, x1, x2, t):
     return sol.y[:, -1]
 
 
-ARC_CASES = [
-    # a, acc, x1, x2, t
-    (0.0, 1.0, 0.0, 0.0, 2.0),
-    (0.0, -3.0, 1.5, 2.0, 1.3),
-    (-2.0, 4.0, 0.3, -1.0, 3.0),
-    (-10.0, -0.5, 10.0, 7.0, 2.5),
-    (1.0, 6.0, -3.0, 5.0, 0.7),
-    (3.0, -2.0, 1.0, 0.5, 1.2),
-    (1e-9, 1.0, -1.0, 0.2, 4.0),
-    (-1e-5, -2.0, 0.0, 3.0, 5.0),
-    (0.7, 1.0, 2.0, -1.0, -1.5),  # backwards in time
-    (-4.0, 2.0, 0.0, 0.0, -0.4),  # backwards in time
-]
+ARC_CASES = [*BASE_ARC_CASES, (-1e-5, -2.0, 0.0, 3.0, 5.0), (-4.0, 2.0, 0.0, 0.0, -0.4)]
 
 
 @pytest.mark.parametrize(("a", "acc", "x1", "x2", "t"), ARC_CASES)

@@ -16,6 +16,7 @@ from math import factorial
 
 import numpy as np
 import pytest
+from decimal_ref import ARC_CASES as BASE_ARC_CASES
 from decimal_ref import D, exact_series
 from decimal_ref import _arc as decimal_arc
 from decimal_ref import curve as decimal_curve
@@ -97,17 +98,7 @@ def test_integer_arguments_are_floats():
 
 # --- scalar arcs against the explicit solution in 60 digits ------------------------------------------------------
 
-ARC_CASES = [
-    (0.0, 1.0, 0.0, 0.0, 2.0),
-    (0.0, -3.0, 1.5, 2.0, 1.3),
-    (-2.0, 4.0, 0.3, -1.0, 3.0),
-    (-10.0, -0.5, 10.0, 7.0, 2.5),
-    (1.0, 6.0, -3.0, 5.0, 0.7),
-    (3.0, -2.0, 1.0, 0.5, 1.2),
-    (1e-9, 1.0, -1.0, 0.2, 4.0),
-    (0.01, 2.0, 0.5, -1.0, 3.0),  # a*t = 0.03: the series branch of phi2
-    (0.7, 1.0, 2.0, -1.0, -1.5),  # backwards in time
-]
+ARC_CASES = [*BASE_ARC_CASES, (0.01, 2.0, 0.5, -1.0, 3.0)]  # a*t = 0.03: the series branch of phi2
 
 
 @pytest.mark.parametrize(("a", "acc", "x1", "x2", "t"), ARC_CASES)

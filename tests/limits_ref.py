@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from decimal import Decimal, localcontext
 
+from decimal_ref import curve as decimal_curve
+
 PREC = 50
 _ZERO = Decimal(0)
 
@@ -63,14 +65,8 @@ class Ref:
         v = D(v)
         if v == 0:
             return _ZERO
-        acc = self.ap + self.f if v < 0 else self.an - self.f
-        a = self.a
-        if a == 0:
-            return v * v / (2 * acc)
-        arg = 1 + a * v / acc
-        if arg <= 0:
-            return None
-        return v / a - acc / (a * a) * arg.ln()
+        # the friction helps the braking: the frictionless curve of the shifted accelerations
+        return decimal_curve(self.a, self.ap + self.f, self.an - self.f, v)
 
     def s(self, x, v):
         g = self.curve(v)

@@ -20,11 +20,9 @@ from ..control.path import PathController, held_deviation_bound, sliding_models
 from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
-from ..errors import ScenarioError
-from .health import capture_warnings
 from .model import keyframe_id
 from .plant import identify_tick_map
-from .run import MODES, _Run, prepare
+from .run import _Run, execute
 from .run import run as run_axes
 
 
@@ -170,6 +168,13 @@ class PathRun(_Run):
         finally:
             mujoco.set_mjcb_control(previous)
 
+    def step(self, mode: str) -> None:
+        """Step the run to its end: every tick from the control callback, or (batched) from the Python loop."""
+        if mode == "callback":
+            self.step_callback()
+        else:
+            self.step_loop()
+
     def step_loop(self) -> None:
         """Every tick from the Python loop: the inputs set before the tick, then its physics steps in C (the tool
         recorded after each)."""
@@ -210,18 +215,4 @@ def run(scenario, *, controller: str | None = None, mode: str = "callback"):
     """
     if scenario.path is None:
         return run_axes(scenario, controller=controller, mode=mode)
-    if mode not in MODES:
-        raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
-    previous = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(None)
-    try:
-        with capture_warnings() as messages:
-            m, ids = prepare(scenario)
-            r = PathRun(scenario, m, ids, messages)
-            if mode == "callback":
-                r.step_callback()
-            else:
-                r.step_loop()
-        return r.result()
-    finally:
-        mujoco.set_mjcb_control(previous)
+    return execute(scenario, PathRun, mode)

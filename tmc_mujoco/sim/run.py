@@ -287,6 +287,13 @@ class _Run:
             ax.controller.observe(tq[: accepted - 1, ax.ident.qpos_index], tv[: accepted - 1, ax.ident.dof_index])
 
     # --- stepping --------------------------------------------------------------------------------------------------
+    def step(self, mode: str) -> None:
+        """Step the run to its end: every tick from the control callback, or held stretches batched in C."""
+        if mode == "callback":
+            self.step_callback()
+        else:
+            step_batched(self)
+
     def step_callback(self) -> None:
         """Every tick through the MuJoCo control callback, installed for the stepping and restored after it."""
         m, d, n_sub, compute, watch, step = self.m, self.d, self.n_sub, self.compute, self.watch, mujoco.mj_step
@@ -396,10 +403,20 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
             full constraint buffer, a non-finite input) or a contact acted on a selected axis
             (:mod:`tmc_mujoco.sim.health`); MuJoCo's messages are collected, not printed or logged to a file.
     """
-    if mode not in MODES:
-        raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
     if controller is not None:
         scenario = scenario.with_controller(controller)
+    return execute(scenario, _Run, mode)
+
+
+def execute(scenario, make_run, mode: str):
+    """Prepare ``scenario``, build its run with ``make_run(scenario, m, ids, messages)``, step it in ``mode``
+    (:meth:`_Run.step`) and return its result; MuJoCo's warnings are captured and fail the run.
+
+    Raises:
+        ScenarioError: an unknown mode; what :func:`prepare` refuses.
+    """
+    if mode not in MODES:
+        raise ScenarioError(f"unknown simulation mode {mode!r}; modes: {', '.join(MODES)}")
     # MuJoCo's control callback is global to the process: whatever was installed is set aside for the whole run
     # (set-up included, which calls mj_forward) and restored afterwards, also when the run fails.
     previous = mujoco.get_mjcb_control()
@@ -407,11 +424,8 @@ def run(scenario: Scenario, *, controller: str | None = None, mode: str = "callb
     try:
         with capture_warnings() as messages:
             m, ids = prepare(scenario)
-            r = _Run(scenario, m, ids, messages)
-            if mode == "callback":
-                r.step_callback()
-            else:
-                step_batched(r)
+            r = make_run(scenario, m, ids, messages)
+            r.step(mode)
         return r.result()
     finally:
         mujoco.set_mjcb_control(previous)

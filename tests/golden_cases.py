@@ -1,5 +1,6 @@
-"""The bundled runs whose outputs are stored in tests/golden/, and how to reduce an output to what must not change
-(machine-dependent values out: timings and absolute paths)."""
+"""The bundled runs whose outputs are stored in tests/apps/golden/, and how to reduce an output to what must not
+change (machine-dependent values out: timings and absolute paths). The stored files are compared as data
+(tests/golden_compare.py), not as text."""
 
 from __future__ import annotations
 
@@ -23,8 +24,13 @@ def _strip(value):
     return value
 
 
-def _json(path: Path) -> str:
-    return json.dumps(_strip(json.loads(path.read_text())), indent=1, sort_keys=True) + "\n"
+def _json(path: Path):
+    return _strip(json.loads(path.read_text()))
+
+
+def dump(data) -> str:
+    """The stored form of a case's output."""
+    return json.dumps(data, indent=1, sort_keys=True) + "\n"
 
 
 def _run(argv) -> str:
@@ -34,7 +40,8 @@ def _run(argv) -> str:
     return out.getvalue()
 
 
-def produce(name: str) -> str:
+def produce(name: str):
+    """The case's output, parsed and stripped of what differs between runs."""
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         argv, reader = CASES[name]

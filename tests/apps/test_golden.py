@@ -120,8 +120,10 @@ def test_the_stored_outputs_hold_on_another_cpu_kernel(tmp_path):
     import subprocess
     import sys
 
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
-
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # numpy moved its private names: the perturbed-copy tests still stand
+        pytest.skip("this numpy does not say which SIMD kernels it dispatches to")
     found = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
     if not found:
         pytest.skip("this CPU runs numpy's baseline kernels only: nothing to switch off")

@@ -127,3 +127,9 @@ def move_metrics(result: RunResult, axis: AxisTrace, move: Move, tol_pos=TOL_POS
 def run_metrics(result: RunResult, **kw) -> dict[str, list[MoveMetrics]]:
     """Metrics of every move of every axis."""
     return {name: [move_metrics(result, ax, mv, **kw) for mv in ax.moves] for name, ax in result.axes.items()}
+
+
+def not_arrived(metrics: dict[str, list[MoveMetrics]]) -> list[tuple[str, int]]:
+    """``(axis, move index)`` of every move whose arrival time is None (it did not stay at its target to the move's
+    end, or its start had no T*), in the order of ``metrics``; empty when every move arrived."""
+    return [(name, mm.index) for name, mms in metrics.items() for mm in mms if mm.arrival_time is None]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .metrics import run_metrics
+from .metrics import not_arrived, run_metrics
 from .result import RunResult
 
 
@@ -15,9 +15,10 @@ def _f(x):
 def summary(result: RunResult, metrics=None) -> dict:
     """The ``simulate`` summary schema (see the README).
 
-    ``status`` is ``"ok"``: a summary is written only for a run that finished; a run that failed (a MuJoCo warning,
-    a contact on an axis: :class:`~tmc_mujoco.errors.RunFailed`) writes none, so no file can be mistaken for a
-    result.
+    A summary is written only for a run that finished; a run that failed (a MuJoCo warning, a contact or a joint
+    limit on an axis: :class:`~tmc_mujoco.errors.RunFailed`) writes none, so no file can be mistaken for a result.
+    ``status`` is ``"ok"`` when every move arrived, else ``"not_arrived"``, and then ``"not_arrived"`` lists each
+    move that did not, ``{"axis": NAME, "move": INDEX}`` (the key is absent from an ``"ok"`` summary).
     """
     metrics = metrics or run_metrics(result)
     axes = {}
@@ -42,9 +43,13 @@ def summary(result: RunResult, metrics=None) -> dict:
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
                       "u_max": ax.model.u_max, "u_hold": ax.u_hold, "coulomb": ax.model.coulomb,
                       "v_max": _f(ax.model.v_max) if math.isfinite(ax.model.v_max) else None, "moves": moves}
-    return {"status": "ok", "scenario": result.scenario, "model": result.model_path, "controller": result.controller,
-            "timestep": result.timestep, "control_period": result.control_period, "duration": result.duration,
-            "axes": axes}
+    missed = not_arrived(metrics)
+    out = {"status": "not_arrived" if missed else "ok", "scenario": result.scenario, "model": result.model_path,
+           "controller": result.controller, "timestep": result.timestep, "control_period": result.control_period,
+           "duration": result.duration, "axes": axes}
+    if missed:
+        out["not_arrived"] = [{"axis": name, "move": index} for name, index in missed]
+    return out
 
 
 def table(result: RunResult, metrics=None) -> str:

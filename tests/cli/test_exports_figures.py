@@ -28,7 +28,8 @@ reference = [[0.0, 2.0], [2.8, 2.5]]
 
 @pytest.fixture(scope="module")
 def short(tmp_path_factory):
-    """The paper's axis from (-3, 5) to 2, then a small step at 2.8 s: the scenario file and its run."""
+    """The paper's axis from (-3, 5) to 2, then a small step at 2.8 s: the scenario file and its run. The step is
+    still under way at the end (so the command exits 4, not arrived, with every output written)."""
     path = tmp_path_factory.mktemp("scen") / "short.toml"
     path.write_text(SCENARIO)
     return path, tmc.run(tmc.load_scenario(str(path)))
@@ -51,7 +52,7 @@ def test_simulate_trajectory_reads_back_as_the_run(short, tmp_path, suffix, caps
     scenario, result = short
     out = tmp_path / f"t{suffix}"
     assert main(["simulate", str(scenario), "--no-rrd", "--summary", str(tmp_path / "s.json"),
-                 "--trajectory", str(out)]) == 0
+                 "--trajectory", str(out)]) == 4
     assert f"trajectory {out}" in capsys.readouterr().out
     cols = _read(out)
     assert list(cols) == ["time", "x.position", "x.velocity", "x.input", "x.reference", "x.s"]
@@ -140,7 +141,7 @@ def test_simulate_plot_png_and_svg(short, tmp_path, capsys):
     for suffix, magic in ((".png", b"\x89PNG\r\n\x1a\n"), (".svg", b"<?xml")):
         out = tmp_path / f"f{suffix}"
         assert main(["simulate", str(short[0]), "--no-rrd", "--summary", str(tmp_path / "s.json"),
-                     "--plot", str(out)]) == 0
+                     "--plot", str(out)]) == 4
         assert f"figure     {out}" in capsys.readouterr().out
         assert out.read_bytes().startswith(magic)
     # Same run, same bytes: the PNG carries no date or version.

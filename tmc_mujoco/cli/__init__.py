@@ -2,7 +2,9 @@
 
 exit codes: 0 done; 1 sweep: results written but no case succeeded; 2 bad input (scenario, model, flags, outputs),
 nothing written; 3 the run failed (MuJoCo reported a warning, e.g. the state diverged and was reset, or a contact
-acted on an axis), nothing written; 130 interrupted; 128+N terminated by signal N.
+or a joint limit acted on an axis), nothing written; 4 simulate, move: the run finished but some move did not
+arrive (summary status "not_arrived"), table, summary and outputs written; 130 interrupted; 128+N terminated by
+signal N.
 """
 
 from __future__ import annotations

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import TmcError
 
 MODES = ("callback", "batched")
@@ -60,6 +62,23 @@ def live_sink(args):
     if args.serve_web:
         return LiveSink("serve-web")
     return LiveSink("connect", url=proxy_url(args.connect or None))
+
+
+#: A run that finished, its outputs written, with some move that did not arrive (summary status "not_arrived").
+NOT_ARRIVED = 4
+
+
+def finished(outcome) -> int:
+    """The exit code of a run whose outputs are written: 0, or :data:`NOT_ARRIVED` with one line on standard error
+    naming the moves that did not arrive (a script reads the same from the summary's ``status``)."""
+    from ..metrics import not_arrived
+
+    missed = not_arrived(outcome.metrics)
+    if not missed:
+        return 0
+    listed = ", ".join(f"axis {name!r} move {index}" for name, index in missed)
+    print(f"tmc-mujoco: not arrived: {listed} (status not_arrived; outputs written)", file=sys.stderr)
+    return NOT_ARRIVED
 
 
 def check_decimate(n: int) -> int:

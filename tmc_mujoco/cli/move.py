@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from .common import add_run_args, check_decimate, live_sink
+from .common import add_run_args, check_decimate, finished, live_sink
 
 GANTRY_AXES = ("x", "y", "z")
 
@@ -60,4 +60,4 @@ def _move(args) -> int:
     else:
         outcome = move(start, (args.x, args.y, args.z), controller=args.controller or "exact", **common)
     print_written(outcome)
-    return 0
+    return finished(outcome)

@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 from ..errors import TmcError
-from .common import add_run_args, check_decimate, live_sink
+from .common import add_run_args, check_decimate, finished, live_sink
 
 #: How errors name the outputs: the flags.
 LABELS = ("--rrd", "--summary", "--plot", "--trajectory")
@@ -15,9 +15,10 @@ LABELS = ("--rrd", "--summary", "--plot", "--trajectory")
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="run a scenario headless in MuJoCo, write a .rrd and a JSON summary",
-                       epilog="exit codes: 0 done; 2 bad input (scenario, model, flags), nothing written; 3 the run "
-                              "failed (a MuJoCo warning: the state diverged and was reset; a contact on an axis), "
-                              "nothing written")
+                       epilog="exit codes: 0 done, every move arrived; 2 bad input (scenario, model, flags), nothing "
+                              "written; 3 the run failed (a MuJoCo warning: the state diverged and was reset; a "
+                              "contact or a joint limit on an axis), nothing written; 4 the run finished but some move "
+                              "did not arrive (summary status not_arrived), every output written")
     p.add_argument("scenario", nargs="?", help="scenario TOML file (default: the bundled gantry demo)")
     p.add_argument("--scenario", dest="scenario_name", help="a bundled scenario by name (gantry, paper, ...)")
     p.add_argument("--controller", help="override the scenario's controller: exact | paper | paper-tanh | lqr | "
@@ -60,4 +61,4 @@ def _simulate(args) -> int:
                                  camera=args.camera, labels=LABELS, plot=args.plot, trajectory=args.trajectory,
                                  live=live_sink(args), progress=not args.no_progress)
     print_written(outcome)
-    return 0
+    return finished(outcome)

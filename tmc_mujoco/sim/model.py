@@ -5,17 +5,19 @@ Each selected slide joint of a MuJoCo model is turned into an :class:`~tmc_mujoc
 
 * ``m_eff`` = the joint's diagonal entry of the dense mass matrix ``mj_fullM`` at the keyframe (carried body
   masses plus armature) [kg],
-* ``c`` = ``dof_damping`` [N*s/m], ``a = -c/m_eff`` [1/s],
+* ``c`` = ``dof_damping`` [N*s/m] (0 with ``<flag damper="disable"/>``), ``a = -c/m_eff`` [1/s],
 * ``k`` = the joint force per unit ctrl (actuator gear times its fixed gain) [N/ctrl], ``b = k/m_eff``,
 * ``hold`` = the ctrl that cancels the generalized gravity (and any other constant load) at rest [ctrl],
-  ``u = ctrl - hold``, so ``u in [ctrl_lo - hold, ctrl_hi - hold]``.
+  ``u = ctrl - hold``, so ``u in [ctrl_lo - hold, ctrl_hi - hold]``; with ``actuatorgravcomp`` the compensation is
+  part of the actuator force that ``actuatorfrcrange`` clamps, so it takes its share of that range.
 
 The model must make that description exact: slide joints, one direct force actuator per joint, no springs or
 velocity-dependent terms other than linear joint damping, and nothing that couples a selected axis to another dof
 (the mass matrix, tendons, equality constraints, other actuators: :mod:`tmc_mujoco.sim.refusals`). Everything else
 is refused with a :class:`~tmc_mujoco.errors.ModelError` that names the joint and the cause.
 
-Dry friction: a joint's ``frictionloss`` [N] becomes the axis's ``coulomb = frictionloss/|k|`` [ctrl], the term
+Dry friction: a joint's ``frictionloss`` [N] (0 with ``<flag frictionloss="disable"/>`` or ``constraint="disable"``)
+becomes the axis's ``coulomb = frictionloss/|k|`` [ctrl], the term
 ``-|b|*coulomb*sgn(x2)``. MuJoCo's friction loss is a soft constraint: without the noslip solver an axis creeps at
 rest under a force below the friction (~0.5 mm/s measured, 2 kg, 1.5 N, RK4 at 1 ms), which the axis model cannot
 describe, so it is accepted only with ``<option noslip_iterations="..."/>`` > 0 (then the creep is 0 and sliding
@@ -225,7 +227,7 @@ def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) ->
             raise ModelError(
                 f"joint '{jname}' has {term} {value!r}{rest}; the axis model x2' = a*x2 + b*u has only linear damping"
             )
-    friction = float(model.dof_frictionloss[dof])
+    friction = effective_frictionloss(model, dof)
     if friction != 0.0 and not model.opt.noslip_iterations > 0:
         raise ModelError(
             f"joint '{jname}' has frictionloss {friction!r} N but the model has noslip_iterations 0: MuJoCo's soft "
@@ -234,8 +236,31 @@ def _check_joint_terms(model: mujoco.MjModel, jid: int, dof: int, jname: str) ->
         )
 
 
-def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str) -> tuple[float, float]:
-    """Effective ctrl limits of actuator ``aid`` driving joint ``jid`` with joint force per ctrl ``k``."""
+def _disabled(model: mujoco.MjModel, *flags) -> bool:
+    return any(model.opt.disableflags & int(f) for f in flags)
+
+
+def effective_frictionloss(model: mujoco.MjModel, dof: int) -> float:
+    """The dry friction [N] that acts on ``dof``: ``dof_frictionloss``, or 0 where ``<flag frictionloss="disable"/>``
+    or ``<flag constraint="disable"/>`` switches friction loss off (the number stays in the model)."""
+    if _disabled(model, mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS, mujoco.mjtDisableBit.mjDSBL_CONSTRAINT):
+        return 0.0
+    return float(model.dof_frictionloss[dof])
+
+
+def effective_damping(model: mujoco.MjModel, dof: int) -> float:
+    """The viscous damping [N*s/m] that acts on ``dof``: ``dof_damping``, or 0 where ``<flag damper="disable"/>``
+    switches joint damping off (the number stays in ``dof_damping``)."""
+    if _disabled(model, mujoco.mjtDisableBit.mjDSBL_DAMPER):
+        return 0.0
+    return float(model.dof_damping[dof])
+
+
+def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str,
+                gravcomp: float = 0.0) -> tuple[float, float]:
+    """Effective ctrl limits of actuator ``aid`` driving joint ``jid`` with joint force per ctrl ``k``;
+    ``gravcomp``: the gravity compensation [N] MuJoCo adds to the actuator force before clamping it to the joint's
+    ``actuatorfrcrange`` (``actuatorgravcomp``), which takes that much of the range."""
     gain = float(model.actuator_gainprm[aid, 0])
     lo, hi = -math.inf, math.inf
     limited = False
@@ -250,7 +275,13 @@ def _ctrl_range(model: mujoco.MjModel, aid: int, jid: int, k: float, jname: str)
         lo, hi = max(lo, f_lo), min(hi, f_hi)
     if model.jnt_actfrclimited[jid]:
         limited = True
-        f_lo, f_hi = _scaled_interval(*(float(v) for v in model.jnt_actfrcrange[jid]), k)
+        j_lo, j_hi = (float(v) for v in model.jnt_actfrcrange[jid])
+        if not j_lo < gravcomp < j_hi:
+            raise ModelError(
+                f"joint '{jname}': its gravity compensation through the actuator (actuatorgravcomp) {gravcomp!r} N is "
+                f"outside its actuatorfrcrange [{j_lo!r}, {j_hi!r}] N; the actuator force would be clipped at rest"
+            )
+        f_lo, f_hi = _scaled_interval(j_lo - gravcomp, j_hi - gravcomp, k)
         lo, hi = max(lo, f_lo), min(hi, f_hi)
     aname = _name(model, _ACTUATOR, aid)
     if not limited:
@@ -302,6 +333,8 @@ def identify_axes(
             within its ctrl range.
     """
     axes = _axis_map(joints)
+    if _disabled(model, mujoco.mjtDisableBit.mjDSBL_ACTUATION):
+        raise ModelError('the model disables actuation (<flag actuation="disable"/>): no input can act on an axis')
     kid = keyframe_id(model, keyframe)
     data = _at_rest(model, kid)
     # Every joint is checked before the couplings, and the couplings before any hold.
@@ -311,7 +344,9 @@ def identify_axes(
                             {f[3]: f[4] for f in found})
     # Net generalized force on each dof at rest with ctrl 0 (gravity, gravcomp, constant passive loads).
     load = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
-    return {name: _identify(model, name, jname, jid, dof, aid, M, load) for name, jname, jid, dof, aid in found}
+    return {name: _identify(model, name, jname, jid, dof, aid, M, load,
+                            float(data.qfrc_gravcomp[dof]) if model.jnt_actgravcomp[jid] else 0.0)
+            for name, jname, jid, dof, aid in found}
 
 
 def keyframe_id(model: mujoco.MjModel, keyframe: str | None) -> int:
@@ -353,6 +388,8 @@ def _at_rest(model: mujoco.MjModel, kid: int) -> mujoco.MjData:
 
 def _select(model: mujoco.MjModel, jname: str) -> tuple[int, int, int]:
     """``(joint id, dof, actuator id)`` of a slide joint the axis model can describe, or a ModelError."""
+    if "\0" in jname:  # MuJoCo reads names as C strings: the name would end at the NUL, another joint's name
+        raise ModelError(f"joint name {jname!r} contains a NUL character; joints: {_names(model, _JOINT, model.njnt)}")
     jid = mujoco.mj_name2id(model, _JOINT, jname)
     if jid < 0:
         raise ModelError(f"joint '{jname}' not found; joints: {_names(model, _JOINT, model.njnt)}")
@@ -368,12 +405,13 @@ def _select(model: mujoco.MjModel, jname: str) -> tuple[int, int, int]:
 
 
 def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, aid: int, M: np.ndarray,
-              load: np.ndarray) -> AxisIdentification:
-    """The identification of one selected axis, given the mass matrix ``M`` [kg] and the load at rest ``load``."""
+              load: np.ndarray, gravcomp: float) -> AxisIdentification:
+    """The identification of one selected axis, given the mass matrix ``M`` [kg], the load at rest ``load`` and the
+    gravity compensation routed through its actuator ``gravcomp`` [N]."""
     mass = float(M[dof, dof])
-    damping = float(model.dof_damping[dof])
+    damping = effective_damping(model, dof)
     k = float(model.actuator_gear[aid, 0]) * float(model.actuator_gainprm[aid, 0])
-    lo, hi = _ctrl_range(model, aid, jid, k, jname)
+    lo, hi = _ctrl_range(model, aid, jid, k, jname, gravcomp)
     hold = -float(load[dof]) / k
     if hold == 0.0:
         hold = 0.0  # normalize -0.0 so u_max/u_min print cleanly
@@ -384,7 +422,7 @@ def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, 
         )
     if not mass > 0.0:
         raise ModelError(f"joint '{jname}' has effective mass {mass!r} kg; a positive mass is expected")
-    friction = float(model.dof_frictionloss[dof])
+    friction = effective_frictionloss(model, dof)
     extra = {"coulomb": friction / abs(k)} if friction else {}  # a frictionless axis: the model as before
     try:
         axis = AxisModel(a=-damping / mass, b=k / mass, u_max=hi - hold, u_min=lo - hold, **extra)

@@ -84,7 +84,7 @@ def identify_tick_map(
         ModelError: the period's map is not affine in (position, velocity, input), or depends on the position.
     """
     m = copy.copy(model)
-    friction = float(m.dof_frictionloss[ident.dof_index])
+    friction = ident.frictionloss  # 0 where a disable flag switches it off
     m.dof_frictionloss[ident.dof_index] = 0.0  # probed without it, added as the per-sign input offset
     m.opt.gravity[:] = 0.0
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT

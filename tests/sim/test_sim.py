@@ -13,7 +13,7 @@ import pytest
 
 from tmc_mujoco import scenario as scen
 from tmc_mujoco.cli import main
-from tmc_mujoco.errors import ScenarioError
+from tmc_mujoco.errors import RunFailed, ScenarioError
 from tmc_mujoco.metrics import run_metrics
 from tmc_mujoco.resources import models_dir, scenarios_dir
 from tmc_mujoco.sim.run import run
@@ -300,7 +300,8 @@ def test_batched_mode_reproduces_the_callback_run(name):
 
 def test_batched_mode_with_load_mismatch_and_joint_limit_is_bitwise_the_callback_run():
     """Where the plant leaves the controllers' prediction (model error, a load pushing a carriage into its joint
-    limit, where the constraint solver's warm start matters) promises are refused and ticks computed: same run."""
+    limit) promises are refused and ticks computed: the same run, up to the same failure where y reaches its
+    limit."""
     sc = scen.load(scenarios_dir() / "gantry.toml")
     spec = {"model": str(sc.model), "duration": 3.0, "mismatch": {"a": 1.2, "b": 0.9},
             "disturbances": [{"axis": "x", "start": 0.3, "stop": 0.4, "amplitude": 5.0},
@@ -308,11 +309,12 @@ def test_batched_mode_with_load_mismatch_and_joint_limit_is_bitwise_the_callback
             "axes": {n: {"initial": list(s.initial), "reference": [[0.0, s.reference[0][1]], [1.5, 0.05]]}
                      for n, s in sc.axes.items()}}
     s2 = scen.from_dict(spec)
-    a, b = run(s2, mode="callback"), run(s2, mode="batched")
-    assert a.qpos[:, 1].min() <= -0.4 + 1e-3  # y reached its joint limit
-    np.testing.assert_array_equal(a.qpos, b.qpos)
-    np.testing.assert_array_equal(a.qvel, b.qvel)
-    np.testing.assert_array_equal(a.ctrl, b.ctrl)
+    failures = []
+    for mode in ("callback", "batched"):
+        with pytest.raises(RunFailed, match=r"axis 'y' \(joint 'y'\) reached its joint limit at -0.4") as exc:
+            run(s2, mode=mode)
+        failures.append(str(exc.value))
+    assert failures[0] == failures[1]  # the same step, the same position to the printed digits
 
 
 def test_unknown_mode_is_refused():

@@ -98,13 +98,16 @@ def step_batched(run) -> None:
         horizon = min([ax.controller.hold_ticks() for ax in run.axes] + [event - k, n_ticks - k, cap])
         # A rollout does not report its contacts: where one can act on an axis, every tick is stepped and watched.
         if horizon <= 1 or k < resume_at or run.watch.contact_possible:
-            mujoco.mj_step(m, d, n_sub)
+            run.watch.advance(d, n_sub, k * run.period)
             k += 1
             run.watch.tick(d, k)
             continue
-        ticks = roll(d, horizon * n_sub)[n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
+        steps = roll(d, horizon * n_sub)
+        ticks = steps[n_sub - 1 :: n_sub]  # states at ticks k+1 .. k+horizon
         tq, tv = ticks[:, 1 : 1 + nq], ticks[:, 1 + nq : 1 + nq + nv]
         accepted = _accepted(run.axes, tq, tv, horizon)
+        # Every physics step of the ticks kept is checked (the rest is dropped: the run resumes after them).
+        run.watch.positions(steps[: accepted * n_sub, 1 : 1 + nq], k * run.period)
         run.record_held(k, accepted, tq, tv)
         if accepted == horizon:
             run.watch.counters(roll.scratch, (k + accepted) * run.period)

@@ -11,8 +11,13 @@ default prints it and appends it to ``MUJOCO_LOG.TXT`` in the working directory.
   never reaches a controller (:meth:`Watch.tick`), and every warning counter at the end of the run and after every
   stretch stepped by ``mujoco.rollout`` (:meth:`Watch.counters`);
 * if a contact can act on a selected axis at all (the geoms' collision filters and explicit pairs allow one between
-  a body the axis moves and one it does not), checks the contacts at every tick: one with a nonzero force fails the
-  run, since the axis equations have no contact forces.
+  a body the axis moves and one it does not), checks the contacts after every physics step (a contact can start and
+  end within one control period): one with a nonzero force fails the run, since the axis equations have no contact
+  forces;
+* checks that every selected axis with a joint range stays where its limit does not act (the range less the joint's
+  margin, within the arrival tolerance 1e-6 m) at every physics step, the batched mode's rollouts included: a limit
+  would stop the axis with a force the axis equations do not have, and a move that ran into it could look arrived
+  early.
 
 Each failure is a one-line :class:`~tmc_mujoco.errors.RunFailed`.
 """
@@ -26,6 +31,7 @@ import mujoco
 import numpy as np
 
 from ..errors import RunFailed
+from ..metrics import TOL_POS
 from .model import AxisIdentification
 
 __all__ = ["Watch", "capture_warnings"]
@@ -102,18 +108,66 @@ class Watch:
                  messages: list[str]):
         self.m, self.ids, self.period, self.messages = m, ids, period, messages
         self._moved = {name: _moved_bodies(m, ident) for name, ident in ids.items()}
-        #: True if a contact can act on a selected axis: contacts are then checked at every tick, and the batched
-        #: mode steps tick by tick (a rollout does not report its contacts).
+        #: True if a contact can act on a selected axis: contacts are then checked after every physics step, and
+        #: the batched mode steps tick by tick (a rollout does not report its contacts).
         self.contact_possible = _contact_possible(m, self._moved)
+        self._h = float(m.opt.timestep)
+        # (axis, qpos address, lowest and highest position allowed) per limited axis: where the limit does not act,
+        # widened by the arrival tolerance, so a move that lands on the end of its range within it may touch it (the
+        # limit's force there is ~1e-4 of a drive's)
+        self._limits = [(name, ident.qpos_index, ident.free_range[0] - TOL_POS, ident.free_range[1] + TOL_POS)
+                        for name, ident in ids.items() if ident.joint_range is not None]
+        #: True if something is checked after every physics step (:meth:`advance` then steps one at a time).
+        self.per_step = self.contact_possible or bool(self._limits)
 
     def tick(self, d: mujoco.MjData, k: int) -> None:
-        """The state at tick ``k`` has been reached in ``d``: fail on a reset or a contact on a selected axis."""
+        """The state at tick ``k`` has been reached in ``d``: fail on a reset."""
         t = k * self.period
         if d.time < t - 0.5 * self.period:  # the clock went back: MuJoCo reset the data
-            self.counters(d, t, at=True)
-            raise RunFailed(f"run failed at t = {t:.6g} s: MuJoCo reset the state (clock at {d.time:.6g} s)")
+            self._reset(d, t)
+
+    def _reset(self, d: mujoco.MjData, t: float) -> None:
+        self.counters(d, t, at=True)
+        raise RunFailed(f"run failed at t = {t:.6g} s: MuJoCo reset the state (clock at {d.time:.6g} s)")
+
+    def advance(self, d: mujoco.MjData, n: int, t0: float) -> None:
+        """Step ``d`` by ``n`` physics steps from time ``t0`` [s], checked after each one where :attr:`per_step`."""
+        if not self.per_step:
+            mujoco.mj_step(self.m, d, n)
+            return
+        for j in range(1, n + 1):
+            mujoco.mj_step(self.m, d)
+            self.physics(d, t0 + j * self._h)
+
+    def physics(self, d: mujoco.MjData, t: float) -> None:
+        """A physics step has just taken ``d`` to time ``t`` [s]: fail on a reset, on a selected axis outside the
+        positions where its limit does not act, or on a contact on one (found during that step)."""
+        if d.time < t - 0.5 * self._h:
+            self._reset(d, t)
+        qpos = d.qpos
+        for name, iq, lo, hi in self._limits:
+            if not lo <= qpos[iq] <= hi:
+                self._limit_failed(name, float(qpos[iq]), t)
         if self.contact_possible and d.ncon:
             self._contacts(d, t)
+
+    def positions(self, qpos: np.ndarray, t0: float) -> None:
+        """Rows of ``qpos`` (shape (n, nq)) are the states after each of n physics steps from ``t0`` [s] (a
+        rollout's): fail at the first one with a selected axis outside the positions where its limit does not act."""
+        for name, iq, lo, hi in self._limits:
+            x = qpos[:, iq]
+            bad = np.flatnonzero(~((lo <= x) & (x <= hi)))
+            if bad.size:
+                self._limit_failed(name, float(x[bad[0]]), t0 + (int(bad[0]) + 1) * self._h)
+
+    def _limit_failed(self, name: str, x: float, t: float) -> None:
+        ident = self.ids[name]
+        lo, hi = ident.joint_range
+        less = f" less its margin {ident.margin:g} m" if ident.margin else ""
+        raise RunFailed(
+            f"run failed at t = {t:.6g} s: axis '{name}' (joint '{ident.joint}') reached its joint limit at "
+            f"{x:.9g} m (range [{lo:g}, {hi:g}] m{less}); the axis equations have no limit forces"
+        )
 
     def counters(self, d: mujoco.MjData, t: float, at: bool = False) -> None:
         """Fail if any of ``d``'s warning counters is nonzero.

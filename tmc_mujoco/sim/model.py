@@ -117,6 +117,8 @@ class AxisIdentification:
         ctrl_index: address of the actuator's input in ``data.ctrl`` (``actuator_ctrladr``); the only index to
             read or write the axis's ctrl with.
         frictionloss: the joint's dry friction force [N]; ``model.coulomb = frictionloss/|gear|`` [ctrl].
+        margin: the joint's limit margin ``jnt_margin`` [m]: MuJoCo's limit acts within it of either end of the
+            range, so the axis equations hold in the range narrowed by it at both ends.
     """
 
     name: str
@@ -133,6 +135,7 @@ class AxisIdentification:
     joint_range: tuple[float, float] | None
     ctrl_index: int
     frictionloss: float = 0.0
+    margin: float = 0.0
 
     def ctrl_of_u(self, u):
         """MuJoCo ctrl [ctrl] for the axis input ``u`` [ctrl units above the hold]; broadcasts."""
@@ -151,14 +154,23 @@ class AxisIdentification:
 
         Returns:
             None if it is within (always, for an unlimited joint; NaN never is), else the reason for a message,
-            ``"outside joint 'x' range [-0.5, 0.5] m"``.
+            ``"outside joint 'x' range [-0.5, 0.5] m"`` (``"... m less its margin 0.2 m"`` with a margin).
         """
         if self.joint_range is None:
             return None
-        r_lo, r_hi = self.joint_range
+        r_lo, r_hi = self.free_range
         if r_lo <= lo and (lo if hi is None else hi) <= r_hi:
             return None
-        return f"outside joint {self.joint!r} range [{r_lo!r}, {r_hi!r}] m"
+        less = f" less its margin {self.margin!r} m" if self.margin else ""
+        return f"outside joint {self.joint!r} range [{self.joint_range[0]!r}, {self.joint_range[1]!r}] m{less}"
+
+    @property
+    def free_range(self) -> tuple[float, float]:
+        """The positions [m] at which the joint's limit does not act: its range less the margin at each end
+        (``(-inf, inf)`` for an unlimited joint)."""
+        if self.joint_range is None:
+            return (-math.inf, math.inf)
+        return (self.joint_range[0] + self.margin, self.joint_range[1] - self.margin)
 
 
 def _name(model: mujoco.MjModel, objtype, i: int) -> str:
@@ -444,4 +456,5 @@ def _identify(model: mujoco.MjModel, name: str, jname: str, jid: int, dof: int, 
         joint_range=jrange,
         ctrl_index=int(model.actuator_ctrladr[aid]),
         frictionloss=friction,
+        margin=float(model.jnt_margin[jid]) if jrange is not None else 0.0,
     )

@@ -3,10 +3,10 @@
 The run is the ordinary one (:mod:`tmc_mujoco.sim.run`: the same model, identification, disturbances, health
 checks and result) with two differences: one controller computes the inputs of all axes together, and the physics is
 stepped one step at a time so the tool's distance from the path is measured after every physics step, not only at
-ticks. Both modes: ``callback`` (every tick from MuJoCo's control callback) and ``batched``, which here is the same
-run with the controller called from the Python loop before each tick and no callback (the path controller's output
-changes every tick, so the held stretches are one tick long; what it saves is MuJoCo calling into Python at every RK4
-stage). The two give bitwise the same result (tested).
+ticks (the health checks of :mod:`.health` too). Both modes: ``callback`` (every tick from MuJoCo's control
+callback) and ``batched``, which here is the same run with the controller called from the Python loop before each
+tick and no callback (the path controller's output changes every tick, so the held stretches are one tick long; what
+it saves is MuJoCo calling into Python at every RK4 stage). The two give bitwise the same result (tested).
 """
 
 from __future__ import annotations
@@ -143,6 +143,7 @@ class PathRun(_Run):
         """Every tick from the MuJoCo control callback, the physics one step at a time (the tool recorded after
         each)."""
         m, d, n_sub, compute = self.m, self.d, self.n_sub, self.compute
+        per_step, physics, h = self.watch.per_step, self.watch.physics, float(m.opt.timestep)
         tick = {"k": 0, "armed": False}
 
         def callback(_m, _d):
@@ -160,6 +161,8 @@ class PathRun(_Run):
                 for j in range(n_sub):
                     mujoco.mj_step(m, d)
                     self._record_step(k * n_sub + j + 1)
+                    if per_step:
+                        physics(d, (k * n_sub + j + 1) * h)
                 if tick["armed"]:  # pragma: no cover - MuJoCo always calls the callback in mj_step
                     raise RuntimeError("the control callback was not called")
                 self.watch.tick(d, k + 1)
@@ -179,12 +182,15 @@ class PathRun(_Run):
         """Every tick from the Python loop: the inputs set before the tick, then its physics steps in C (the tool
         recorded after each)."""
         m, d, n_sub, compute = self.m, self.d, self.n_sub, self.compute
+        per_step, physics, h = self.watch.per_step, self.watch.physics, float(m.opt.timestep)
         self._record_step(0)
         for k in range(self.n_ticks):
             compute(k)
             for j in range(n_sub):
                 mujoco.mj_step(m, d)
                 self._record_step(k * n_sub + j + 1)
+                if per_step:
+                    physics(d, (k * n_sub + j + 1) * h)
             self.watch.tick(d, k + 1)
         self.watch.counters(d, self.n_ticks * self.period)
         self.compute(self.n_ticks)

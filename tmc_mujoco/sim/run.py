@@ -59,8 +59,9 @@ def prepare(scenario: Scenario):
 
     Raises:
         ScenarioError: the control period is not a multiple of the timestep, a synchronized scenario's axes step at
-            different times, a position is outside its joint's range, or an initial velocity is outside the
-            feasible band; one line each.
+            different times, a position or a path waypoint is outside its joint's range (less the joint's margin),
+            an initial velocity is outside the feasible band, or an axis cannot stop inside its range from its
+            initial state; one line each.
         ModelError: the model does not load or an axis cannot be identified.
     """
     m = load_model(scenario.model)
@@ -96,7 +97,47 @@ def prepare(scenario: Scenario):
                 f"band ({lo!r}, {hi!r}) m/s of axis {name!r} (a = {ident.model.a!r} > 0)"
             )
         _check_horizons(scenario, name, ident.model)
+        _check_stop(scenario, name, ident)
+    if scenario.path is not None:
+        for i, point in enumerate(scenario.path.waypoints):
+            for name, value in zip(scenario.axes, point, strict=True):
+                why = ids[name].outside_range(value)
+                if why:
+                    raise ScenarioError(f"{scenario.source}: path.waypoints[{i}]: {name} = {value!r} m is {why}")
     return m, ids
+
+
+def _extreme(plan, side: float) -> float:
+    """The plan's farthest position [m] in the direction ``side`` (+1 or -1): sampled, then sampled again
+    around the farthest sample, to well below a micrometre."""
+    t = np.linspace(0.0, plan.duration, 4097)
+    x = side * plan.state_at(t)[:, 0]
+    i = int(np.argmax(x))
+    t = np.linspace(t[max(i - 1, 0)], t[min(i + 1, len(t) - 1)], 4097)
+    return float(side * np.max(side * plan.state_at(t)[:, 0]))
+
+
+def _check_stop(scenario: Scenario, name: str, ident: AxisIdentification) -> None:
+    """The first move's time-optimal plan brakes at the bound from the start whenever the axis moves away from
+    its target or too fast to stop at it, so its farthest point is the nearest stop there is: outside the positions
+    where the joint's limit does not act, no controller can keep the axis off its limit."""
+    spec = scenario.axes[name]
+    if ident.joint_range is None or not spec.reference:
+        return
+    try:
+        plan = ident.model.plan(spec.initial, spec.reference[0][1])
+    except (InvalidParameter, InfeasibleStateError):
+        return  # the velocity band and the horizon checks above speak for such a start
+    lo, hi = ident.free_range
+    for side, bound in ((1.0, hi), (-1.0, lo)):
+        x = _extreme(plan, side)
+        if side * x > side * bound or not math.isfinite(x):
+            x0, v0 = spec.initial
+            raise ScenarioError(
+                f"{scenario.source}: axes.{name}.initial: from {x0!r} m at {v0!r} m/s axis {name!r} cannot stop "
+                f"inside joint {ident.joint!r} range: braking at its bound it reaches {x:.9g} m, "
+                f"{ident.outside_range(x)}"
+            )
 
 
 def _check_horizons(scenario: Scenario, name: str, model) -> None:
@@ -296,7 +337,8 @@ class _Run:
 
     def step_callback(self) -> None:
         """Every tick through the MuJoCo control callback, installed for the stepping and restored after it."""
-        m, d, n_sub, compute, watch, step = self.m, self.d, self.n_sub, self.compute, self.watch, mujoco.mj_step
+        d, n_sub, compute, watch = self.d, self.n_sub, self.compute, self.watch
+        period, advance = self.period, watch.advance
         # MuJoCo calls this at every RK4 stage: the three calls after the armed one must cost as little as a no-op.
         now, armed = 0, False
 
@@ -311,7 +353,7 @@ class _Run:
         try:
             for k in range(self.n_ticks):
                 now, armed = k, True
-                step(m, d, n_sub)
+                advance(d, n_sub, k * period)
                 if armed:  # pragma: no cover - MuJoCo always calls the callback in mj_step
                     raise RuntimeError("the control callback was not called")
                 watch.tick(d, k + 1)

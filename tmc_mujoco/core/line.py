@@ -404,7 +404,8 @@ def _switch_on_accel(pu, pd, w0, w1, base_up, base_dn, length) -> float:
     _, _, au, cu, _ = pu
     _, _, ad, cd, _ = pd
     rate0 = au * w0 + cu
-    t_hi = _arc_time(au, cu, w0, w1)
+    # up to a terminal speed the arc never ends: a finite bracket from the rounded time would cut the root off
+    t_hi = math.inf if au < 0.0 and w1 >= -cu / au else _arc_time(au, cu, w0, w1)
 
     def fun(tau):
         v = _speed_up(au, cu, w0, tau)

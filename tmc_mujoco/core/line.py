@@ -1,11 +1,13 @@
 """Exact time-optimal motion along a straight line, rest to rest (or from a path speed ``v0`` to rest).
 
 Along ``p(s) = p0 + s*d`` (unit ``d``, ``s in [0, L]``) with path speed ``v = s' >= 0``, axis i with
-``x_i'' = a_i x_i' + b_i u_i`` and ``x_i = p0_i + s d_i`` gives ``v' = a_i v + b_i u_i / d_i``, so
+``x_i'' = a_i x_i' + b_i u_i - F_i sgn(x_i')`` (dry friction ``F_i = |b_i| coulomb_i``) and ``x_i = p0_i + s d_i``
+moves with ``sgn(x_i') = sgn(d_i)`` while v > 0, so ``v' = a_i v + (b_i u_i - F_i sgn(d_i)) / d_i`` and
 
-    v' in [a_i v + lo_i, a_i v + hi_i],    (lo_i, hi_i) = sorted(b_i u_min_i / d_i, b_i u_max_i / d_i)
+    v' in [a_i v + lo_i, a_i v + hi_i],    (lo_i, hi_i) = sorted(b_i u_min_i / d_i, b_i u_max_i / d_i) - F_i/|d_i|
 
-(an axis with ``d_i = 0`` holds and bounds nothing). The admissible ``v'`` lies between the lower envelope
+(an axis with ``d_i = 0`` holds and bounds nothing): friction opposes accelerating and helps braking, whatever the
+sign of b_i. The admissible ``v'`` lies between the lower envelope
 ``Lo(v) = max_i (a_i v + lo_i)`` (convex) and the upper one ``Up(v) = min_i (a_i v + hi_i)`` (concave): both piecewise
 linear in v with breakpoints at fixed speeds, and on each piece the path is a constant-input arc of one axis (the
 *binding* one) in closed form, ``s'' = a s' + c``.
@@ -195,26 +197,38 @@ class LinePlan:
 
     def control_at(self, t):
         """Per-axis input u (above the hold) that keeps the axes on the line at time(s) ``t`` [s]; shape
-        ``t.shape + (n_axes,)``: ``u_i = d_i (v' - a_i v) / b_i``, on a bound for the binding axis."""
+        ``t.shape + (n_axes,)``: ``u_i = (d_i (v' - a_i v) + F_i sgn(d_i)) / b_i`` while moving, with
+        ``F_i = |b_i| coulomb_i``, on a bound for the binding axis; 0 at rest (where friction holds the axis)."""
         p = self.path_at(t)
         v, dv = p[..., 1:2], p[..., 2:3]
         d = np.asarray(self.direction)
         a = np.array([ax.a for ax in self.axes])
         b = np.array([ax.b for ax in self.axes])
-        u = d * (dv - a * v) / b
+        fric = np.array([getattr(ax, "friction_acc", 0.0) for ax in self.axes]) * np.sign(d)
+        u = (d * (dv - a * v) + np.where((v > 0.0) | (dv != 0.0), fric, 0.0)) / b
         lo = np.array([ax.u_min for ax in self.axes])
         hi = np.array([ax.u_max for ax in self.axes])
         return np.clip(u, lo, hi)  # rounding only: the plan is admissible
 
 
 def path_lines(axes: Sequence, direction: Sequence[float]):
-    """The bounds of each moving axis along ``direction``: ``[(a_i, lo_i, hi_i, i)]`` and the path-speed cap [m/s]."""
+    """The bounds of each moving axis along ``direction``: ``[(a_i, lo_i, hi_i, i)]`` and the path-speed cap [m/s].
+
+    Raises:
+        InfeasibleStateError: an axis whose dry friction is at least its push along the line (it cannot start).
+    """
     out, cap = [], math.inf
     for i, (ax, di) in enumerate(zip(axes, direction, strict=True)):
         if di == 0.0:
             continue
+        # moving along d, the axis's velocity has the sign of d_i, so friction is the constant -F_i*sgn(d_i)
+        fric = getattr(ax, "friction_acc", 0.0) / abs(di)
         e1, e2 = ax.acc_neg / di, ax.acc_pos / di
-        out.append((ax.a, min(e1, e2), max(e1, e2), i))
+        lo, hi = min(e1, e2) - fric, max(e1, e2) - fric
+        if not hi > 0.0:
+            raise InfeasibleStateError(f"axis {i}: its friction {fric * abs(di)!r} m/s^2 is not below its push "
+                                       f"{(hi + fric) * abs(di)!r} m/s^2 along the line: it cannot start")
+        out.append((ax.a, lo, hi, i))
         cap = min(cap, getattr(ax, "v_max", math.inf) / abs(di))
     return out, cap
 
@@ -238,7 +252,7 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
 
     Args:
         axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate (a velocity cap is read from ``v_max``
-            [m/s] where the model has one).
+            [m/s] and dry friction from ``friction_acc`` [m/s^2] where the model has them).
         start, goal: points [m], one coordinate per axis.
         v0: path speed at the start [m/s], >= 0 (0: rest to rest; a re-plan from a moving state).
 
@@ -247,7 +261,8 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
 
     Raises:
         InvalidParameter: mismatched lengths, non-finite points, a negative or non-finite ``v0``.
-        InfeasibleStateError: ``v0`` at or above the highest speed the line admits, or too fast to stop by the goal.
+        InfeasibleStateError: ``v0`` at or above the highest speed the line admits, or too fast to stop by the goal;
+            a moving axis whose friction is not below its push along the line.
     """
     axes = tuple(axes)
     p0, p1 = _points(axes, start, goal)

@@ -61,7 +61,8 @@ def plan_path(axes: Sequence, waypoints) -> PathPlan:
     """The time-optimal polyline move through ``waypoints``, at rest at each of them.
 
     Args:
-        axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate.
+        axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate (caps and dry friction as
+            :func:`~tmc_mujoco.core.line.plan_line`).
         waypoints: at least two points [m], shape (n_points, n_axes); consecutive points must differ.
 
     Returns:

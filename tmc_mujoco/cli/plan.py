@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 from ..errors import TmcError
 
@@ -15,6 +16,11 @@ def register(sub) -> None:
     p.add_argument("--b", type=float, required=True, help="input gain b")
     p.add_argument("--u-max", type=float, required=True, help="upper input bound (> 0)")
     p.add_argument("--u-min", type=float, default=None, help="lower input bound (< 0; default -u_max)")
+    p.add_argument("--v-max", type=float, default=None, metavar="V",
+                   help="velocity cap [m/s] (> 0; default: none); the plan then cruises at it where it is reached")
+    p.add_argument("--coulomb", type=float, default=0.0, metavar="C",
+                   help="dry friction in units of u (>= 0, below |u_min| and u_max; default 0): the term "
+                        "-|b|*C*sgn(x2)")
     p.add_argument("--x0", type=float, nargs=2, required=True, metavar=("X1", "X2"), help="initial [m] [m/s]")
     p.add_argument("--target", type=float, default=0.0, help="target position [m]")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -34,7 +40,8 @@ def _plan(args) -> int:
     samples = DEFAULT_SAMPLES if args.samples is None else args.samples
     if samples < 2:
         raise TmcError(f"--samples must be >= 2, got {samples}")
-    axis = AxisModel(args.a, args.b, args.u_max, args.u_min)
+    v_max = math.inf if args.v_max is None else args.v_max
+    axis = AxisModel(args.a, args.b, args.u_max, args.u_min, v_max=v_max, coulomb=args.coulomb)
     if args.trajectory is not None:
         from ..export import trajectory_format
 
@@ -42,10 +49,14 @@ def _plan(args) -> int:
     plan = axis.plan(tuple(args.x0), args.target)
     out = {
         "a": axis.a, "b": axis.b, "u_min": axis.u_min, "u_max": axis.u_max,
+        "v_max": None if math.isinf(axis.v_max) else axis.v_max, "coulomb": axis.coulomb,
         "x0": list(plan.x0), "target": plan.target,
         "T_star": plan.duration, "switch_time": plan.switch_time,
         "switch_state": list(plan.switch_state), "controls": list(plan.controls),
     }
+    if plan.pieces:  # a cap or friction: more than the two arcs (a cruise, a split where friction changes sign)
+        out["pieces"] = [{"kind": q.kind, "start": q.start, "duration": q.duration, "u": q.u, "x0": list(q.x0)}
+                         for q in plan.pieces]
     if args.json:
         print(json.dumps(out, indent=2))
     else:
@@ -53,6 +64,8 @@ def _plan(args) -> int:
         print(f"switch time  {plan.switch_time:.12g} s")
         print(f"switch state x1 = {plan.switch_state[0]:.12g} m, x2 = {plan.switch_state[1]:.12g} m/s")
         print(f"controls     u = {plan.controls[0]:.12g} then u = {plan.controls[1]:.12g}")
+        for q in plan.pieces:
+            print(f"piece        {q.kind:<7} from t = {q.start:.12g} s for {q.duration:.12g} s at u = {q.u:.12g}")
     if args.trajectory is not None:
         from ..atomic import atomic_path
         from ..export import plan_columns, write_table

@@ -85,12 +85,15 @@ def write_table(columns: dict[str, np.ndarray], path: Path | str, fmt: str | Non
     """Write ``columns`` (name -> (N,) array) to ``path``; the format ``fmt`` or else from the suffix.
 
     ``fmt`` is given separately so a staged temporary name (whose suffix is not the output's) can be written.
+    ``path`` is opened once, so it may be a FIFO.
     """
     fmt = fmt or trajectory_format(path)
     path = Path(path)
     if fmt == "csv":
         data = np.column_stack(list(columns.values()))
-        np.savetxt(path, data, delimiter=",", fmt="%.17g", header=",".join(columns), comments="")
+        # np.savetxt given a name opens it twice (an empty write first): a FIFO's reader would see only that.
+        with open(path, "w") as f:
+            np.savetxt(f, data, delimiter=",", fmt="%.17g", header=",".join(columns), comments="")
     elif fmt == "npz":
         buf = io.BytesIO()  # np.savez appends ".npz" to a name that lacks it: write through a buffer instead
         np.savez(buf, **columns)

@@ -110,8 +110,8 @@ def check_file_path(path: Path | str, label: str = "output") -> Path:
     if _folder_syntax(path):
         text = os.fspath(path)
         bare = text.rstrip("/" + os.sep) or text
-        found = "a file" if os.path.isfile(bare) else "a folder" if os.path.isdir(bare) else "a folder name"
-        raise InvalidParameter(f"{label} {text!r}: a trailing '/' names a folder ({bare!r} is {found}), an output "
+        found = "is a file" if os.path.isfile(bare) else "is a folder" if os.path.isdir(bare) else "does not exist"
+        raise InvalidParameter(f"{label} {text!r}: a trailing '/' names a folder ({bare!r} {found}), an output "
                                f"is a file; give the file's path without the '/'")
     return Path(path)
 

@@ -54,6 +54,7 @@ def simulate_and_write(
     trajectory: Path | str | None = None,
     live=None,
     progress: bool = False,
+    inputs: dict | None = None,
 ) -> Outcome:
     """Run ``scenario`` and write its outputs; a run that fails, or cannot write one output, leaves none.
 
@@ -77,10 +78,12 @@ def simulate_and_write(
         live: a :class:`~tmc_mujoco.viz.live.LiveSink` the recording is also streamed to, once the outputs are
             written, or None.
         progress: show a progress bar on standard error for the camera frames (if it is a terminal).
+        inputs: other files the run was made from (label -> path, e.g. a sweep's SPEC), which no output may be.
 
     Raises:
-        OutputConflict: two outputs are the same file, or one is the scenario or its model, before anything
-            runs.
+        OutputConflict: two outputs are the same file, or one is the scenario, its model or one of ``inputs``,
+            before anything runs.
+        InvalidParameter: an output path ending in a separator (it names a folder), before anything runs.
         MissingExtraError: a figure without matplotlib, Parquet without pandas/pyarrow, before anything runs.
         InvalidParameter: a figure or trajectory path of an unknown format, before anything runs.
     """
@@ -88,16 +91,17 @@ def simulate_and_write(
 
     to_stdout = summary is not None and str(summary) == "-"
     out = (sys.stderr if to_stdout else sys.stdout) if out is None else out
+    read = {"model": scenario.model}
+    if Path(scenario.source).is_file():
+        read["scenario"] = scenario.source
+    names = (*labels, *_LABELS[len(labels):])
+    # The paths as given: Path() would drop a trailing '/' and let "notes.txt/" replace notes.txt.
+    check_outputs(dict(zip(names, (rrd, summary, plot, trajectory), strict=True)), {**read, **(inputs or {})})
     rrd = None if rrd is None else Path(rrd)
     summary = None if summary is None or to_stdout else Path(summary)
-    inputs = {"model": scenario.model}
-    if Path(scenario.source).is_file():
-        inputs["scenario"] = scenario.source
     plot = None if plot is None else Path(plot)
     trajectory = None if trajectory is None else Path(trajectory)
     plot_fmt, table_fmt = _formats(plot, trajectory)
-    names = (*labels, *_LABELS[len(labels):])
-    check_outputs(dict(zip(names, (rrd, summary, plot, trajectory), strict=True)), inputs)
     with staged(rrd, summary, plot, trajectory) as (rrd_tmp, summary_tmp, plot_tmp, trajectory_tmp):
         t0 = time.perf_counter()
         result = run(scenario, mode=mode)

@@ -42,7 +42,15 @@ def register(subparsers) -> None:
 
 def _bench(args) -> int:
     from ..apps import bench as app  # looked up when run: tests replace app.run_bench
+    from ..atomic import check_outputs
     from ..progress import bar
+    from ..resources import bundled_scenarios
+    from ..scenario import bundled_models
+
+    # The benchmark reads bundled scenarios and models (in a checkout, the repository's own files).
+    read = {f"bundled {kind} {p.name}": p for kind, files in (("scenario", bundled_scenarios()),
+                                                              ("model", bundled_models())) for p in files.values()}
+    check_outputs({"--json": args.json}, read)
 
     with bar(None, "bench", enabled=not args.no_progress, unit="section") as shown:
         def log(msg):

@@ -36,8 +36,10 @@ def _plan(args) -> int:
         raise TmcError(f"--samples must be >= 2, got {samples}")
     axis = AxisModel(args.a, args.b, args.u_max, args.u_min)
     if args.trajectory is not None:
+        from ..atomic import check_outputs
         from ..export import trajectory_format
 
+        check_outputs({"--trajectory": args.trajectory})
         fmt = trajectory_format(args.trajectory)  # an unknown suffix or a missing extra fails before the work
     plan = axis.plan(tuple(args.x0), args.target)
     out = {

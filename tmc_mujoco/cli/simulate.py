@@ -6,6 +6,7 @@ import os
 import re
 from pathlib import Path
 
+from ..atomic import check_file_path
 from ..errors import TmcError
 from .common import add_run_args, check_decimate, live_sink
 
@@ -38,8 +39,10 @@ def output_paths(args, stem: str) -> tuple[Path | None, Path | str]:
         raise TmcError("give --rrd PATH or --no-rrd, not both")
     if args.rrd == "-":
         raise TmcError("--rrd -: a recording is written to a file; give a path (or --no-rrd)")
-    rrd = None if args.no_rrd else Path(args.rrd or Path("out") / f"{stem}.rrd")
-    summary = args.summary if args.summary == "-" else Path(args.summary or Path("out") / f"{stem}_summary.json")
+    # check_file_path before Path(), which would drop a trailing '/' (and "notes.txt/" would replace notes.txt)
+    rrd = None if args.no_rrd else check_file_path(args.rrd or Path("out") / f"{stem}.rrd", "--rrd")
+    summary = args.summary if args.summary == "-" else check_file_path(
+        args.summary or Path("out") / f"{stem}_summary.json", "--summary")
     return rrd, summary
 
 

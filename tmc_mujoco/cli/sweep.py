@@ -19,6 +19,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..atomic import check_file_path, check_outputs
 from ..errors import InvalidParameter
 from .common import add_live_args, live_sink
 
@@ -60,7 +61,8 @@ def _cmd(args) -> int:
         raise InvalidParameter(f"--case-timeout must be a finite number of seconds > 0, got {args.case_timeout!r}")
     if args.case is not None:
         return _one_case(sweep, spec, args)
-    out = Path(args.out) if args.out else Path("out") / f"{spec.name}_cases.csv"
+    out = check_file_path(args.out, "--out") if args.out else Path("out") / f"{spec.name}_cases.csv"
+    check_outputs({"--out": out}, sweep.spec_inputs(spec))
     sweep.output_format(out, name="--out")
     if args.scheduler is not None:
         sweep.check_scheduler(args.scheduler, name="--scheduler")
@@ -102,7 +104,7 @@ def _check_case_flags(args) -> None:
 def _one_case(sweep, spec, args) -> int:
     """``--case K [--rrd PATH] [live flags]``: case K alone, in this process."""
     sweep.check_case(spec, args.case, name="--case")
-    sweep.replay_case(spec, args.case, rrd=args.rrd, live=live_sink(args))
+    sweep.replay_case(spec, args.case, rrd=args.rrd, live=live_sink(args), label="--rrd")
     if args.rrd:
         print(f"recording  {args.rrd}")
     return 0

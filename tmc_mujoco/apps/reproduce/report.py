@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from ... import metrics
-from ...atomic import atomic_path, json_text
+from ...atomic import atomic_path, check_outputs, json_text
 from ...core.axis import AxisModel
 from ...errors import InvalidParameter, MissingExtraError
+from ...resources import models_dir
 from .choices import (
     AGREE_REL,
     BAND,
@@ -144,6 +145,8 @@ def reproduce(out: Path | str = "out/reproduce", *, horizon: float = HORIZON, rr
     decimate = check_decimate(decimate)
     out = Path(out)
     keep = runs if runs is not None else ({} if figures else None)
+    check_outputs({name: out / name for name in ("report.json", "report.md")},
+                  {"model": models_dir() / "paper_axis.xml"})
     with contextlib.ExitStack() as stage:
         # Entered first, renamed last: report.json appears only when everything else is in place; an output folder
         # that cannot be made fails here, before any run.

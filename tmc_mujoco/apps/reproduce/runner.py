@@ -78,8 +78,11 @@ class Runner:
         rel = f"runs/{name}.rrd" if self.rrd else None
         rrd = None if rel is None else self.out / rel
         if rrd is not None and self.stage is not None:
-            from ...atomic import atomic_path
+            from ...atomic import atomic_path, check_outputs
 
+            # Checked here, on the path, not in the pipeline on the staged temporary: a link at runs/NAME.rrd to
+            # the model would otherwise be written through.
+            check_outputs({rel: rrd}, {"model": scen.model})
             rrd = self.stage.enter_context(atomic_path(rrd))
         if self.bar is not None:
             self.bar.set_postfix_str(name, refresh=False)

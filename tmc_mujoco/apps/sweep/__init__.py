@@ -107,13 +107,13 @@ from .scheduler import (
                    scaling,
                    warm_up,
 )
-from .spec import CASE_TIMEOUT, AxisRanges, SweepSpec
+from .spec import CASE_TIMEOUT, AxisRanges, SweepSpec, spec_inputs
 
 __all__ = [
     "CASE_TIMEOUT", "COLUMNS", "CRASH_ENV", "FAILED", "MAX_CASES", "PARQUET_NEEDS", "PRELOAD", "SIM_MODE", "STOP_ENV",
     "WARMUP_CRASH_ENV", "AxisRanges", "SpecReader", "SweepResult", "SweepSpec", "bundled_sweeps", "case_parameters",
     "case_scenario", "case_seed", "case_text", "check_case", "check_scheduler", "check_workers", "cpu_limit",
     "empty_row", "kill_pool", "load_spec", "output_format", "process_pool", "replay_case", "require_dask",
-    "require_parquet", "resolve_spec", "run_case", "run_cases", "run_sweep", "scaling", "spec_from_dict",
+    "require_parquet", "resolve_spec", "run_case", "run_cases", "run_sweep", "scaling", "spec_from_dict", "spec_inputs",
     "summary_text", "sweep_to_file", "warm_up", "worst_row", "write_rows", "write_rows_to",
 ]

@@ -9,7 +9,7 @@ import threading
 
 from ...errors import InvalidParameter
 from .draw import case_parameters, case_scenario, case_seed
-from .spec import SweepSpec
+from .spec import SweepSpec, spec_inputs
 
 #: Environment variable naming a case index whose worker process exits abruptly (tests the crash guard).
 CRASH_ENV = "TMC_SWEEP_CRASH_CASE"
@@ -108,7 +108,7 @@ def case_text(spec: SweepSpec, case: int) -> str:
     return "\n".join(lines)
 
 
-def replay_case(spec: SweepSpec, case: int, rrd=None, out=None, live=None):
+def replay_case(spec: SweepSpec, case: int, rrd=None, out=None, live=None, label: str = "rrd"):
     """Re-run case ``case`` alone, through the pipeline: print what it draws and its table, write ``rrd``.
 
     Args:
@@ -118,9 +118,13 @@ def replay_case(spec: SweepSpec, case: int, rrd=None, out=None, live=None):
         out: text stream (default stdout).
         live: a :class:`~tmc_mujoco.viz.live.LiveSink` the case's recording is also streamed to (after ``rrd`` is
             written), or None.
+        label: what errors call ``rrd`` (the command line passes its flag).
 
     Returns:
         The pipeline's :class:`~tmc_mujoco.apps.pipeline.Outcome`.
+
+    Raises:
+        OutputConflict: ``rrd`` is the SPEC, its base scenario or their model, before the case runs.
     """
     from ..pipeline import simulate_and_write
 
@@ -128,5 +132,6 @@ def replay_case(spec: SweepSpec, case: int, rrd=None, out=None, live=None):
     out = sys.stdout if out is None else out
     scenario, _ = case_scenario(spec, case)
     print(case_text(spec, case), file=out)
-    return simulate_and_write(scenario, rrd=rrd, mode=SIM_MODE, out=out, live=live,
+    return simulate_and_write(scenario, rrd=rrd, mode=SIM_MODE, out=out, live=live, labels=(label, "summary"),
+                              inputs=spec_inputs(spec),
                               metric_options={"tol_pos": spec.tol_pos, "tol_vel": spec.tol_vel})

@@ -7,7 +7,7 @@ from pathlib import Path
 from ...errors import InvalidParameter, TmcError
 from .case import COLUMNS
 from .scheduler import SweepResult, run_sweep
-from .spec import SweepSpec
+from .spec import SweepSpec, spec_inputs
 
 PARQUET_NEEDS = "writing Parquet needs pandas and pyarrow: pip install 'tmc_mujoco[sweep]'"
 
@@ -82,12 +82,14 @@ def sweep_to_file(spec: SweepSpec, out: Path | str, *, workers: int | None = Non
     written fails first; it is renamed into place when every case is done. The arguments are :func:`run_sweep`'s.
 
     Raises:
-        InvalidParameter: ``out`` is neither ``.csv`` nor ``.parquet``.
+        InvalidParameter: ``out`` is neither ``.csv`` nor ``.parquet``, or ends in a separator.
+        OutputConflict: ``out`` is the SPEC, its base scenario or their model.
         TmcError: Parquet asked for without pandas and pyarrow.
         OSError: ``out`` cannot be written.
     """
-    from ...atomic import atomic_path
+    from ...atomic import atomic_path, check_outputs
 
+    check_outputs({"out": out}, spec_inputs(spec))
     fmt = output_format(out, name="out")
     if fmt == "parquet":
         require_parquet()

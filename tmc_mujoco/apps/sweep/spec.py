@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 #: [s] default longest wall time of one case: ~1000 times a 2.5 s gantry case; a case taking longer is stuck.
 CASE_TIMEOUT = 600.0
@@ -73,3 +74,10 @@ class SweepSpec:
     def axis_names(self) -> tuple[str, ...]:
         """The swept axes' names, in SPEC order."""
         return tuple(a.name for a in self.axes)
+
+
+def spec_inputs(spec: SweepSpec) -> dict[str, str]:
+    """The files a sweep reads, for :func:`~tmc_mujoco.atomic.check_outputs`: the SPEC, its base scenario and the
+    base scenario's model (those that are files: a SPEC built from a dict has no file)."""
+    files = {"sweep spec": spec.source, "base scenario": spec.base, "model": spec.base_data.get("model")}
+    return {label: path for label, path in files.items() if path is not None and Path(path).is_file()}

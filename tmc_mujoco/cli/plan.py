@@ -43,8 +43,10 @@ def _plan(args) -> int:
     v_max = math.inf if args.v_max is None else args.v_max
     axis = AxisModel(args.a, args.b, args.u_max, args.u_min, v_max=v_max, coulomb=args.coulomb)
     if args.trajectory is not None:
+        from ..atomic import check_outputs
         from ..export import trajectory_format
 
+        check_outputs({"--trajectory": args.trajectory})
         fmt = trajectory_format(args.trajectory)  # an unknown suffix or a missing extra fails before the work
     plan = axis.plan(tuple(args.x0), args.target)
     out = {

@@ -198,9 +198,7 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
     options = _options(rd, data)
     path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
     if path is not None:  # the axes start at the first waypoint; each axis's move ends at the last one
-        axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0),
-                            ((0.0, path.waypoints[-1][i]),) if "reference" not in axes_t[n] else a.reference,
-                            a.v_max)
+        axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0), ((0.0, path.waypoints[-1][i]),), a.v_max)
                 for i, (n, a) in enumerate(axes.items())}
     scen_name = name or rd.string(data.get("name", "scenario"), "name")
     return Scenario(scen_name, model.resolve(), duration, period, controller, axes, tuple(dists), ma, mb,
@@ -235,7 +233,10 @@ def _axes(rd: TomlReader, data: dict, duration: float, period: float) -> dict[st
         joint = rd.string(spec.get("joint", ax_name), f"{where}.joint")
         initial = rd.pair(spec.get("initial", [0.0, 0.0]), f"{where}.initial")
         ref = spec.get("reference")
-        if ref is None and "path" in data and isinstance(data["path"], dict):
+        if "path" in data and isinstance(data["path"], dict):
+            if ref is not None:  # it would run instead of the path, or beside it: neither is what [path] says
+                rd.fail(f"{where}.reference", "a [path] scenario moves every axis along the path to its last "
+                                              "waypoint; remove reference (or [path] to run the set-points)")
             ref = [[0.0, 0.0]]  # a path scenario: the per-axis target is the last waypoint (set by the caller)
         if ref is None:
             rd.fail(f"{where}.reference", "missing (required): a list of [time s, set-point m] steps")

@@ -19,6 +19,9 @@ def summary(result: RunResult, metrics=None) -> dict:
     limit on an axis: :class:`~tmc_mujoco.errors.RunFailed`) writes none, so no file can be mistaken for a result.
     ``status`` is ``"ok"`` when every move arrived, else ``"not_arrived"``, and then ``"not_arrived"`` lists each
     move that did not, ``{"axis": NAME, "move": INDEX}`` (the key is absent from an ``"ok"`` summary).
+
+    A path run (a scenario with ``[path]``; every axis's ``analytic_time`` is then the planned arrival t_line) adds
+    :func:`path_fields`.
     """
     metrics = metrics or run_metrics(result)
     axes = {}
@@ -49,7 +52,19 @@ def summary(result: RunResult, metrics=None) -> dict:
            "duration": result.duration, "axes": axes}
     if missed:
         out["not_arrived"] = [{"axis": name, "move": index} for name, index in missed]
+    if result.path is not None:
+        out |= path_fields(result.path)
     return out
+
+
+def path_fields(trace) -> dict:
+    """What a path run's :class:`~tmc_mujoco.sim.path_run.PathTrace` adds to its summary: ``t_line`` (the exact
+    minimum time along the path [s]), ``max_path_deviation`` (the tool's largest distance from the polyline over every
+    physics step [m]), its bound under a held input ``held_deviation_bound`` [m], the ``waypoints`` [m] and the
+    controller's ``replans``."""
+    return {"t_line": trace.plan.duration, "max_path_deviation": trace.max_deviation,
+            "held_deviation_bound": trace.held_bound, "waypoints": [list(w) for w in trace.plan.waypoints],
+            "replans": trace.replans}
 
 
 def table(result: RunResult, metrics=None) -> str:

@@ -23,9 +23,10 @@ def line_summary(tmp_path_factory):
 def test_line_summary(line_summary):
     s = line_summary
     # the line is x-bound everywhere here: T equals x's own T* from (0, 0) to 0.3 as it slides forward, its dry
-    # friction taken off both bounds (the x axis of the golden move, with friction)
+    # friction taken off both bounds, cruising at its drive's cap (y needs 2/3 of x's speed, under its own cap)
     ax = s["axes"]["x"]
-    x = AxisModel(ax["a"], ax["b"], ax["u_max"] - ax["coulomb"], ax["u_min"] - ax["coulomb"])
+    assert ax["v_max"] == 0.25 and s["axes"]["y"]["v_max"] == 0.3
+    x = AxisModel(ax["a"], ax["b"], ax["u_max"] - ax["coulomb"], ax["u_min"] - ax["coulomb"], v_max=ax["v_max"])
     assert s["t_line"] == pytest.approx(x.plan((0.0, 0.0), 0.3).duration, rel=1e-12)
     assert 0.0 <= s["max_path_deviation"] < 1e-5
     assert s["waypoints"] == [[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]
@@ -49,8 +50,10 @@ def test_via_points(tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--line", "--controller", "lut"], "--controller does not apply to --line"),
-    (["--via", "0", "0", "0", "--from", "0", "0", "0"], "repeats the point before it"),
-    (["--via", "9", "0", "0"], "via point 1 for axis 'x'"),
+    (["--via", "0", "0", "0", "--from", "0", "0", "0"], "move --line: path.waypoints[1]: repeats the previous point"),
+    (["--via", "9", "0", "0"], "move --line: path.waypoints[1]: x = 9.0 m is outside joint 'x' range"),
+    (["--line", "--from", "0.6", "0", "0"], "move --line: path.waypoints[0]: x = 0.6 m is outside joint 'x' range"),
+    (["--via", "nan", "0", "0"], "move --line: path.waypoints[1]: expected a finite number, got nan"),
 ])
 def test_refusals(argv, message, tmp_path, capsys):
     out = tmp_path / "s.json"

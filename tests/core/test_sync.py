@@ -6,6 +6,7 @@ equations (not the planner's arc formulas); the MuJoCo runs are measured with th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -258,7 +259,9 @@ def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
     out = capsys.readouterr().out
     assert rc == 0
     data = json.loads(summ.read_text())
-    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
+    # move drives the bundled gantry scenario's machine: the identified axes with its drives' caps
+    caps = {n: a.v_max for n, a in move_app.machine().axes.items()}
+    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in move_app.GANTRY_AXES]
     sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
     assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
     assert f"T_sync = {sp.t_sync:.9f} s" in out
@@ -300,7 +303,8 @@ def test_cli_move_recording_has_tool_path(tmp_path, capsys):
     rrd, summ = tmp_path / "m.rrd", tmp_path / "s.json"
     assert cli.main(["move", "0.2", "0.1", "0.15", "--rrd", str(rrd), "--summary", str(summ)]) == 0
     capsys.readouterr()
-    result = run(move_app.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"]))
+    result = run(move_app.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"],
+                                        base=move_app.machine()))
     tool = result.body_names.index("z_carriage")  # no body named tool*: the last body, as for the target
     server = rr.server.Server(host="127.0.0.1", datasets={"run": [rrd]})
     try:

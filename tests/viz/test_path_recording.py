@@ -8,8 +8,9 @@ import pytest
 import rerun as rr
 from readback import read, schema_paths
 
-import tmc_mujoco as tmc
-from tmc_mujoco.apps.line_move import line_scenario, plan_gantry_path
+from tmc_mujoco.apps.line_move import line_scenario
+from tmc_mujoco.apps.move import MARGIN
+from tmc_mujoco.sim.path_run import run_planned
 from tmc_mujoco.viz import recording
 
 WAYPOINTS = [(0.0, 0.0, 0.0), (0.2, 0.1, 0.0), (0.3, 0.2, 0.1)]
@@ -17,8 +18,7 @@ WAYPOINTS = [(0.0, 0.0, 0.0), (0.2, 0.1, 0.0), (0.3, 0.2, 0.1)]
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
-    plan = plan_gantry_path(WAYPOINTS)
-    result = tmc.run(line_scenario(plan.waypoints, plan.duration))
+    result = run_planned(line_scenario(WAYPOINTS, 0.0), margin=MARGIN)
     path = recording.write_rrd(result, tmp_path_factory.mktemp("path") / "path.rrd", tool_path=True)
     server = rr.server.Server(host="127.0.0.1", datasets={"path": [path]})
     try:

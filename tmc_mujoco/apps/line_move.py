@@ -1,47 +1,29 @@
-"""One straight-line (or waypoint) move of the bundled gantry: plan the exact line, simulate it, write the outputs."""
+"""One straight-line (or waypoint) move of a gantry (the bundled one by default): plan the exact line, simulate it,
+write the outputs."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
-from ..core.path import PathPlan, plan_path
 from ..errors import InvalidParameter
-from .move import CONTROL_PERIOD, GANTRY_AXES, MARGIN, check_positions
+from .move import MARGIN, machine, machine_data, scenario_inputs
+
+#: How refusals name a line move's points: ``path.waypoints[0]`` is the start, then the via points in order, the
+#: last the goal.
+SOURCE = "move --line"
 
 
-def line_scenario(waypoints, t_line: float):
-    """The :class:`~tmc_mujoco.scenario.Scenario` of one path move through ``waypoints`` (duration t_line + margin,
-    rounded up to a tick)."""
-    from ..resources import models_dir
+def line_scenario(waypoints, t_line: float, *, base=None):
+    """The :class:`~tmc_mujoco.scenario.Scenario` of one path move through ``waypoints`` on ``base``'s machine
+    (:func:`~tmc_mujoco.apps.move.machine_data`; None: the bundled model alone), lasting t_line + margin rounded up
+    to a tick."""
     from ..scenario import from_dict
 
-    ticks = -int(-(t_line + MARGIN) // CONTROL_PERIOD)  # whole ticks, so the run ends on one
-    data = {
-        "name": "move",
-        "model": "cartesian3.xml",
-        "duration": ticks * CONTROL_PERIOD,
-        "control_period": CONTROL_PERIOD,
-        "axes": {name: {"joint": name} for name in GANTRY_AXES},
-        "path": {"waypoints": [list(p) for p in waypoints]},
-    }
-    return from_dict(data, models_dir(), source="move", name="move")
-
-
-def line_summary(result, metrics) -> dict:
-    """The ``simulate`` summary (``analytic_time`` of every axis is the planned arrival t_line) plus ``t_line`` [s],
-    ``max_path_deviation`` [m] (from every physics step), its bound under a held input ``held_deviation_bound`` [m],
-    the ``waypoints`` and the controller's ``replans``."""
-    from ..summary import summary
-
-    p = result.path
-    out = summary(result, metrics)
-    out["t_line"] = p.plan.duration
-    out["max_path_deviation"] = p.max_deviation
-    out["held_deviation_bound"] = p.held_bound
-    out["waypoints"] = [list(w) for w in p.plan.waypoints]
-    out["replans"] = p.replans
-    return out
+    data, base_dir = machine_data(base)
+    period = data["control_period"]
+    ticks = -int(-(t_line + MARGIN) // period)  # whole ticks, so the run ends on one
+    data |= {"name": "move", "duration": ticks * period, "path": {"waypoints": [list(p) for p in waypoints]}}
+    return from_dict(data, base_dir, source=SOURCE, name="move")
 
 
 def line_table(result, metrics) -> str:
@@ -55,7 +37,7 @@ def line_table(result, metrics) -> str:
         f"{'axis':<5} {'from [m]':>9} {'target [m]':>10} {'planned [s]':>12} {'arrival [s]':>12} "
         f"{'arr-plan [ticks]':>16} {'final error [m]':>15} {'u range used':>20}",
     ]
-    for i, name in enumerate(GANTRY_AXES):
+    for i, name in enumerate(result.axes):
         mm = metrics[name][0]
         u = result.axes[name].control[:-1]
         arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"
@@ -68,47 +50,41 @@ def line_table(result, metrics) -> str:
     return "\n".join(lines)
 
 
-def plan_gantry_path(waypoints) -> PathPlan:
-    """The exact plan through ``waypoints`` on the bundled gantry's identified axes.
-
-    Raises:
-        InvalidParameter: a point outside a joint's range, or two consecutive points equal.
-    """
-    from ..resources import models_dir
-    from ..sim.model import identify_axes, load_model
-
-    m = load_model(models_dir() / "cartesian3.xml")
-    ids = identify_axes(m, {name: name for name in GANTRY_AXES})
-    pts = [tuple(float(x) for x in p) for p in waypoints]
-    check_positions(ids, pts[0], pts[-1])
-    for k, p in enumerate(pts[1:-1], start=1):
-        for name, value in zip(GANTRY_AXES, p, strict=True):
-            why = ids[name].outside_range(value) if math.isfinite(value) else "not a finite number"
-            if why:
-                raise InvalidParameter(f"via point {k} for axis {name!r} = {value!r} m is {why}")
-    for k in range(1, len(pts)):
-        if pts[k] == pts[k - 1]:
-            what = "the goal" if k == len(pts) - 1 else f"via point {k}"
-            raise InvalidParameter(f"{what} {pts[k]!r} repeats the point before it: a segment needs two points")
-    return plan_path([ids[n].model for n in GANTRY_AXES], pts)
-
-
 def line_move(waypoints, *, rrd: Path | None, summary: Path | str | None, mode: str = "callback",
-              labels: tuple[str, ...] = ("recording", "summary"), **outputs):
-    """Plan and simulate the path move through ``waypoints`` (start, via points..., goal; x, y, z [m]; at rest at
-    each), write the outputs (``outputs``: further keywords of
+              labels: tuple[str, ...] = ("recording", "summary"), scenario: str | Path | None = None, **outputs):
+    """Plan and simulate the path move through ``waypoints`` (start, via points..., goal; one position [m] per axis;
+    at rest at each), write the outputs (``outputs``: further keywords of
     :func:`~tmc_mujoco.apps.pipeline.simulate_and_write`).
+
+    The run loads the model, identifies the axes and plans the path once; its length (t_line + margin) follows from
+    that plan (:func:`~tmc_mujoco.sim.path_run.run_planned`).
+
+    Args:
+        waypoints: the points; a first point None: the scenario's initial position, which must be at rest.
+        scenario: the machine (:func:`~tmc_mujoco.apps.move.machine`): a scenario file or a bundled scenario's name;
+            None: the bundled gantry.
 
     Returns:
         The pipeline's :class:`~tmc_mujoco.apps.pipeline.Outcome`.
 
     Raises:
-        InvalidParameter: a point outside a joint's range, repeated consecutive points.
+        InvalidParameter: a start that is not at rest.
+        ScenarioError: a point outside a joint's range, repeated consecutive points (naming ``path.waypoints[i]``).
     """
+    from ..sim.path_run import run_planned
     from .pipeline import simulate_and_write
 
-    plan = plan_gantry_path(waypoints)
+    base = machine(scenario)
+    pts = list(waypoints)
+    if pts[0] is None:
+        moving = {name: a.initial[1] for name, a in base.axes.items() if a.initial[1] != 0.0}
+        if moving:
+            name, v = next(iter(moving.items()))
+            raise InvalidParameter(f"a line move starts at rest; {base.source}: axes.{name}.initial has velocity "
+                                   f"{v!r} m/s: give the start (--from)")
+        pts[0] = tuple(a.initial[0] for a in base.axes.values())
     return simulate_and_write(
-        line_scenario(plan.waypoints, plan.duration), rrd=rrd, summary=summary, mode=mode, tool_path=True,
-        make_table=line_table, make_summary=line_summary, labels=labels, **outputs,
+        line_scenario(pts, 0.0, base=base), rrd=rrd, summary=summary, mode=mode, tool_path=True,
+        make_table=line_table, labels=labels, inputs=scenario_inputs(base),
+        run=lambda sc, mode: run_planned(sc, margin=MARGIN, mode=mode), **outputs,
     )

@@ -1,5 +1,5 @@
-"""``tmc-mujoco move X Y Z``: one synchronized point-to-point move of the bundled gantry, or with ``--line``
-(``--via``) one straight-line (waypoint) move."""
+"""``tmc-mujoco move X Y Z``: one synchronized point-to-point move of a gantry (the bundled one, or a scenario's
+machine with ``--scenario``), or with ``--line`` (``--via``) one straight-line (waypoint) move."""
 
 from __future__ import annotations
 
@@ -16,14 +16,19 @@ def register(sub) -> None:
     p = sub.add_parser(
         "move",
         help="one synchronized point-to-point move of the gantry: all axes arrive together at the minimum common time",
-        description="Plan and simulate one synchronized move of the bundled gantry (models/cartesian3.xml): every "
-        "axis arrives at its target at T_sync = the slowest axis's minimum time; the others run the time-optimal "
-        "plan of their bounds scaled down.",
+        description="Plan and simulate one synchronized move of a gantry (default: the bundled gantry scenario, "
+        "models/cartesian3.xml with its drives' speed caps): every axis arrives at its target at T_sync = the "
+        "slowest axis's minimum time; the others run the time-optimal plan of their bounds scaled down.",
     )
-    for axis in GANTRY_AXES:
-        p.add_argument(axis, type=float, help=f"target {axis} [m]")
+    for axis, which in zip(GANTRY_AXES, ("first", "second", "third"), strict=True):
+        p.add_argument(axis, type=float, help=f"target [m] of the {which} axis ({axis} on the bundled gantry)")
+    p.add_argument("--scenario", metavar="FILE|NAME", default=None,
+                   help="the machine to move: a scenario file or a bundled scenario's name (default gantry); its "
+                        "model, keyframe, joints, caps, control period and initial state, its three axes in the "
+                        "order of its [axes] tables; its set-points, duration and controller are not used")
     p.add_argument("--from", dest="start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
-                   help="start position [m] at rest (default: home, 0 0 0)")
+                   help="start position [m] at rest (default: the scenario's initial state; the bundled gantry's "
+                        "is home, 0 0 0)")
     p.add_argument("--line", action="store_true",
                    help="move along the straight line instead (exact minimum time along it, every axis tracking "
                         "the line)")
@@ -44,15 +49,15 @@ def _move(args) -> int:
     from ..errors import InvalidParameter
     from .simulate import LABELS, output_paths
 
-    start = tuple(args.start) if args.start is not None else (0.0, 0.0, 0.0)
+    start = tuple(args.start) if args.start is not None else None
     check_decimate(args.decimate)
     line = args.line or args.via is not None
     if line and args.controller is not None:
         raise InvalidParameter("--controller does not apply to --line: the path controller tracks the line")
     rrd, summary = output_paths(args, "move")
-    common = dict(rrd=rrd, summary=summary, mode=args.mode, labels=LABELS, decimate=args.decimate,
-                  camera=args.camera, plot=args.plot, trajectory=args.trajectory, live=live_sink(args),
-                  progress=not args.no_progress)
+    common = dict(rrd=rrd, summary=summary, mode=args.mode, labels=LABELS, scenario=args.scenario,
+                  decimate=args.decimate, camera=args.camera, plot=args.plot, trajectory=args.trajectory,
+                  live=live_sink(args), progress=not args.no_progress)
     if line:
         from ..apps.line_move import line_move
 

@@ -11,6 +11,7 @@ it saves is MuJoCo calling into Python at every RK4 stage). The two give bitwise
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -20,6 +21,8 @@ from ..control.path import PathController, held_deviation_bound, sliding_models
 from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
+from ..errors import ScenarioError
+from ..scenario import MAX_TICKS
 from .model import keyframe_id
 from .plant import identify_tick_map
 from .run import _Run, execute
@@ -97,7 +100,7 @@ def controller_plan(models, waypoints, period: float) -> PathPlan:
 class PathRun(_Run):
     """A :class:`~tmc_mujoco.sim.run._Run` whose axes follow one path plan (see the module docstring)."""
 
-    def __init__(self, scenario, m, ids, messages=None):
+    def __init__(self, scenario, m, ids, messages=None, true_plan: PathPlan | None = None):
         super().__init__(scenario, m, ids, messages)
         spec = scenario.path
         self.t_start = spec.start
@@ -106,7 +109,7 @@ class PathRun(_Run):
         models = [ax.controller.base_model for ax in self.axes]
         maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
                                   gain_scale=scenario.mismatch_b) for ax in self.axes]
-        self.true_plan = sliding_path([ax.ident.model for ax in self.axes], spec.waypoints)
+        self.true_plan = true_plan or sliding_path([ax.ident.model for ax in self.axes], spec.waypoints)
         self.ctl_plan = controller_plan(models, spec.waypoints, self.period)
         self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start,
                                        headroom=HEADROOM)
@@ -222,3 +225,26 @@ def run(scenario, *, controller: str | None = None, mode: str = "callback"):
     if scenario.path is None:
         return run_axes(scenario, controller=controller, mode=mode)
     return execute(scenario, PathRun, mode)
+
+
+def run_planned(scenario, *, margin: float, mode: str = "callback"):
+    """The path run of ``scenario`` lasting until ``margin`` [s] after its planned arrival, rounded up to a tick (the
+    scenario's own ``duration`` is replaced): the model is loaded, the axes identified and the path planned once,
+    for the run's length and the run alike.
+
+    Raises:
+        ScenarioError: the scenario has no ``[path]``, the run would exceed the tick limit; what :func:`run` raises.
+    """
+    if scenario.path is None:
+        raise ScenarioError(f"{scenario.source}: path: missing: a planned path run needs a [path] table")
+
+    def make(sc, m, ids, messages):
+        plan = sliding_path([ids[n].model for n in sc.axes], sc.path.waypoints)
+        period = sc.control_period
+        ticks = math.ceil((sc.path.start + plan.duration + margin) / period - 1e-9)
+        if ticks > MAX_TICKS:
+            raise ScenarioError(f"{sc.source}: the path takes {plan.duration!r} s, {ticks} ticks at control_period "
+                                f"= {period!r} s with the margin; at most {MAX_TICKS}")
+        return PathRun(replace(sc, duration=ticks * period), m, ids, messages, true_plan=plan)
+
+    return execute(scenario, make, mode)

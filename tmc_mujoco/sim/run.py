@@ -82,6 +82,12 @@ def prepare(scenario: Scenario):
                     f"{scenario.source}: axes.{name}.reference: a synchronized scenario needs the same step times on "
                     f"every axis; {first_name!r} has {first}, {name!r} has {ts}"
                 )
+    if scenario.path is not None:  # before the axes, whose start and goal are its first and last points
+        for i, point in enumerate(scenario.path.waypoints):
+            for name, value in zip(scenario.axes, point, strict=True):
+                why = ids[name].outside_range(value)
+                if why:
+                    raise ScenarioError(f"{scenario.source}: path.waypoints[{i}]: {name} = {value!r} m is {why}")
     for name, spec in scenario.axes.items():
         ident = ids[name]
         checks = [(f"axes.{name}.initial[0]", spec.initial[0])]
@@ -98,12 +104,6 @@ def prepare(scenario: Scenario):
             )
         _check_horizons(scenario, name, ident.model)
         _check_stop(scenario, name, ident)
-    if scenario.path is not None:
-        for i, point in enumerate(scenario.path.waypoints):
-            for name, value in zip(scenario.axes, point, strict=True):
-                why = ids[name].outside_range(value)
-                if why:
-                    raise ScenarioError(f"{scenario.source}: path.waypoints[{i}]: {name} = {value!r} m is {why}")
     return m, ids
 
 

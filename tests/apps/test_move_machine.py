@@ -200,3 +200,35 @@ def test_the_scenario_is_not_an_output(tiny, capsys):
 def test_no_such_scenario(capsys):
     assert main(["move", "0.1", "0", "0", "--scenario", "no_such", "--no-rrd", "--summary", "-"]) == 2
     assert "no scenario file or bundled scenario 'no_such'" in capsys.readouterr().err
+
+
+def test_a_line_move_loads_identifies_and_plans_once(monkeypatch, capsys):
+    import tmc_mujoco.sim.model as model_mod
+    import tmc_mujoco.sim.path_run as path_run
+    import tmc_mujoco.sim.run as run_mod
+    from tmc_mujoco.apps.line_move import line_move
+
+    calls = {"load": 0, "identify": 0, "plan": 0}
+
+    def counted(key, f):
+        def g(*args, **kwargs):
+            calls[key] += 1
+            return f(*args, **kwargs)
+        return g
+
+    for mod in (model_mod, run_mod):
+        monkeypatch.setattr(mod, "load_model", counted("load", mod.load_model))
+        monkeypatch.setattr(mod, "identify_axes", counted("identify", mod.identify_axes))
+    sliding = path_run.sliding_path
+
+    def true_plans(models, waypoints, plan=None):  # the controller's tick-aligned plan passes its own planner
+        if plan is None:
+            calls["plan"] += 1
+            return sliding(models, waypoints)
+        return sliding(models, waypoints, plan)
+
+    monkeypatch.setattr(path_run, "sliding_path", true_plans)
+    out = line_move([(0.0, 0.0, 0.0), (0.1, 0.05, 0.0)], rrd=None, summary=None)
+    assert calls == {"load": 1, "identify": 1, "plan": 1}
+    # the run lasts the plan it followed plus the margin, in whole ticks
+    assert out.result.duration == pytest.approx(math.ceil((out.result.path.plan.duration + 0.5) / 1e-3) * 1e-3)

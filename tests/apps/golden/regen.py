@@ -7,7 +7,7 @@ and read the diff: the tests compare these files as data with tolerances, so a d
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # tests/, for golden_cases
 
 from golden_cases import CASES, dump, produce, sweep_case_table  # noqa: E402
 

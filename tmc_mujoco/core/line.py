@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import roots
 from .arcs import arc, log1p_ratio_f, phi1_f, phi2_f
+from .axis import _T_MAX, _T_MIN
 
 ACCELERATE, CRUISE, BRAKE = "accelerate", "cruise", "brake"
 _EPS = roots.EPS
@@ -246,7 +247,8 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
         A :class:`LinePlan`; zero duration when ``start == goal`` and ``v0 == 0``.
 
     Raises:
-        InvalidParameter: mismatched lengths, non-finite points, a negative or non-finite ``v0``.
+        InvalidParameter: mismatched lengths, non-finite points, a negative or non-finite ``v0``, durations outside
+            the representable range (as :meth:`~tmc_mujoco.core.axis.AxisModel.plan`).
         InfeasibleStateError: ``v0`` at or above the highest speed the line admits, or too fast to stop by the goal.
     """
     axes = tuple(axes)
@@ -261,6 +263,7 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
             raise InfeasibleStateError(f"start equals goal but v0 = {v0!r} m/s: no line to brake along")
         return LinePlan(axes, p0, p1, 0.0, tuple(0.0 for _ in axes), 0.0, 0.0, math.inf, ())
     d = tuple(x / length for x in delta)
+    _check_scale(axes, p0, p1, delta, d, v0)
     bounds, cap = path_lines(axes, d)
     up, v_term = _envelope([(a, hi, i) for a, lo, hi, i in bounds], True, cap)
     down, v_brake = _envelope([(a, lo, i) for a, lo, hi, i in bounds], False, cap)
@@ -269,8 +272,32 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
         raise InfeasibleStateError(f"v0 = {v0!r} m/s is not below the line's highest admissible path speed "
                                    f"{v_top!r} m/s")
     arcs_ = _solve(up, down, v0, v_top, cap, length)
+    if not arcs_[-1].t0 + arcs_[-1].duration <= _T_MAX:  # a cruise at a low cap or terminal speed
+        _refuse(p0, p1, 0.0, arcs_[-1].t0 + arcs_[-1].duration)
     v_peak = max(max(a_.v0, a_.v1) for a_ in arcs_)
     return LinePlan(axes, p0, p1, length, d, v0, v_peak, cap, arcs_)
+
+
+def _check_scale(axes, p0, p1, delta, d, v0) -> None:
+    """Refuse a line whose durations fall outside the axes' representable range (README "Known limits"): along the
+    line, axis i moves ``delta_i`` with the path acceleration ``b_i u_i / d_i``, so its durations scale as its own
+    move of ``delta_i`` (``sqrt(|delta_i|/|A_i|)``, ``|v_i|/|A_i|``, ``|a_i delta_i|/|A_i|``, as
+    ``AxisModel.plan`` checks); the binding (slowest) axis sets the plan's scale."""
+    low = high = 0.0
+    for ax, di, ui in zip(axes, delta, d, strict=True):
+        if ui != 0.0:
+            small, large = sorted((ax.acc_pos, -ax.acc_neg))
+            x, v = abs(di), v0 * abs(ui)
+            low = max(low, math.sqrt(x / large), v / large)
+            high = max(high, math.sqrt(x / small), v / small, abs(ax.a) * x / small)
+    if not (low >= _T_MIN and high <= _T_MAX):
+        _refuse(p0, p1, low, high)
+
+
+def _refuse(p0, p1, low: float, high: float):
+    found = f"T ~ {high:.3g} s, too large" if not high <= _T_MAX else f"T ~ {low:.3g} s, too small"
+    raise InvalidParameter(f"line from {p0!r} to {p1!r}: {found} to plan in double precision (durations from "
+                           f"{_T_MIN:.2g} s to {_T_MAX:.2g} s are representable: they enter the solver squared)")
 
 
 def switching_curves(plan: LinePlan, speeds) -> tuple[np.ndarray, np.ndarray]:

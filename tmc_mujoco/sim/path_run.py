@@ -11,6 +11,7 @@ stage). The two give bitwise the same result (tested).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -61,7 +62,8 @@ def polyline_distance(points: np.ndarray, waypoints) -> np.ndarray:
     best = np.full(len(points), np.inf)
     for p, q in zip(w, w[1:], strict=False):
         seg = q - p
-        lam = np.clip((points - p) @ seg / (seg @ seg), 0.0, 1.0)
+        length = math.hypot(*seg)  # not seg @ seg: a segment shorter than ~1e-154 m has a squared length of 0
+        lam = np.clip((points - p) @ (seg / length) / length, 0.0, 1.0)
         best = np.minimum(best, np.linalg.norm(points - p - lam[:, None] * seg, axis=1))
     return best
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from tmc_mujoco.cli import main
@@ -34,3 +35,23 @@ def test_a_line_too_short_to_plan_is_one_line_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "too small to plan in double precision" in err, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("samples", ["1000001", "1000000000000", "0", "-5"])
+def test_plan_samples_outside_2_to_a_million_are_refused_before_anything_is_written(samples, tmp_path, capsys):
+    # 10^12 samples once raised MemoryError; 10^9 was killed for memory, 10^8 wrote 4.8 GB
+    out = tmp_path / "p.csv"
+    assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0", "--trajectory", str(out),
+                 "--samples", samples]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"tmc-mujoco: error: --samples must be between 2 and 1000000, got {int(samples)}"
+    assert not out.exists()
+
+
+def test_plan_a_million_samples_is_still_allowed(tmp_path):
+    out = tmp_path / "p.npz"
+    assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0", "--trajectory", str(out),
+                 "--samples", "1000000"]) == 0
+    t = np.load(out)["time"]
+    # T* = 2 s from (1, 0) on the unit double integrator (by hand)
+    assert len(t) == 10**6 and t[-1] == pytest.approx(2.0, abs=1e-12)

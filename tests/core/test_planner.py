@@ -750,14 +750,10 @@ def test_min_time_vectorized_matches_plan(prob, seed):
         v = rng.uniform(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo), 40)  # some infeasible
     else:
         v = rng.uniform(-30.0, 30.0, 40)
-    x1[:3] = [np.nan, 1.0, np.nan]
-    v[:3] = [0.0, np.nan, np.nan]
     T = axis.min_time(x1.reshape(5, 8), v.reshape(5, 8), target)
     assert T.shape == (5, 8)
     T = T.ravel()
-    nan_in = np.isnan(x1) | np.isnan(v)
-    assert np.array_equal(np.isnan(T), nan_in)
-    feas = ~nan_in & axis.is_feasible(np.nan_to_num(v))
-    assert np.all(T[~nan_in & ~feas] == np.inf)
+    feas = axis.is_feasible(v)
+    assert np.all(T[~feas] == np.inf)
     for i in np.flatnonzero(feas):
         assert T[i] == pytest.approx(axis.plan((x1[i], v[i]), target).duration, rel=1e-13, abs=0.0)

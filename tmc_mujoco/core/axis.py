@@ -37,6 +37,18 @@ def _finite(name: str, value) -> float:
     return x
 
 
+def _finite_array(name: str, value) -> np.ndarray:
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"{name} must be finite numbers, got {value!r}") from None
+    bad = ~np.isfinite(x)
+    if bad.any():
+        where = f"[{', '.join(map(str, np.argwhere(bad)[0]))}]" if x.ndim else ""
+        raise InvalidParameter(f"{name}{where} must be a finite number, got {float(x[bad][0])!r}")
+    return x
+
+
 @dataclass(frozen=True)
 class AxisModel:
     """Parameters of one axis.
@@ -209,22 +221,28 @@ class AxisModel:
 
     # --- minimum time -----------------------------------------------------------------------------------------
     def min_time(self, x1, x2, target=0.0):
-        """Minimum time T* [s] to the target at rest, vectorized; inf where infeasible, nan where an input is nan.
+        """Minimum time T* [s] to the target at rest, vectorized over broadcastable ``x1`` [m], ``x2`` [m/s] and
+        ``target`` [m]; inf where infeasible.
 
         Raises:
-            InvalidParameter: a finite state whose T* lies outside the representable range (see :meth:`plan`).
+            InvalidParameter: an input that is not numbers, not finite, or shapes that do not broadcast; a state whose
+                T* lies outside the representable range (see :meth:`plan`).
         """
-        x1 = np.asarray(x1, dtype=float)
-        target = np.asarray(target, dtype=float)
-        xi = x1 - target
-        xi_lo = None
-        if np.any(target != 0.0):  # the rounding error of x1 - target (as arcs.two_sum), which counts next to the curve
-            back = xi - x1
-            xi_lo = (x1 - (xi - back)) + (-target - back)
-        x2 = np.asarray(x2, dtype=float)
-        xi_b, v_b = np.broadcast_arrays(xi, x2)
-        finite = np.isfinite(xi_b) & np.isfinite(v_b)
+        x1, x2, target = (_finite_array(name, value) for name, value in (("x1", x1), ("x2", x2), ("target", target)))
+        try:
+            np.broadcast_shapes(x1.shape, x2.shape, target.shape)
+        except ValueError:
+            raise InvalidParameter(f"x1, x2 and target must broadcast to one shape, got shapes {x1.shape}, "
+                                   f"{x2.shape} and {target.shape}") from None
         with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
+            xi = x1 - target
+            xi_lo = None
+            # the rounding error of x1 - target (as arcs.two_sum), which counts next to the curve
+            if np.any(target != 0.0):
+                back = xi - x1
+                xi_lo = (x1 - (xi - back)) + (-target - back)
+            xi_b, v_b = np.broadcast_arrays(xi, x2)
+            overflow = ~np.isfinite(xi_b)  # finite x1 and target, their difference beyond DBL_MAX: too large
             low, high = self._duration_scale(np.abs(xi_b), np.abs(v_b))
             if self.limited:
                 t = limits.min_time(self._lim(), xi, x2, xi_lo)
@@ -233,7 +251,7 @@ class AxisModel:
                 sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
                 t, feasible = sol.duration, sol.feasible
             at_target = (xi_b == 0.0) & (v_b == 0.0)
-            bad = finite & feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
+            bad = overflow | feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
         if bad.any():
             i = int(np.flatnonzero(bad.ravel())[0])
             self._refuse(f"state {i} ({float(xi_b.ravel()[i])!r} m from the target, {float(v_b.ravel()[i])!r} m/s)",

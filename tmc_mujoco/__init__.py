@@ -14,12 +14,11 @@ A run, end to end::
     tmc.write_rrd(result, "out/gantry.rrd", metrics=metrics)
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-from .core.axis import AxisModel, MinTimePlan
-from .core.line import LineArc, LinePlan, plan_line
-from .core.path import PathPlan, plan_path
-from .core.sync import SyncPlan, plan_synchronized
+from importlib import import_module
+from typing import TYPE_CHECKING
+
 from .errors import (
     InfeasibleStateError,
     InvalidParameter,
@@ -30,14 +29,22 @@ from .errors import (
     SyncError,
     TmcError,
 )
-from .metrics import run_metrics
-from .result import RunResult
-from .scenario import Scenario
 
-try:
-    __version__ = version("tmc_mujoco")
-except PackageNotFoundError:  # imported from a source tree that was never installed
-    __version__ = "0+unknown"
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+# Imported on first use (and __version__, whose importlib.metadata takes ~30 ms): numpy takes ~0.3 s to load, and
+# the command line must already be handling Ctrl-C by then (its main() does; a KeyboardInterrupt during this
+# package's import would end in a traceback). run and write_rrd pull in MuJoCo and Rerun.
+_LAZY = {
+    "AxisModel": "core.axis", "MinTimePlan": "core.axis",
+    "LineArc": "core.line", "LinePlan": "core.line", "plan_line": "core.line",
+    "PathPlan": "core.path", "plan_path": "core.path",
+    "SyncPlan": "core.sync", "plan_synchronized": "core.sync",
+    "run_metrics": "metrics", "RunResult": "result", "Scenario": "scenario",
+    "run": "sim.path_run",  # the ordinary run, or a path run for a scenario with [path]
+    "write_rrd": "viz.recording",
+}
 
 
 def load_scenario(path_or_name: str | None = None) -> Scenario:
@@ -48,16 +55,23 @@ def load_scenario(path_or_name: str | None = None) -> Scenario:
     return scenario.load(scenario.resolve(path_or_name))
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version  # ~30 ms: on first use too
+
+    try:
+        return version("tmc_mujoco")
+    except PackageNotFoundError:  # imported from a source tree that was never installed
+        return "0+unknown"
+
+
 def __getattr__(name: str):
-    # run and write_rrd pull in MuJoCo and Rerun: imported on first use only.
-    if name == "run":
-        from .sim.path_run import run  # the ordinary run, or a path run for a scenario with [path]
-
-        return run
-    if name == "write_rrd":
-        from .viz.recording import write_rrd
-
-        return write_rrd
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
+    if name in _LAZY:
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'tmc_mujoco' has no attribute {name!r}")
 
 

@@ -77,10 +77,9 @@ def _extensions():
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     _handle_termination()
-    try:
+    try:  # building the parser imports the sub-commands (numpy, ~0.3 s): a Ctrl-C there is an interrupt too
+        args = build_parser().parse_args(argv)
         return args.func(args)
     except RunFailed as exc:  # the run itself went wrong, not its input: told apart by the exit code
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)

@@ -1,0 +1,76 @@
+"""Ctrl-C anywhere after the interpreter's own start-up: ``tmc-mujoco: interrupted``, exit 130, no traceback, no
+output left behind."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(sys.executable).with_name("tmc-mujoco")
+
+# SIGINT sent to itself the moment a module is first imported: at a known point, however loaded the machine is
+INTERRUPT_AT_IMPORT = """
+import importlib.abc, os, signal, sys
+
+class Interrupt(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == sys.argv[1]:
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+sys.meta_path.insert(0, Interrupt())
+from tmc_mujoco.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _simulate_args(tmp_path: Path) -> list[str]:
+    return ["simulate", "--no-rrd", "--summary", str(tmp_path / "s.json"), "--no-progress"]
+
+
+def _assert_interrupted(proc: subprocess.CompletedProcess, tmp_path: Path) -> None:
+    assert "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1:] == ["tmc-mujoco: interrupted"], proc.stderr
+    assert proc.returncode == 130
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("module", [
+    "numpy",                     # the parser's sub-commands load the planner: once during `import tmc_mujoco`
+    "tmc_mujoco.apps.move",      # building the parser
+    "tmc_mujoco.scenario",       # reading the scenario
+    "mujoco",                    # loading the simulator
+    "tmc_mujoco.summary",        # after the run, before the summary is written
+])
+def test_sigint_during_an_import_is_an_interrupt(module, tmp_path):
+    proc = subprocess.run([sys.executable, "-c", INTERRUPT_AT_IMPORT, module, *_simulate_args(tmp_path)],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    _assert_interrupted(proc, tmp_path)
+
+
+def _wait_for_numpy(pid: int, timeout: float = 60.0) -> None:
+    """Until the process has mapped numpy's core library: it is loaded inside main(), so the interpreter's own
+    start-up (where Python, not the program, handles SIGINT) is over, however loaded the machine is."""
+    maps, end = Path(f"/proc/{pid}/maps"), time.monotonic() + timeout
+    while "_multiarray_umath" not in maps.read_text():
+        assert time.monotonic() < end, "numpy never loaded"
+        time.sleep(0.002)
+
+
+@pytest.mark.skipif(not SCRIPT.exists() or not Path("/proc/self/maps").exists(),
+                    reason="needs the console script next to this interpreter and /proc")
+@pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.6])
+def test_sigint_after_a_delay_to_the_console_script(delay, tmp_path):
+    # the gantry demo runs ~1.4 s on a quiet machine: each delay lands in the imports, the parsing or the run
+    proc = subprocess.Popen([str(SCRIPT), *_simulate_args(tmp_path)], cwd=tmp_path, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_for_numpy(proc.pid)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    _assert_interrupted(subprocess.CompletedProcess(proc.args, proc.returncode, out, err), tmp_path)

@@ -55,3 +55,24 @@ def test_plan_a_million_samples_is_still_allowed(tmp_path):
     t = np.load(out)["time"]
     # T* = 2 s from (1, 0) on the unit double integrator (by hand)
     assert len(t) == 10**6 and t[-1] == pytest.approx(2.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(("argv", "connect", "positional"), [
+    (["move", "--connect", "0.1", "0.2", "0.3"], "", [0.1, 0.2, 0.3]),
+    (["move", "0.1", "0.2", "0.3", "--connect"], "", [0.1, 0.2, 0.3]),
+    (["move", "0.1", "0.2", "0.3", "--connect", "9877"], "9877", [0.1, 0.2, 0.3]),
+    (["move", "--connect", "rerun+http://h:1/proxy", "0.1", "0.2", "0.3"], "rerun+http://h:1/proxy", [0.1, 0.2, 0.3]),
+    (["move", "--connect=0.5", "0.1", "0.2", "0.3"], "0.5", [0.1, 0.2, 0.3]),
+])
+def test_connect_takes_only_a_port_or_a_url(argv, connect, positional):
+    from tmc_mujoco.cli import build_parser
+    from tmc_mujoco.cli.common import connect_values
+
+    args = build_parser().parse_args(connect_values(argv))
+    assert args.connect == connect and [args.x, args.y, args.z] == positional
+
+
+def test_connect_before_a_scenario_file_leaves_the_file_a_scenario(tmp_path, capsys):
+    missing = tmp_path / "my.toml"
+    assert main(["simulate", "--connect", str(missing), "--no-rrd"]) == 2
+    assert f"cannot read scenario '{missing}'" in capsys.readouterr().err

@@ -79,7 +79,9 @@ def _extensions():
 def main(argv=None) -> int:
     _handle_termination()
     try:  # building the parser imports the sub-commands (numpy, ~0.3 s): a Ctrl-C there is an interrupt too
-        args = build_parser().parse_args(argv)
+        from .common import connect_values
+
+        args = build_parser().parse_args(connect_values(sys.argv[1:] if argv is None else argv))
         return args.func(args)
     except RunFailed as exc:  # the run itself went wrong, not its input: told apart by the exit code
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)

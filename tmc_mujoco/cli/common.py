@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from ..errors import TmcError
 
 MODES = ("callback", "batched")
@@ -37,9 +39,11 @@ def add_live_args(p) -> None:
     """``--spawn``, ``--connect [URL]``, ``--serve-web`` (at most one), as in rerun's example scripts."""
     g = p.add_mutually_exclusive_group()
     g.add_argument("--spawn", action="store_true", help="start a Rerun viewer and stream the run to it")
-    g.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
+    g.add_argument("--connect", nargs="?", const="", default=None, metavar="PORT|URL",
                    help="stream the run to a running Rerun viewer: a port or rerun+http://HOST:PORT/proxy "
-                        "(default: the local viewer, rerun+http://127.0.0.1:9876/proxy)")
+                        "(default: the local viewer, rerun+http://127.0.0.1:9876/proxy); the next argument is taken "
+                        "as the viewer only if it is a port number or a URL (--connect=VALUE always is); "
+                        "refused before the run when nothing listens there")
     g.add_argument("--serve-web", action="store_true",
                    help="serve the run to a web viewer from this process (http://localhost:9090) until Ctrl-C")
 
@@ -56,10 +60,28 @@ def live_sink(args):
     from ..viz.live import LiveSink, proxy_url
 
     if args.spawn:
-        return LiveSink("spawn")
-    if args.serve_web:
-        return LiveSink("serve-web")
-    return LiveSink("connect", url=proxy_url(args.connect or None))
+        sink = LiveSink("spawn")
+    elif args.serve_web:
+        sink = LiveSink("serve-web")
+    else:
+        sink = LiveSink("connect", url=proxy_url(args.connect or None))
+    sink.check()
+    return sink
+
+
+_VIEWER = re.compile(r"^(\d+|[A-Za-z][\w+.-]*://.*)$")  # a port, or a URL (proxy_url refuses other schemes)
+
+
+def connect_values(argv: list[str]) -> list[str]:
+    """``argv`` with a bare ``--connect`` that is followed by anything but a port number or a URL written
+    ``--connect=``, so that argparse does not take a positional (``move --connect 0.1 0.1 0.1``) for the URL."""
+    out = list(argv)
+    for i, arg in enumerate(out):
+        if arg == "--":
+            break
+        if arg == "--connect" and (i + 1 == len(out) or not _VIEWER.match(out[i + 1])):
+            out[i] = "--connect="
+    return out
 
 
 def check_decimate(n: int) -> int:

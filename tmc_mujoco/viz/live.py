@@ -11,15 +11,19 @@ without a viewer (measured in the README, section "Live viewing").
 
 from __future__ import annotations
 
+import os
+import shutil
+import socket
 import sys
 import time
 import warnings
 from dataclasses import dataclass
+from urllib.parse import urlsplit
 
 import rerun as rr
 from rerun.error_utils import RerunWarning
 
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, TmcError
 from ..result import RunResult
 from .recording import check_metrics, checked_frames, log_run
 
@@ -49,6 +53,16 @@ def proxy_url(url: str | int | None) -> str:
     return text
 
 
+def viewer_address(url: str) -> tuple[str, int]:
+    """The ``(host, port)`` of a viewer's proxy URL (:func:`proxy_url`); port 9876 where the URL names none."""
+    parts = urlsplit("http://" + proxy_url(url).split("://", 1)[1])
+    try:
+        port = parts.port
+    except ValueError:
+        raise InvalidParameter(f"viewer URL {url!r} has no valid port") from None
+    return parts.hostname or "127.0.0.1", port or 9876
+
+
 @dataclass(frozen=True)
 class LiveSink:
     """Where :meth:`send` streams a run.
@@ -71,6 +85,32 @@ class LiveSink:
         if self.kind not in KINDS:
             raise InvalidParameter(f"unknown live sink {self.kind!r}; sinks: {', '.join(KINDS)}")
 
+    def check(self, timeout: float = 2.0) -> None:
+        """Refuse a sink that cannot work, before anything runs: ``connect`` to a host and port where nothing
+        accepts a connection (a TCP connect of at most ``timeout`` seconds), ``spawn`` without the ``rerun`` viewer
+        on the PATH or, on Linux, without a display. Rerun itself would retry for seconds, print its own log lines,
+        then fail after the run.
+
+        Raises:
+            InvalidParameter: the sink cannot reach a viewer; the message says what is missing.
+        """
+        if self.kind == "spawn":
+            if shutil.which("rerun") is None:
+                raise InvalidParameter("spawning a viewer needs the 'rerun' executable on the PATH (rerun-sdk installs "
+                                       "it next to Python); write a recording (--rrd) or use --serve-web")
+            display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            if sys.platform.startswith("linux") and not display:
+                raise InvalidParameter("spawning a viewer needs a display (neither DISPLAY nor WAYLAND_DISPLAY is "
+                                       "set); write a recording (--rrd) or use --serve-web")
+        elif self.kind == "connect":
+            url = proxy_url(self.url)
+            host, port = viewer_address(url)
+            try:
+                socket.create_connection((host, port), timeout=timeout).close()
+            except OSError as exc:
+                raise InvalidParameter(f"no Rerun viewer at {url} ({exc.strerror or exc}): start one (rerun) or "
+                                       "give its address") from None
+
     def send(self, result: RunResult, metrics: dict, *, decimate: int = 1, camera_frames=None,
              tool_path: bool = False, application_id: str = "tmc_mujoco", out=None) -> None:
         """Stream ``result`` (and its ``metrics``) to the sink with the recording's layout and blueprint.
@@ -81,6 +121,7 @@ class LiveSink:
         Raises:
             ValueError: as ``write_rrd`` (checked before anything is sent).
             RerunWarning: Rerun rejected a value.
+            TmcError: the stream failed (the viewer went away, or never started).
         """
         decimate = int(decimate)
         if decimate < 1:
@@ -88,12 +129,15 @@ class LiveSink:
         camera_frames = checked_frames(camera_frames)
         check_metrics(result, metrics)
         rec = rr.RecordingStream(application_id)
-        served = self._open(rec)
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", RerunWarning)
-                log_run(rec, result, metrics, decimate, camera_frames, tool_path)
-            rec.flush(timeout_sec=self.flush_timeout)
+            try:
+                served = self._open(rec)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", RerunWarning)
+                    log_run(rec, result, metrics, decimate, camera_frames, tool_path)
+                rec.flush(timeout_sec=self.flush_timeout)
+            except RuntimeError as exc:  # the viewer went away after check(), or never started
+                raise TmcError(f"streaming to the viewer failed: {str(exc).splitlines()[0]}") from None
             if served is not None:
                 print(f"web viewer  {served}  (Ctrl-C to stop serving)", file=out or sys.stderr, flush=True)
                 if self.serve_forever:

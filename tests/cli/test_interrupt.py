@@ -74,3 +74,30 @@ def test_sigint_after_a_delay_to_the_console_script(delay, tmp_path):
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     _assert_interrupted(subprocess.CompletedProcess(proc.args, proc.returncode, out, err), tmp_path)
+
+
+def test_an_extension_interrupted_while_it_initialises_is_an_interrupt(monkeypatch, capsys):
+    # seen with SIGINT during `import mujoco`: its module init turns the KeyboardInterrupt into an ImportError
+    import tmc_mujoco.cli.plan as plan_cli
+
+    def interrupted_import(_args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(plan_cli, "_plan", interrupted_import)
+    from tmc_mujoco.cli import main
+
+    assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0"]) == 130
+    assert capsys.readouterr().err == "tmc-mujoco: interrupted\n"
+
+
+def test_an_import_error_of_another_cause_is_not_hidden(monkeypatch):
+    import tmc_mujoco.cli.plan as plan_cli
+
+    monkeypatch.setattr(plan_cli, "_plan", lambda _args: (_ for _ in ()).throw(ImportError("no module named x")))
+    from tmc_mujoco.cli import main
+
+    with pytest.raises(ImportError, match="no module named x"):
+        main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0"])

@@ -101,6 +101,21 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("tmc-mujoco: interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # a C extension (mujoco) interrupted while it initialises reports an ImportError
+        if not _caused_by_interrupt(exc):
+            raise
+        print("tmc-mujoco: interrupted", file=sys.stderr)
+        return 130
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 if __name__ == "__main__":

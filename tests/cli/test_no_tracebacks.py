@@ -76,3 +76,12 @@ def test_connect_before_a_scenario_file_leaves_the_file_a_scenario(tmp_path, cap
     missing = tmp_path / "my.toml"
     assert main(["simulate", "--connect", str(missing), "--no-rrd"]) == 2
     assert f"cannot read scenario '{missing}'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["0", "99999999999999999999999", "6250001"])
+def test_decimate_outside_1_to_the_tick_limit_is_one_line_exit_2(value, tmp_path, capsys):
+    # a value beyond int64 once reached numpy's slicing: IndexError traceback after the run
+    out = tmp_path / "s.json"
+    assert main(["move", "0.1", "0", "0", "--no-rrd", "--summary", str(out), "--decimate", value]) == 2
+    assert capsys.readouterr().err == f"tmc-mujoco: error: --decimate must be between 1 and 6250000, got {value}\n"
+    assert not out.exists()

@@ -85,6 +85,8 @@ def connect_values(argv: list[str]) -> list[str]:
 
 
 def check_decimate(n: int) -> int:
-    if n < 1:
-        raise TmcError(f"--decimate must be >= 1, got {n}")
+    from ..scenario import MAX_TICKS
+
+    if not 1 <= n <= MAX_TICKS:  # beyond the most ticks a run holds every value keeps the same ticks
+        raise TmcError(f"--decimate must be between 1 and {MAX_TICKS}, got {n}")
     return n

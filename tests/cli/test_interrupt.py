@@ -101,3 +101,32 @@ def test_an_import_error_of_another_cause_is_not_hidden(monkeypatch):
 
     with pytest.raises(ImportError, match="no module named x"):
         main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0"])
+
+
+def test_an_interrupt_python_could_not_raise_is_raised_again(monkeypatch, capsys):
+    # seen with SIGINT inside an import's module-lock callback: "Exception ignored in ...", and the run went on
+    import gc
+    import weakref
+
+    import tmc_mujoco.cli.plan as plan_cli
+
+    def raise_in_a_callback(_args):
+        class Thing:
+            pass
+
+        def callback(_ref):
+            raise KeyboardInterrupt
+
+        thing = Thing()
+        ref = weakref.ref(thing, callback)
+        del thing
+        gc.collect()
+        for _ in range(10**7):  # the interrupt arrives at the next check of the interpreter's eval loop
+            pass
+        return ref and 0
+
+    monkeypatch.setattr(plan_cli, "_plan", raise_in_a_callback)
+    from tmc_mujoco.cli import main
+
+    assert main(["plan", "--a", "0", "--b", "1", "--u-max", "1", "--x0", "1", "0"]) == 130
+    assert capsys.readouterr().err == "tmc-mujoco: interrupted\n"

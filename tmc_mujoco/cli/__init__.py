@@ -7,10 +7,13 @@ acted on an axis), nothing written; 130 interrupted; 128+N terminated by signal 
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import re
 import signal
 import sys
+import threading
+import time
 
 from ..errors import RunFailed, TmcError
 
@@ -76,8 +79,30 @@ def _extensions():
     return [reproduce, bench, sweep]
 
 
+def _interrupt_later(unraisable) -> None:
+    """A Ctrl-C that lands in a callback Python cannot raise from (an import's module-lock clean-up, a weakref
+    callback) is passed on to the main thread as a new interrupt instead of being printed and ignored."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):  # raised here it would be ignored too: from a thread,
+        threading.Thread(target=_interrupt_main_soon, daemon=True).start()  # once the hook has returned
+    else:
+        sys.__unraisablehook__(unraisable)
+
+
+def _interrupt_main_soon() -> None:
+    time.sleep(0.01)
+    _thread.interrupt_main()
+
+
 def main(argv=None) -> int:
     _handle_termination()
+    previous, sys.unraisablehook = sys.unraisablehook, _interrupt_later
+    try:
+        return _main(argv)
+    finally:
+        sys.unraisablehook = previous
+
+
+def _main(argv) -> int:
     try:  # building the parser imports the sub-commands (numpy, ~0.3 s): a Ctrl-C there is an interrupt too
         from .common import connect_values
 

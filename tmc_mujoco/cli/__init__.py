@@ -9,10 +9,13 @@ signal N.
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import re
 import signal
 import sys
+import threading
+import time
 
 from ..errors import RunFailed, TmcError
 
@@ -78,11 +81,34 @@ def _extensions():
     return [reproduce, bench, sweep]
 
 
+def _interrupt_later(unraisable) -> None:
+    """A Ctrl-C that lands in a callback Python cannot raise from (an import's module-lock clean-up, a weakref
+    callback) is passed on to the main thread as a new interrupt instead of being printed and ignored."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):  # raised here it would be ignored too: from a thread,
+        threading.Thread(target=_interrupt_main_soon, daemon=True).start()  # once the hook has returned
+    else:
+        sys.__unraisablehook__(unraisable)
+
+
+def _interrupt_main_soon() -> None:
+    time.sleep(0.01)
+    _thread.interrupt_main()
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     _handle_termination()
+    previous, sys.unraisablehook = sys.unraisablehook, _interrupt_later
     try:
+        return _main(argv)
+    finally:
+        sys.unraisablehook = previous
+
+
+def _main(argv) -> int:
+    try:  # building the parser imports the sub-commands (numpy, ~0.3 s): a Ctrl-C there is an interrupt too
+        from .common import connect_values
+
+        args = build_parser().parse_args(connect_values(sys.argv[1:] if argv is None else argv))
         return args.func(args)
     except RunFailed as exc:  # the run itself went wrong, not its input: told apart by the exit code
         print(f"tmc-mujoco: error: {exc}", file=sys.stderr)
@@ -102,6 +128,21 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("tmc-mujoco: interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # a C extension (mujoco) interrupted while it initialises reports an ImportError
+        if not _caused_by_interrupt(exc):
+            raise
+        print("tmc-mujoco: interrupted", file=sys.stderr)
+        return 130
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 if __name__ == "__main__":

@@ -130,13 +130,14 @@ def test_fallback_then_landing_on_an_independent_plant():
 
 def test_outside_the_band_pushes_toward_it():
     """Beyond the band of an unstable axis nothing reaches the target; the law applies the full bound that
-    decelerates (u = the bound whose acceleration has the sign of -v), never the one that speeds it up."""
+    decelerates (u = the bound whose acceleration has the sign of -v), never the one that speeds it up. A new
+    controller per state: consecutive calls are consecutive ticks to the law (their velocity steps tell it loads)."""
     for axis in (FAST, ASYM, AxisModel(1.0, 2.0, 3.0)):
         lo, hi = axis.velocity_bounds
-        ctl = make_controller("exact", axis, 0.01)
-        ctl.set_target(0.0)
         for v in (hi * 1.01, hi + 1.0, lo * 1.01, lo - 1.0):
             for x in (-1.0, 0.0, 1.0):
+                ctl = make_controller("exact", axis, 0.01)
+                ctl.set_target(0.0)
                 u = ctl(x, v)
                 assert axis.b * u == pytest.approx(axis.acc_neg if v > 0 else axis.acc_pos, rel=1e-15), (axis, x, v, u)
 

@@ -156,11 +156,12 @@ def test_paper_law_chatters_and_that_is_measured_not_hidden():
 @pytest.mark.parametrize("amplitude", [-2.0, 2.0])
 def test_disturbance_is_an_external_load_the_actuator_limits_do_not_clip(mode, amplitude):
     """During a pulse the axis follows the closed-form arc under b*(u + d), even while u sits at a bound: a
-    same-sign pulse on a saturated actuator still acts (the paper's "torque disturbance", additive on u)."""
+    same-sign pulse on a saturated actuator still acts (the paper's "torque disturbance", additive on u). The paper's
+    bang-bang law keeps the actuator on a bound (the exact law would plan around the load it measures)."""
     from tmc_mujoco.core.arcs import arc
 
     sc = scen.load(scenarios_dir() / "paper.toml")
-    sc = scen.from_dict({"model": str(sc.model), "duration": 1.0, "controller": "exact",
+    sc = scen.from_dict({"model": str(sc.model), "duration": 1.0, "controller": "paper",
                          "axes": {"x": {"initial": [0.0, 0.0], "reference": [[0.0, 1.5]]}},
                          "disturbances": [{"axis": "x", "start": 0.2, "stop": 0.3, "amplitude": amplitude}]})
     r = run(sc, mode=mode)

@@ -11,9 +11,10 @@ import numpy as np
 from ..core import roots
 from ..core.discrete import TickMap
 from ..core.planner import switching_function_f
-from ..errors import InfeasibleStateError
+from ..errors import InfeasibleStateError, InvalidParameter
 from . import soft_plans
 from .base import AxisController
+from .friction_landing import lost_input
 from .ptos import PTOS
 from .refit import refit_tick_map
 from .soft_plans import free_pair
@@ -52,6 +53,18 @@ APPROACH_K2_TICKS = 0.05
 _FIT_TICKS = 32
 _FIT_MIN_TICKS = 12
 _FIT_TOL = 1e-7
+# A steady load (a payload, a cable chain, a tilted base) shifts the plant's input: it steps u + load. The exact map
+# predicts each tick's velocity, so a tick whose velocity differs from the prediction (made with the load as
+# estimated) by more than the follow tolerance updates the estimate by the miss over the map's gain (deadbeat: a
+# constant load on the map's own plant is known exactly one tick after it starts), and every plan is made on the
+# bounds shifted by the estimate, where the law is exact again. A model error is taken for a load in the same way
+# until the refit tells them apart (the fitted map's constant term is the load). Four times the follow tolerance: a
+# tick that follows a plan (each state within the tolerance of it) never moves the estimate, so a promise that holds
+# is not broken by it.
+_LOAD_TOL = 4.0 * _FOLLOW_TOL
+# Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
+# rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
+_LOAD_AGREE = 1e-9
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
 # How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
@@ -124,6 +137,7 @@ class ExactSampled(AxisController):
         elif abs(tick_map.period - self.period) > 1e-12 * self.period:
             raise ValueError(f"tick map period {tick_map.period!r} s differs from the control period {period!r} s")
         self.tick_map = tick_map
+        self._soft = tick_map.soft  # the simulator's friction law as believed at first (a refit may drop it)
         self._gp, self._gv = tick_map.input_response(1)  # Gamma: one tick of unit input from rest
         self._scale_x = self._scale_v = 1.0
         # A promise: (kind, ticks from the promise for which it holds, the output), and ticks since it was made.
@@ -135,13 +149,25 @@ class ExactSampled(AxisController):
         self._wait = 0  # ticks of a timed hold before the move starts
         self._adrift = False  # the last re-plan followed a tick off the plan
         self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
-        self._last = None  # (v, u) of the last tick
+        self._last = None  # (v, u) of the last tick, u as applied
+        self._off_map = False  # the last tick's velocity was not the map's prediction (a load, model error)
+        self._tick_before = None  # the tick before the last: (v, u applied, v one tick later, load it told, off map)
+        # the load before one taken provisionally (see _estimate), or None; and whether a new input is to confirm it
+        self._provisional, self._confirm = None, False
+        self._gain_error = False  # a provisional load turned out a gain error (until the refit)
         self.corrections = 0
+        self.load = 0.0  # the steady load as estimated [units of u]: the plant steps u + load
+        self.load_blocked = False  # the current move's target lies beyond what the bounds can do against the load
+        self._bound_scale = 1.0
+        self._unshifted = model  # the controller's model with the move's bound scale, bounds not shifted
 
     def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
         """As :meth:`AxisController.set_target`; with ``delay_ticks`` the move starts that many ticks later, the
         hold input 0 until then whatever the state (a synchronized move's wait, :attr:`SyncPlan.delays`)."""
         super().set_target(target, bound_scale)
+        self._bound_scale, self._unshifted = bound_scale, self.model
+        self.load_blocked = False
+        self._shift()
         self._scale_x = self._scale_v = 1.0
         self._hold, self._since, self._queue = (None, 1, 0.0), 0, []
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
@@ -155,15 +181,104 @@ class ExactSampled(AxisController):
     def __call__(self, x1, x2):
         if self._last is not None:
             self._seen.append((self._last[0], self._last[1], x2))
-        u = self._decide(x1, x2)
+            self._estimate(self._last[0], self._last[1], x2)
+        # the law decides the plant's total input (u + load); the output is that minus the load
+        m = self._unshifted
+        u = min(max(self._decide(x1, x2) - self.load, m.u_min), m.u_max)
         self._last = (x2, u)
         return u
+
+    def _estimate(self, v_prev, u_prev, v):
+        """The load estimate after the tick from v_prev under the applied u_prev to v (see the comment on loads)."""
+        tm = self.tick_map
+        off = self._off_map = abs(v - tm.advance(0.0, v_prev, u_prev + self.load, 1)[1]) > _LOAD_TOL * self._scale_v
+        told = self.load
+        if off:
+            got = lost_input(tm, v_prev, u_prev, v, -self.load) if self._clear(v_prev, v) else None
+            told = None if got is None else -got[0]  # None: a tick near the friction's band, where it is not Coulomb's
+        before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
+        if self._provisional is not None and before is not None and u_prev != before[1]:
+            self._confirm = True
+        if self._confirm and told is not None:
+            # The first tick under a new input tells a load from a gain error: the map holds with a load, and
+            # misses by the gain error times the input's change without one.
+            self._confirm = False
+            provisional, self._provisional = self._provisional, None
+            if off:  # a gain error: no more provisional loads until the refit has measured it
+                self._gain_error = True
+                self._set_load(provisional)
+                return
+            self._shift()  # a load: its full shift
+        if told is None or not off or before is None or u_prev != before[1]:
+            return
+        m = self._unshifted
+        if not before[4] and self._informative(before):
+            # The map held on the tick before, and the input did not change: a model error departs gradually (its
+            # miss is a function of v and u), so a sudden miss is a load that changed.
+            self._provisional, self._confirm = None, False
+            self._set_load(told)
+        elif not self._gain_error and before[3] is not None and before[4] and \
+                abs(told - before[3]) <= _LOAD_AGREE * max(m.u_max, -m.u_min):
+            # Two ticks under one input lost the same: a load, or a gain error (alike under one input). Taken for a
+            # load provisionally, until the input changes (see _shift); one that would leave no input to move the
+            # axis is taken for the gain error.
+            confirmed = self.load if self._provisional is None else self._provisional
+            self._provisional = confirmed
+            self._set_load(told)
+            if self._blocked:
+                self._provisional = None
+                self._set_load(confirmed)
+
+    def _informative(self, tick) -> bool:
+        """Whether a tick (v_prev, u, v, ...) on the map says the map holds: not one spent in or near the friction's
+        band, where the input (and a gain error with it) has no effect, and a fitted friction law only approximates
+        the simulator's."""
+        return not self.tick_map.coulomb or (self._clear(tick[0], tick[2]) and lost_input(
+            self.tick_map, tick[0], tick[1], tick[2], -self.load) is not None)
+
+    def _clear(self, *velocities) -> bool:
+        """Whether these velocities are clear of the band where the simulator's friction is not Coulomb's (twice its
+        widest edge, as the refit's sliding ticks, and a period's reach beyond)."""
+        laws = [law for law in (self._soft, self.tick_map.soft) if law is not None]
+        top = max(self._unshifted.u_max, -self._unshifted.u_min)
+        for law in laws:
+            clear = 2.0 * max(abs(e) for w in (-top, top) for e in law.edges(w))
+            if not all(abs(v) > clear + law.margin(v, top) for v in velocities):
+                return False
+        return True
+
+    def _set_load(self, load):
+        self.load = load
+        self._shift()
+
+    def _shift(self):
+        """The planning model: the move's bounds shifted by the load estimate; by a provisional one only where it
+        takes authority away (a gain error taken for a load must not make the law count on braking it lacks). A
+        load that leaves one bound unable to move the axis blocks the moves."""
+        m = self._unshifted
+        self._blocked = False
+        if self.load == 0.0 and self._provisional is None:
+            self.model = m
+            return
+        lo, hi = m.u_min + self.load, m.u_max + self.load
+        if self._provisional is not None:
+            lo, hi = max(lo, m.u_min + self._provisional), min(hi, m.u_max + self._provisional)
+        try:
+            self.model = dataclasses.replace(m, u_max=hi, u_min=lo)
+        except InvalidParameter:
+            self._blocked = True
 
     def _decide(self, x1, x2):
         if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
             self._hold, self._since = ("wait", self._wait, 0.0), 0
             self._wait -= 1
             return 0.0
+        if self._blocked:
+            # No input holds the axis against the load, let alone brings it to rest at the target: the bound that
+            # opposes the load, held (a move marked, not hunted)
+            self.load_blocked = True
+            m = self._unshifted
+            return (m.u_min if self.load > 0.0 else m.u_max) + self.load
         if self._approach is None:
             u = self._exact(x1, x2)
             if u != 0.0 and math.copysign(1.0, u) != self._sign:
@@ -173,7 +288,7 @@ class ExactSampled(AxisController):
                 return u
             self._approach = PTOS(self.base_model, self.period, alpha=APPROACH_ALPHA,
                                   k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9))
-            self._approach.set_target(self.target, self.model.u_max / self.base_model.u_max)
+            self._approach.set_target(self.target, self._bound_scale)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
         if self._at_rest(xi, x2):
@@ -237,7 +352,7 @@ class ExactSampled(AxisController):
         if self._at_rest(xi, x2):
             self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
-        if self.corrections == 0 and self._departed(x2):
+        if self.corrections == 0 and self._off_map:
             self._correct()
             m = self.model
         try:
@@ -316,11 +431,10 @@ class ExactSampled(AxisController):
         kind, _, u = self._hold
         xi = np.asarray(x1, dtype=float) - self.target
         v = np.asarray(x2, dtype=float)
-        rest = self._at_rest_many(xi, v)
         if kind == "rest":
-            return rest
+            return self._at_rest_many(xi, v) & self._quiet(v)
         if kind == "wait":
-            return np.ones(xi.shape, dtype=bool)
+            return self._quiet(v)
         if kind != "follow":
             return np.zeros(xi.shape, dtype=bool)
         # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of the one
@@ -332,31 +446,39 @@ class ExactSampled(AxisController):
         tol = 0.5 * _FOLLOW_TOL
         return (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
 
-    def _departed(self, v_now) -> bool:
-        """Whether the last tick's velocity is not what the map predicted (a model error or a disturbance)."""
-        if not self._seen:
-            return False
-        v, u, _ = self._seen[-1]
-        tm = self.tick_map
+    def _quiet(self, v) -> np.ndarray:
+        """Whether each tick of a held stretch (velocities ``v`` at ticks 1.., shape (K,)) leaves the load estimate
+        as it is: its velocity is the map's prediction from the tick before (a held rest or wait checks no plan)."""
+        tm, u = self.tick_map, self._last[1] + self.load
+        prev = np.concatenate(([self._last[0]], v[:-1]))
         if tm.coulomb:
-            return abs(v_now - tm.advance(0.0, v, u, 1)[1]) > _FOLLOW_TOL * self._scale_v
-        return abs(v_now - (tm.beta * v + tm.delta * u + tm.c2)) > _FOLLOW_TOL * self._scale_v
+            pred = np.array([tm.advance(0.0, w, u, 1)[1] for w in prev.tolist()])
+        else:
+            pred = tm.beta * prev + tm.delta * u + tm.c2
+        return np.cumprod(np.abs(v - pred) <= _LOAD_TOL * self._scale_v).astype(bool)
 
     def _correct(self) -> bool:
         """Refit the map to the ticks seen (:func:`~tmc_mujoco.control.refit.refit_tick_map`, see _FIT_TICKS) and
         plan on it, and on the axis model it implies, from now on; False if the ticks determine no map."""
         tm = self.tick_map
-        fitted = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL)
-        if fitted is None:
+        known = self.load if self._provisional is None else self._provisional
+        got = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL, known)
+        if got is None:
             return False
+        fitted, load = got
+        base = self.base_model
+        try:
+            base = dataclasses.replace(base, a=base.a + (math.log(fitted.beta) - math.log(tm.beta)) / self.period,
+                                       b=base.b * fitted.delta / tm.delta, coulomb=fitted.coulomb)
+        except InvalidParameter:  # a fit no axis has (friction beyond the bounds): the ticks told nothing usable
+            return False
+        self.load, self._provisional, self._gain_error = load, None, False
         self.tick_map = fitted
         self._gp, self._gv = fitted.input_response(1)
-        base = self.base_model
-        scale = self.model.u_max / base.u_max
-        drift = (math.log(fitted.beta) - math.log(tm.beta)) / self.period
-        self.base_model = dataclasses.replace(base, a=base.a + drift, b=base.b * fitted.delta / tm.delta,
-                                              coulomb=fitted.coulomb)
-        self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
+        scale = self._bound_scale
+        self.base_model = base
+        self._unshifted = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
+        self._shift()
         self._hold, self._queue = (None, 1, 0.0), []
         self.corrections += 1
         return True
@@ -366,11 +488,12 @@ class ExactSampled(AxisController):
             # Only the last _FIT_TICKS of these ticks stay in the window: walk those.
             vals = np.asarray(x2, dtype=float).tolist()
             start = max(0, len(vals) - (self._seen.maxlen or len(vals)))
-            prev, u_prev = (self._last[0], self._last[1]) if start == 0 else (vals[start - 1], self._hold[2])
+            u = self._last[1]  # the output held
+            prev = self._last[0] if start == 0 else vals[start - 1]
             for v in vals[start:]:
-                self._seen.append((prev, u_prev, v))
-                prev, u_prev = v, self._hold[2]
-            self._last = (vals[-1], self._hold[2])
+                self._seen.append((prev, u, v))
+                prev = v
+            self._last = (vals[-1], u)
         self._since += len(x1)
         self._wait = max(0, self._wait - len(x1))
         if len(x1):

@@ -19,17 +19,18 @@ from ..errors import InvalidParameter
 __all__ = ["refit_tick_map"]
 
 
-def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float) -> TickMap | None:
-    """The map ``v+ = beta*v + delta*u + c`` fitted (least squares) to ``seen`` [(v, u, v one tick later)], with
-    alpha and gamma carried over as the effective arc implies; None if the ticks do not determine one map: fewer
-    than ``min_ticks`` usable ticks, one input only (a gain error and a constant load look the same), a constant
-    other than the map's own (a load acted), or a residual above ``tol`` of the input's effect.
+def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float, load: float = 0.0) -> tuple[TickMap, float] | None:
+    """The map ``v+ = beta*v + delta*(u + load) + c2`` fitted (least squares) to ``seen`` [(v, u applied, v one tick
+    later)], with alpha and gamma carried over as the effective arc implies, and the steady load it implies [units
+    of u]; None if the ticks do not determine one map: fewer than ``min_ticks`` usable ticks, one input only (a gain
+    error and a constant load look the same), or a residual above ``tol`` of the input's effect (a load that changed
+    within the window, say). c2 is the map's own: the fitted constant beyond it is the load.
 
     With dry friction the sliding ticks (one velocity sign throughout, clear of the band where the simulator's
-    friction is not saturated) are fitted with the friction as a third unknown, ``v+ = beta*v + delta*u -
-    sigma*g + c2`` with c2 the map's own: a constant load is then taken for a friction error (they look the same
-    while the sign holds). The simulator's friction law near standstill (``soft``) is carried over with the fitted
-    drift, gain and friction."""
+    friction is not saturated) are fitted with the friction as a third unknown, ``v+ = beta*v + delta*(u + load) -
+    sigma*g + c2`` with ``load`` as estimated so far (a constant load and a friction error look the same while the
+    sign holds). The simulator's friction law near standstill (``soft``) is carried over with the fitted drift, gain
+    and friction."""
     if len(seen) < min_ticks:
         return None
     v, u, v_next = (np.array(c) for c in zip(*seen, strict=True))
@@ -45,6 +46,7 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float) -> TickMap | N
     if not float(np.ptp(u)) > 1e-6 * float(np.max(np.abs(u))):
         return None
     if tm.coulomb:
+        u = u + load
         rows = np.column_stack([v, u, -sigma])
         (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
         fit = rows @ (beta, delta, g) + tm.c2
@@ -55,16 +57,19 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float) -> TickMap | N
     else:
         rows = np.column_stack([v, u, np.ones_like(v)])
         (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
-        if not (beta > 0.0 and delta * tm.delta > 0.0 and abs(c2 - tm.c2) <= tol * float(np.max(np.abs(delta * u)))):
-            return None  # a load acted during the window: not a model error
+        if not (beta > 0.0 and delta * tm.delta > 0.0):
+            return None
         fit, coulomb = rows @ (beta, delta, c2), 0.0
+        if abs(c2 - tm.c2 - delta * load) > tol * float(np.max(np.abs(delta * u))):
+            load = float((c2 - tm.c2) / delta)  # else the load known so far, to the fit's resolution
     if float(np.max(np.abs(fit - v_next))) > tol * float(np.max(np.abs(delta * u))):
         return None
     beta, delta = float(beta), float(delta)
     lam0, lam = math.log(tm.beta), math.log(beta)
     ratio = delta / tm.delta
-    return TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta, tm.c1, tm.c2,
-                   coulomb=coulomb, soft=_soft_on(tm, (lam - lam0) / tm.period, ratio, coulomb))
+    fitted = TickMap(tm.period, tm.alpha * phi1_f(lam) / phi1_f(lam0), beta, tm.gamma * ratio, delta, tm.c1, tm.c2,
+                     coulomb=coulomb, soft=_soft_on(tm, (lam - lam0) / tm.period, ratio, coulomb))
+    return fitted, load
 
 
 def _soft_on(tm: TickMap, drift: float, ratio: float, coulomb: float):

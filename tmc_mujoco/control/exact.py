@@ -62,6 +62,12 @@ _FIT_TOL = 1e-7
 # tick that follows a plan (each state within the tolerance of it) never moves the estimate, so a promise that holds
 # is not broken by it.
 _LOAD_TOL = 4.0 * _FOLLOW_TOL
+# A provisional load is confirmed by the first tick under a new input if that tick tells it to this fraction of the
+# larger bound (a gain error g misses by g times the input's change, a fraction g of the bounds; a load learned in the
+# friction's band is known to ~1e-9 of them).
+_LOAD_CONFIRM = 1e-6
+# Two ticks whose inputs differ by this fraction of the larger bound and that tell the same load rule out a gain error.
+_LOAD_DISTINCT = 1e-3
 # Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
 # rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
 _LOAD_AGREE = 1e-9
@@ -194,31 +200,45 @@ class ExactSampled(AxisController):
         off = self._off_map = abs(v - tm.advance(0.0, v_prev, u_prev + self.load, 1)[1]) > _LOAD_TOL * self._scale_v
         told = self.load
         if off:
-            got = lost_input(tm, v_prev, u_prev, v, -self.load) if self._clear(v_prev, v) else None
-            told = None if got is None else -got[0]  # None: a tick near the friction's band, where it is not Coulomb's
+            told = self._told(v_prev, u_prev, v)
         before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
         if self._provisional is not None and before is not None and u_prev != before[1]:
             self._confirm = True
         if self._confirm and told is not None:
-            # The first tick under a new input tells a load from a gain error: the map holds with a load, and
-            # misses by the gain error times the input's change without one.
+            # The first tick under a new input tells a load from a gain error: it tells the same load, or misses
+            # by the gain error times the input's change.
             self._confirm = False
             provisional, self._provisional = self._provisional, None
-            if off:  # a gain error: no more provisional loads until the refit has measured it
-                self._gain_error = True
+            m = self._unshifted
+            if abs(told - self.load) > _LOAD_CONFIRM * max(m.u_max, -m.u_min):
+                self._gain_error = True  # no more provisional loads until the refit has measured it
                 self._set_load(provisional)
                 return
-            self._shift()  # a load: its full shift
-        if told is None or not off or before is None or u_prev != before[1]:
+            self._set_load(told)  # a load: its full shift
+        if told is None or not off:
             return
         m = self._unshifted
-        if not before[4] and self._informative(before):
-            # The map held on the tick before, and the input did not change: a model error departs gradually (its
-            # miss is a function of v and u), so a sudden miss is a load that changed.
+        bound = max(m.u_max, -m.u_min)
+        if self.load != 0.0 and abs(told - self.load) <= _LOAD_CONFIRM * bound and self._clear(v_prev, v):
+            # a load known to a few digits (learned in the friction's band), told exactly
+            self._set_load(told)
+            return
+        if before is None:
+            return
+        if not before[4]:
+            if u_prev == before[1] and self._informative(before):
+                # The map held on the tick before, and the input did not change: a model error departs gradually
+                # (its miss is a function of v and u), so a sudden miss is a load that changed.
+                self._provisional, self._confirm = None, False
+                self._set_load(told)
+            return
+        if before[3] is None or abs(told - before[3]) > _LOAD_AGREE * bound:
+            return
+        if abs(u_prev - before[1]) >= _LOAD_DISTINCT * bound:
+            # Two ticks under different inputs lost the same: a load (a gain error loses in proportion to the input)
             self._provisional, self._confirm = None, False
             self._set_load(told)
-        elif not self._gain_error and before[3] is not None and before[4] and \
-                abs(told - before[3]) <= _LOAD_AGREE * max(m.u_max, -m.u_min):
+        elif not self._gain_error:
             # Two ticks under one input lost the same: a load, or a gain error (alike under one input). Taken for a
             # load provisionally, until the input changes (see _shift); one that would leave no input to move the
             # axis is taken for the gain error.
@@ -229,12 +249,28 @@ class ExactSampled(AxisController):
                 self._provisional = None
                 self._set_load(confirmed)
 
+    def _told(self, v_prev, u, v):
+        """The load a tick (v_prev under the applied u to v) tells: sliding clear of the friction's band, the map is
+        affine in the input with the gain delta, exactly; in the band only on the identified map (a fitted friction
+        law only approximates the simulator's), and not where the input has less than half its effect (there the
+        friction takes it: nothing to tell). None where it tells nothing."""
+        tm = self.tick_map
+        if self._clear(v_prev, v):
+            return self.load + (v - tm.advance(0.0, v_prev, u + self.load, 1)[1]) / tm.delta
+        if tm.soft is not self._soft:
+            return None
+        load = self.load
+        for _ in range(3):  # Newton on the miss: the gain is a finite difference, good to ~1e-7 in the band
+            got = lost_input(tm, v_prev, u, v, -load)
+            if got is None:
+                return None
+            load = -got[0]
+        return load
+
     def _informative(self, tick) -> bool:
-        """Whether a tick (v_prev, u, v, ...) on the map says the map holds: not one spent in or near the friction's
-        band, where the input (and a gain error with it) has no effect, and a fitted friction law only approximates
-        the simulator's."""
-        return not self.tick_map.coulomb or (self._clear(tick[0], tick[2]) and lost_input(
-            self.tick_map, tick[0], tick[1], tick[2], -self.load) is not None)
+        """Whether a tick (v_prev, u, v, ...) on the map says the map holds for the input: one that would tell a
+        load (see _told), not one spent where the input has no effect (a gain error is invisible there)."""
+        return not self.tick_map.coulomb or self._told(tick[0], tick[1], tick[2]) is not None
 
     def _clear(self, *velocities) -> bool:
         """Whether these velocities are clear of the band where the simulator's friction is not Coulomb's (twice its

@@ -1,0 +1,164 @@
+"""Moves under a steady load: the exact law measures the load from its map's one-tick miss and plans on the bounds
+shifted by it. The reference is the loaded plant's own optimum: the axis with both bounds shifted by the load (it
+steps u + load), planned by :meth:`AxisModel.plan` from each move's measured start."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import pytest
+
+from tmc_mujoco.control.exact import ExactSampled
+from tmc_mujoco.core.axis import AxisModel
+from tmc_mujoco.core.discrete import TickMap
+from tmc_mujoco.metrics import run_metrics, sign_changes
+from tmc_mujoco.resources import bundled_scenarios
+from tmc_mujoco.scenario import from_dict, load
+from tmc_mujoco.sim.run import run
+
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+
+# A decoupled 3-slide gantry (12 / 6 / 2 kg, damping 10 / 4 / 2 N*s/m, the vertical z against gravity, so its bounds
+# above the hold are asymmetric: 40 - 19.62 up, -40 - 19.62 down), gear 1, dry friction 1.5 / 1.0 / 0.8 N with noslip.
+XML = """<mujoco><option timestep="0.001" integrator="{integrator}" gravity="0 0 -9.81" noslip_iterations="20"/>
+  <default><joint type="slide" range="-2 2"/><geom contype="0" conaffinity="0" size="0.02"/></default>
+  <worldbody>
+    <body><joint name="x" axis="1 0 0" damping="10" {fx}/><geom mass="12"/>
+      <body><joint name="y" axis="0 1 0" damping="4" {fy}/><geom mass="6"/>
+        <body><joint name="z" axis="0 0 1" damping="2" {fz}/><geom mass="2"/></body></body></body>
+  </worldbody>
+  <actuator><motor joint="x" ctrlrange="-50 50"/><motor joint="y" ctrlrange="-30 30"/>
+    <motor joint="z" ctrlrange="-40 40"/></actuator>
+</mujoco>"""
+FRICTION = {"fx": 'frictionloss="1.5"', "fy": 'frictionloss="1.0"', "fz": 'frictionloss="0.8"'}
+# The smaller bound magnitude above the hold per axis [N]: z's is 40 - 2 kg * 9.81 m/s^2 (the carriages above it
+# hang on their own slides, so z carries 2 kg)
+SMALLER_BOUND = {"x": 50.0, "y": 30.0, "z": 40.0 - 2.0 * 9.81}
+TARGETS = {"x": 0.3, "y": -0.2, "z": 0.15}
+PERIOD = 0.002
+
+
+def _gantry(tmp_path, integrator, loads, friction=True, move_at=1.0, duration=2.5):
+    """The inline gantry at rest at 0, a move of each axis to TARGETS at ``move_at``, and the constant loads
+    ``loads`` {axis: (start [s], amplitude [N])} to the end."""
+    xml = XML.format(integrator=integrator, **(FRICTION if friction else dict.fromkeys(FRICTION, "")))
+    path = tmp_path / f"gantry3_{integrator}_{friction}.xml"
+    path.write_text(xml)
+    return from_dict({
+        "model": str(path), "duration": duration, "control_period": PERIOD, "controller": "exact",
+        "axes": {k: {"initial": [0.0, 0.0], "reference": [[0.0, 0.0], [move_at, t]]} for k, t in TARGETS.items()},
+        "disturbances": [{"axis": k, "start": t0, "stop": duration, "amplitude": a} for k, (t0, a) in loads.items()],
+    })
+
+
+def loaded_time(model: AxisModel, x0, target, load_u: float) -> float:
+    """T* of the loaded plant: the axis steps u + load, so its bounds are shifted by the load."""
+    return dataclasses.replace(model, u_max=model.u_max + load_u, u_min=model.u_min + load_u).plan(x0, target).duration
+
+
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+@pytest.mark.parametrize("integrator,fraction,sign", list(itertools.product(INTEGRATORS, (0.1, 0.5), (1.0, -1.0))))
+def test_a_move_that_starts_under_a_steady_load_arrives_near_the_loaded_optimum(tmp_path, integrator, fraction,
+                                                                                sign, mode):
+    loads = {k: (0.4, sign * fraction * b) for k, b in SMALLER_BOUND.items()}  # at rest from 0.4 s, moves at 1 s
+    result = run(_gantry(tmp_path, integrator, loads), mode=mode)
+    h = result.control_period
+    for name, mms in run_metrics(result).items():
+        trace = result.axes[name]
+        move, mm = trace.moves[1], mms[1]
+        t_star = loaded_time(trace.model, move.x0, move.target, loads[name][1])  # gear 1: the load is in units of u
+        assert abs(move.x0[0]) <= 1e-6, (name, move.x0)  # the load was caught at rest, before the move
+        assert mm.arrival_time is not None, name
+        # measured: within 1.01 x T* of the loaded plant (0.6 to 3 ticks late), 1-3 sign changes
+        assert mm.arrival_time <= 1.15 * t_star + 5 * h, (name, mm.arrival_time, t_star)
+        assert mm.switches_after == 0 and not move.final_approach, name
+        assert abs(trace.position[-1] - move.target) <= 1e-9, name
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_frictionless_moves_under_a_steady_load_reach_the_loaded_optimum(tmp_path, integrator):
+    """Without friction the map is affine: the load is known exactly one tick after it starts."""
+    loads = {k: (0.4, -0.5 * b) for k, b in SMALLER_BOUND.items()}
+    result = run(_gantry(tmp_path, integrator, loads, friction=False))
+    h = result.control_period
+    for name, mms in run_metrics(result).items():
+        trace = result.axes[name]
+        move, mm = trace.moves[1], mms[1]
+        t_star = loaded_time(trace.model, move.x0, move.target, loads[name][1])
+        assert mm.arrival_time is not None and mm.arrival_time <= t_star + 2 * h, (name, mm.arrival_time, t_star)
+        assert mm.switches <= 2 and mm.switches_after == 0, name
+
+
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+@pytest.mark.parametrize("integrator,sign", list(itertools.product(INTEGRATORS, (1.0, -1.0))))
+def test_a_load_that_appears_during_a_move_is_absorbed(tmp_path, integrator, sign, mode):
+    """The load starts 0.1 s into the move (on the first bang): the move re-plans once on the shifted bounds."""
+    loads = {k: (1.1, sign * 0.5 * b) for k, b in SMALLER_BOUND.items()}
+    result = run(_gantry(tmp_path, integrator, loads), mode=mode)
+    k_load = round(1.1 / result.control_period)
+    for name, mms in run_metrics(result).items():
+        trace, mm = result.axes[name], mms[1]
+        assert mm.arrival_time is not None, name
+        k_arrive = round((trace.moves[1].t_start + mm.arrival_time) / result.control_period)
+        assert sign_changes(trace.control[k_load:k_arrive]) <= 4, name
+        assert mm.switches_after == 0 and not trace.moves[1].final_approach, name
+
+
+def _bundled_gantry_with_loads(tmp_path, integrator="RK4"):
+    """The bundled demo with the issue's loads: 10 % of each bound (x +6 N from 4 s, y -4 N from 3 s, z +2 N from
+    5 s), to the end."""
+    src = bundled_scenarios()["gantry"]
+    sc = load(src)
+    text = src.read_text().replace('model = "cartesian3"', f'model = "{tmp_path / "g.xml"}"')
+    (tmp_path / "g.xml").write_text(sc.model.read_text().replace('integrator="RK4"', f'integrator="{integrator}"'))
+    for axis, start, amplitude in (("x", 4.0, 6.0), ("y", 3.0, -4.0), ("z", 5.0, 2.0)):
+        text += f'\n[[disturbances]]\naxis = "{axis}"\nstart = {start}\nstop = 12.0\namplitude = {amplitude}\n'
+    path = tmp_path / "gantry_loads.toml"
+    path.write_text(text)
+    return load(path), {"x": (4.0, 6.0), "y": (3.0, -4.0), "z": (5.0, 2.0)}
+
+
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+@pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
+def test_the_bundled_gantry_under_the_issues_loads(tmp_path, integrator, mode):
+    """Before the load estimate all six moves that start under these loads never arrived (0.15-0.93 mm off)."""
+    sc, loads = _bundled_gantry_with_loads(tmp_path, integrator)
+    result = run(sc, mode=mode)
+    h = result.control_period
+    kinds = []
+    for name, mms in run_metrics(result).items():
+        trace = result.axes[name]
+        start, amplitude = loads[name]
+        for move, mm in zip(trace.moves, mms, strict=True):
+            assert mm.arrival_time is not None, (name, move.index)
+            assert mm.switches_after == 0 and not move.final_approach, (name, move.index)
+            if move.t_start > start:  # under the load from its start
+                t_star = loaded_time(trace.model, move.x0, move.target, amplitude)
+                assert mm.arrival_time <= 1.15 * t_star + 5 * h, (name, move.index, mm.arrival_time, t_star)
+                kinds.append("under")
+            elif abs(move.t_start - start) < 0.5 * h:  # the load appears with the move
+                k0 = round(start / h)
+                k1 = round((move.t_start + mm.arrival_time) / h)
+                assert sign_changes(trace.control[k0 + 1:k1]) <= 4, (name, move.index)
+                kinds.append("with")
+    assert sorted(kinds) == ["under"] * 3 + ["with"] * 3
+
+
+def test_a_load_beyond_the_bound_is_reported_not_hunted():
+    """A load of 1.5 x u_max pushing backward on an axis at rest: no input holds it, let alone brings it to a
+    target. The law holds the bound that opposes the load and marks the move, this one and the next."""
+    axis = AxisModel(-0.5, 1.0, 5.0)
+    plant = TickMap.zero_order_hold(axis.a, axis.b, 1e-3)
+    law = ExactSampled(axis, 1e-3)
+    law.set_target(0.0)
+    x, v, outputs = 0.0, 0.0, []
+    for k in range(300):
+        u = law(x, v)
+        outputs.append(u)
+        x, v = plant.advance(x, v, u - 7.5 * (k >= 5), 1)
+    assert law.load_blocked and law.load == pytest.approx(-7.5, rel=1e-12)
+    assert outputs[:5] == [0.0] * 5 and all(u == axis.u_max for u in outputs[7:])  # the bound, held: no hunting
+    law.set_target(0.1)
+    assert not law.load_blocked
+    assert law(x, v) == axis.u_max and law.load_blocked

@@ -66,6 +66,8 @@ _LOAD_TOL = 4.0 * _FOLLOW_TOL
 # larger bound (a gain error g misses by g times the input's change, a fraction g of the bounds; a load learned in the
 # friction's band is known to ~1e-9 of them).
 _LOAD_CONFIRM = 1e-6
+# Slower than this (relative to the move's velocity scale) an axis is near rest for the load estimate under model error.
+_LOAD_REST = 1e-3
 # Two ticks whose inputs differ by this fraction of the larger bound and that tell the same load rule out a gain error.
 _LOAD_DISTINCT = 1e-3
 # Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
@@ -224,6 +226,14 @@ class ExactSampled(AxisController):
             self._set_load(told)
             return
         if before is None:
+            return
+        if u_prev == before[1] and before[3] is not None and self._gain_error and \
+                max(abs(v_prev), abs(v)) <= _LOAD_REST * self._scale_v:
+            # Near rest a model error hides no load: a drift error's miss goes with v, a gain error's with the
+            # input and the load together, which the estimate drives to zero as the input comes to hold the axis
+            # (each tick tells the load again, a gain error's fraction closer).
+            self._provisional, self._confirm = None, False
+            self._set_load(told)
             return
         if not before[4]:
             if u_prev == before[1] and self._informative(before):

@@ -45,7 +45,17 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float, load: float = 
             return None
     if not float(np.ptp(u)) > 1e-6 * float(np.max(np.abs(u))):
         return None
-    if tm.coulomb:
+    if tm.coulomb and load != 0.0 and np.all(sigma == sigma[0]):
+        # Under one velocity sign a load and a friction error look the same; a load has been seen: the friction
+        # is kept and the constant is the load
+        offset = tm.friction_offset
+        rows = np.column_stack([v, u - sigma * offset, np.ones_like(v)])
+        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
+        if not (beta > 0.0 and delta * tm.delta > 0.0):
+            return None
+        fit, coulomb = rows @ (beta, delta, c2), tm.coulomb
+        load = float((c2 - tm.c2) / delta)
+    elif tm.coulomb:
         u = u + load
         rows = np.column_stack([v, u, -sigma])
         (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)

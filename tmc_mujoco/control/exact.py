@@ -44,6 +44,9 @@ _ARC_MARGIN = 1
 _MAX_SIGN_CHANGES = 6
 APPROACH_ALPHA = 0.5
 APPROACH_K2_TICKS = 0.05
+# The final approach's load estimate follows each tick's by this fraction (a gain error off by a factor 2 either
+# way keeps the observer's loop stable: its gain times the plant's over the model's stays below 2).
+APPROACH_OBSERVER = 0.5
 # Before that, when a re-plan follows a tick whose velocity was not the map's prediction, the law fits the velocity
 # map v+ = beta*v + delta*u + c to the last _FIT_TICKS ticks it saw (least squares). If those ticks hold two inputs
 # (with one, a gain error and a constant load cannot be told apart), c is the map's own (no load acted) and the fit
@@ -68,6 +71,8 @@ _LOAD_TOL = 4.0 * _FOLLOW_TOL
 _LOAD_CONFIRM = 1e-6
 # Slower than this (relative to the move's velocity scale) an axis is near rest for the load estimate under model error.
 _LOAD_REST = 1e-3
+# A gain error below this fraction is taken for a load (a drift error changes what a tick tells with v, by ~|da|*v/b).
+_LOAD_GAIN = 1e-3
 # Two ticks whose inputs differ by this fraction of the larger bound and that tell the same load rule out a gain error.
 _LOAD_DISTINCT = 1e-3
 # Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
@@ -204,6 +209,13 @@ class ExactSampled(AxisController):
         if off:
             told = self._told(v_prev, u_prev, v)
         before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
+        if self._approach is not None:
+            # The final approach is a feedback loop: the load (with whatever model error it hides) is its integral
+            # action, a low-pass of what each tick tells
+            if off and told is not None:
+                self._provisional, self._confirm = None, False
+                self._set_load(self.load + APPROACH_OBSERVER * (told - self.load))
+            return
         if self._provisional is not None and before is not None and u_prev != before[1]:
             self._confirm = True
         if self._confirm and told is not None:
@@ -212,7 +224,8 @@ class ExactSampled(AxisController):
             self._confirm = False
             provisional, self._provisional = self._provisional, None
             m = self._unshifted
-            if abs(told - self.load) > _LOAD_CONFIRM * max(m.u_max, -m.u_min):
+            if abs(told - self.load) > max(_LOAD_CONFIRM * max(m.u_max, -m.u_min),
+                                           _LOAD_GAIN * abs(u_prev - before[1])):
                 self._gain_error = True  # no more provisional loads until the refit has measured it
                 self._set_load(provisional)
                 return
@@ -526,6 +539,7 @@ class ExactSampled(AxisController):
         self._unshifted = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
         self._shift()
         self._hold, self._queue = (None, 1, 0.0), []
+        self._sign_changes = 0  # a limit cycle is counted on the map the law plans on: this one starts afresh
         self.corrections += 1
         return True
 

@@ -46,14 +46,15 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float, load: float = 
     if not float(np.ptp(u)) > 1e-6 * float(np.max(np.abs(u))):
         return None
     if tm.coulomb and load != 0.0 and np.all(sigma == sigma[0]):
-        # Under one velocity sign a load and a friction error look the same; a load has been seen: the friction
-        # is kept and the constant is the load
-        offset = tm.friction_offset
-        rows = np.column_stack([v, u - sigma * offset, np.ones_like(v)])
-        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)
+        # Under one velocity sign a load and a friction error look the same; a load has been seen: the friction's
+        # deceleration is kept (a gain error changes the friction in input units, not its effect) and the constant
+        # is the load
+        drag = sigma * tm.delta * tm.friction_offset
+        rows = np.column_stack([v, u, np.ones_like(v)])
+        (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next + drag, rcond=None)
         if not (beta > 0.0 and delta * tm.delta > 0.0):
             return None
-        fit, coulomb = rows @ (beta, delta, c2), tm.coulomb
+        fit, coulomb = rows @ (beta, delta, c2) - drag, float(tm.coulomb * tm.delta / delta)
         load = float((c2 - tm.c2) / delta)
     elif tm.coulomb:
         u = u + load

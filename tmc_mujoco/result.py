@@ -29,6 +29,9 @@ class Move:
         sync_plan: in a synchronized run, the plan the move ran when it is not ``plan``: the true axis with its
             bounds scaled (:class:`~tmc_mujoco.core.sync.SyncPlan`); None otherwise.
         delay: the wait at rest [s] before the move started (``SyncPlan.delays``).
+        learned: what the controller had measured of the plant at the move's end (the exact law: ``load``
+            [units of u], ``load_blocked``, ``fitted`` a, b, coulomb after a refit, else None); None for a
+            controller that measures nothing.
     """
 
     index: int
@@ -42,6 +45,7 @@ class Move:
     min_ticks: int | None = None
     sync_plan: MinTimePlan | None = None
     delay: float = 0.0
+    learned: dict | None = None
 
     @property
     def executed(self) -> MinTimePlan | None:

@@ -38,6 +38,7 @@ def summary(result: RunResult, metrics=None) -> dict:
                 "peak_control": mm.peak_control,
                 "final_approach": move.final_approach,
                 "min_ticks": move.min_ticks,
+                "learned": move.learned,
             })
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
                       "u_max": ax.model.u_max, "u_hold": ax.u_hold, "coulomb": ax.model.coulomb,

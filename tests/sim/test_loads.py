@@ -16,6 +16,7 @@ from tmc_mujoco.metrics import run_metrics, sign_changes
 from tmc_mujoco.resources import bundled_scenarios
 from tmc_mujoco.scenario import from_dict, load
 from tmc_mujoco.sim.run import run
+from tmc_mujoco.summary import summary
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 
@@ -162,3 +163,60 @@ def test_a_load_beyond_the_bound_is_reported_not_hunted():
     law.set_target(0.1)
     assert not law.load_blocked
     assert law(x, v) == axis.u_max and law.load_blocked
+
+
+def test_the_summary_reports_the_load_and_the_fitted_axis(tmp_path):
+    """Per move, what the law had learned by its end: on the bundled gantry the issue's loads to ~1e-14, and on
+    a frictionless gantry with a x 1.25, b x 0.8 inside the controller the refit's a and b (the plant's, to the
+    difference between the discrete map's gain and the continuous b) beside the load."""
+    sc, loads = _bundled_gantry_with_loads(tmp_path)
+    for name, axis in summary(run(sc))["axes"].items():
+        start, amplitude = loads[name]
+        for move in axis["moves"]:
+            expected = amplitude if move["t_start"] >= start else 0.0
+            assert move["learned"]["load"] == pytest.approx(expected, rel=1e-12, abs=1e-12), (name, move["t_start"])
+            assert move["learned"]["load_blocked"] is False
+    sc = dataclasses.replace(_gantry(tmp_path, "RK4", {"x": (0.4, -10.0), "y": (0.4, 6.0), "z": (0.4, 2.0)},
+                                     friction=False), mismatch_a=1.25, mismatch_b=0.8)
+    for name, axis in summary(run(sc))["axes"].items():
+        learned = axis["moves"][-1]["learned"]
+        assert learned["load"] == pytest.approx({"x": -10.0, "y": 6.0, "z": 2.0}[name], rel=1e-6), name
+        assert learned["fitted"]["a"] == pytest.approx(axis["a"], rel=1e-6), name
+        assert learned["fitted"]["b"] == pytest.approx(axis["b"], rel=1e-3), name
+        assert axis["moves"][-1]["arrival_time"] is not None, name
+
+
+MODEL_ERRORS = [(0.8, 1.0), (1.25, 1.0), (1.0, 0.8), (1.0, 1.25), (0.8, 0.8), (1.25, 1.25), (0.8, 1.25), (1.25, 0.8)]
+
+
+@pytest.mark.parametrize("mismatch", MODEL_ERRORS)
+def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_path, mismatch):
+    """The issue's loads with a, b x 0.8 / 1.25 inside the controller (implicitfast): before the load estimate every
+    move under the load parked 3e-6 to 1e-5 m off the target with u = -load."""
+    sc, loads = _bundled_gantry_with_loads(tmp_path, "implicitfast")
+    result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
+    for name, mms in run_metrics(result).items():
+        trace = result.axes[name]
+        start, amplitude = loads[name]
+        for move, mm in zip(trace.moves, mms, strict=True):
+            assert mm.arrival_time is not None, (name, move.index)  # inside 1e-6 m and 1e-6 m/s, to the move's end
+            if move.plan is not None and move.plan.duration > 0.0:
+                t_star = loaded_time(trace.model, move.x0, move.target, amplitude if move.t_start >= start else 0.0)
+                assert mm.arrival_time <= 2.0 * t_star, (name, move.index)  # measured worst 1.92 (z, a x 1.25)
+
+
+@pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
+def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
+    """With friction at 2 ms, loads of 10 % and 50 % and a or b x 0.8 / 1.25 inside the controller (48 axis-moves
+    per integrator). Measured: 42 of 48 arrive with RK4 (worst miss 2.8e-5 m), 46 with implicitfast (9.2e-8 m); the
+    others end in a limit cycle of MuJoCo's friction band against the final approach's Coulomb feed-forward, or
+    their refit took the load for friction."""
+    arrived, worst = 0, 0.0
+    for mismatch, fraction in itertools.product(MODEL_ERRORS, (0.1, 0.5)):
+        loads = {k: (0.4, -fraction * b) for k, b in SMALLER_BOUND.items()}
+        sc = _gantry(tmp_path, integrator, loads, duration=3.0)
+        result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
+        for mms in run_metrics(result).values():
+            arrived += mms[1].arrival_time is not None
+            worst = max(worst, abs(mms[1].final_error[0]))
+    assert arrived >= {"RK4": 42, "implicitfast": 46}[integrator] and worst <= 3e-5, (arrived, worst)

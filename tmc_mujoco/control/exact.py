@@ -191,6 +191,14 @@ class ExactSampled(AxisController):
         """Whether the current move has been handed to the final approach (the plant is not the planned map)."""
         return self._approach is not None
 
+    def learned(self) -> dict:
+        """What the law has measured of its plant, as plain data: ``load`` [units of u] (the steady load as
+        estimated), ``load_blocked`` (the current move's load leaves no input to hold the axis) and ``fitted``: the
+        axis model the refit implies (``{"a", "b", "coulomb"}``), or None before a refit."""
+        m = self.base_model
+        fitted = {"a": m.a, "b": m.b, "coulomb": m.coulomb} if self.corrections else None
+        return {"load": self.load, "load_blocked": self.load_blocked, "fitted": fitted}
+
     def __call__(self, x1, x2):
         if self._last is not None:
             self._seen.append((self._last[0], self._last[1], x2))

@@ -116,6 +116,12 @@ def _check_horizons(scenario: Scenario, name: str, model) -> None:
 
 
 
+def _learned(controller) -> dict | None:
+    """What a controller reports it learned of its plant (the exact law's load and refit), or None."""
+    learned = getattr(controller, "learned", None)
+    return None if learned is None else learned()
+
+
 @dataclass
 class _Axis:
     """One axis of a run in progress."""
@@ -161,6 +167,7 @@ class _Run:
         self._moves = {ax.name: [] for ax in self.axes}  # (tick, x0, target, planned arrival) per started move
         # Per move, whether the controller handed it to its final approach (read when the move ends).
         self._approach = {ax.name: [] for ax in self.axes}
+        self._learned = {ax.name: [] for ax in self.axes}  # and what it had learned of the plant by then
         self._targets = {ax.name: [] for ax in self.axes}  # (tick, the controller's target from then on [m])
         # The ticks computed one by one, and their states and inputs, row after row in flat Python lists, put into
         # the arrays above once, after the run: a numpy row or scalar write per tick costs more than the rest of the
@@ -224,6 +231,7 @@ class _Run:
             scales, planned, delays = sp.scales, sp.arrival_times, sp.delays
         for (ax, x0, target), scale, when, delay in zip(starting, scales, planned, delays, strict=True):
             self._approach[ax.name].append(getattr(ax.controller, "approach_engaged", False))  # the move that ends
+            self._learned[ax.name].append(_learned(ax.controller))
             wait = round(delay / self.period)  # an axis friction keeps from being slowed waits at rest instead
             ax.controller.set_target(target, bound_scale=scale, **({"delay_ticks": wait} if wait else {}))
             self._moves[ax.name].append((k, x0, target, when, scale, wait * self.period))
@@ -348,6 +356,7 @@ class _Run:
         mv = []
         starts = self._moves[ax.name]
         approach = [*self._approach[ax.name][1:], getattr(ax.controller, "approach_engaged", False)]
+        learned = [*self._learned[ax.name][1:], _learned(ax.controller)]
         for i, (k0, x0, target, planned, scale, delay) in enumerate(starts):
             k1 = starts[i + 1][0] if i + 1 < len(starts) else self.n_ticks
             try:
@@ -356,7 +365,7 @@ class _Run:
             except InfeasibleStateError:
                 plan = ran = None
             mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i],
-                           self._min_ticks(ax, plan), ran, delay))
+                           self._min_ticks(ax, plan), ran, delay, learned[i]))
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
                          tuple(mv))
 

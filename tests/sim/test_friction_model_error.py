@@ -1,0 +1,40 @@
+"""Dry friction with a model error inside the exact law (a or b x 0.5 ... 2), on the inline 3-slide gantry of
+tests/sim/test_loads.py (implicitfast, 2 ms): three moves per axis, the first of each before the refit has two
+inputs to tell a gain from a load. The measured table of the README's robustness section."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from test_loads import _gantry
+
+from tmc_mujoco.metrics import run_metrics
+from tmc_mujoco.sim.run import run
+
+REFERENCES = {"x": ((0.0, 0.0), (0.2, 0.3), (1.4, -0.25), (2.6, 0.05)),
+              "y": ((0.0, 0.0), (0.2, -0.2), (1.4, 0.25), (2.6, 0.0)),
+              "z": ((0.0, 0.0), (0.2, 0.15), (1.4, -0.2), (2.6, 0.1))}
+GRID = [(a, 1.0) for a in (0.5, 0.8, 1.25, 2.0)] + [(1.0, b) for b in (0.5, 0.8, 1.25, 2.0)] + \
+    [(a, b) for a in (0.5, 2.0) for b in (0.5, 2.0)]
+
+
+def test_friction_with_model_error_on_the_inline_gantry(tmp_path):
+    """Measured (108 axis-moves): median 1.016 x T*; 106 within 2 x T*; z with a x 1.25 does not arrive (its
+    second move ends in the final approach's friction limit cycle) and z with a and b x 2 arrives at 2.53 x T*
+    (before the load estimate: 104 within 2 x, three that never arrive). Gain errors alone: at most 1.64 x."""
+    ratios, gain_only = [], []
+    for mismatch in GRID:
+        sc = _gantry(tmp_path, "implicitfast", {}, duration=3.8)
+        axes = {k: dataclasses.replace(v, reference=REFERENCES[k]) for k, v in sc.axes.items()}
+        result = run(dataclasses.replace(sc, axes=axes, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
+        for name, mms in run_metrics(result).items():
+            for move, mm in zip(result.axes[name].moves[1:], mms[1:], strict=True):
+                ratio = np.inf if mm.arrival_time is None else mm.arrival_time / move.plan.duration
+                ratios.append(ratio)
+                if mismatch[0] == 1.0:
+                    gain_only.append(ratio)
+    ratios = np.array(ratios)
+    assert len(ratios) == 108
+    assert np.median(ratios) <= 1.02 and np.count_nonzero(ratios <= 2.0) >= 106
+    assert max(gain_only) <= 1.65

@@ -118,9 +118,9 @@ def test_the_exact_law_arrives_at_the_discrete_plants_optimum(tmp_path, name, in
 @pytest.mark.parametrize("frictionless", [True, False])
 def test_gantry_model_error_arrives_and_stays(tmp_path, mismatch, frictionless):
     result = run(_variant(tmp_path, "gantry", "implicitfast", mismatch, frictionless))
-    # measured worst 1.65 without friction; 2.33 with it (z, a and b x 0.5: the move is handed to the
-    # friction-compensated PTOS approach)
-    bound = 1.7 if frictionless else 2.4
+    # measured worst 1.02 without friction, 1.79 with it (1.65 and 2.33 before the load estimate took a gain error
+    # under one input provisionally for a load)
+    bound = 1.1 if frictionless else 1.85
     for axis, mm in _moves(result):
         assert mm.arrival_time is not None, (axis, mm.index)
         assert mm.arrival_time <= bound * mm.analytic_time + 0.002, (axis, mm.index)

@@ -114,18 +114,20 @@ def test_fallback_input_keeps_the_state_in_the_band(name):
         assert abs(x1[0]) < abs(xi)
 
 
-def test_fallback_then_landing_on_an_independent_plant():
+@pytest.mark.parametrize("name", CASES)
+def test_fallback_then_landing_on_an_independent_plant(name):
     """From states whose first tick takes the fallback, the closed loop on the expm plant arrives within two ticks
-    of T* (T* from the planner; the arrival from the plant). The a = 5 axis does not: see the xfail test below."""
-    axis, h, distances = CASES["asym"]
+    of T* (T* from the planner; the arrival from the plant)."""
+    axis, h, distances = CASES[name]
     states = _fallback_states(axis, h, distances)
     assert len(states) >= 10
     for x0 in states:
         t_star = axis.plan(x0).duration
         ticks, inputs, why = closed_loop(axis, h, x0, int(t_star / h) + 50)
         assert ticks is not None, (x0, t_star, why)
-        assert t_star - 1e-9 <= ticks * h <= t_star + 2 * h, (x0, t_star, ticks * h)
-        assert inputs[0] > 0.0  # b < 0: u > 0 decelerates, holding the velocity below the upper edge
+        assert t_star - 1e-9 <= ticks * h <= t_star + 2 * h + 1e-9, (x0, t_star, ticks * h)
+        # the first input decelerates: it holds the velocity inside the edge the state moves along
+        assert math.copysign(1.0, axis.b * inputs[0]) == -math.copysign(1.0, x0[1])
 
 
 def test_outside_the_band_pushes_toward_it():
@@ -142,16 +144,16 @@ def test_outside_the_band_pushes_toward_it():
                 assert axis.b * u == pytest.approx(axis.acc_neg if v > 0 else axis.acc_pos, rel=1e-15), (axis, x, v, u)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: a > 0, state moving toward the target just inside the band edge (1e-4 of it at a = 5, T* 10-15 s; "
-    "6 mm/s of it at a = 2, T* 20 s): the fallback rides the switching curve onto the band edge itself (the "
-    "switch point is within e^(-a t2) of it, below double precision); there the velocity stays at the edge "
-    "(u = u2 holds it exactly) and the carriage drives past the target forever, or rounding puts it outside the "
-    "band. A landing exists: hold the velocity a representable distance (say 1e-12) inside the edge and brake "
-    "later, at a cost of a few ticks over T*."))
 @pytest.mark.parametrize("axis,h,x0", [(FAST, 0.01, (2.0, -0.19999)), (FAST, 0.01, (-3.0, 0.19999)),
                                        (ASYM, 0.005, (-9.5, 0.494)), (ASYM, 0.005, (-10.0, 0.494))])
 def test_fallback_states_near_the_edge_arrive(axis, h, x0):
+    """a > 0, moving toward the target just inside the band edge (1e-4 of it at a = 5, T* 10-15 s; 6 mm/s of it at
+    a = 2, T* 20 s): the optimum's final arc starts within e^(-a t2) of the edge, below double precision, and a
+    final arc from the edge itself (to rounding) stays on it and drives past the target. The law keeps the velocity
+    1e-12 of the band inside the edge (the drift then takes it off by itself) and brakes from there: measured 1-2
+    ticks after T*, one sign change."""
     t_star = axis.plan(x0).duration
-    ticks, _, why = closed_loop(axis, h, x0, int((t_star + 1.0) / h))
+    ticks, inputs, why = closed_loop(axis, h, x0, int((t_star + 1.0) / h))
     assert ticks is not None, why
+    assert ticks * h <= t_star + 2 * h + 1e-9, (ticks * h, t_star)
+    assert sum(1 for p, q in zip(inputs, inputs[1:], strict=False) if p * q < 0.0) <= 2

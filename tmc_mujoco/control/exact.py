@@ -57,13 +57,13 @@ _FIT_TICKS = 32
 _FIT_MIN_TICKS = 12
 _FIT_TOL = 1e-7
 # A steady load (a payload, a cable chain, a tilted base) shifts the plant's input: it steps u + load. The exact map
-# predicts each tick's velocity, so a tick whose velocity differs from the prediction (made with the load as
-# estimated) by more than the follow tolerance updates the estimate by the miss over the map's gain (deadbeat: a
-# constant load on the map's own plant is known exactly one tick after it starts), and every plan is made on the
-# bounds shifted by the estimate, where the law is exact again. A model error is taken for a load in the same way
-# until the refit tells them apart (the fitted map's constant term is the load). Four times the follow tolerance: a
-# tick that follows a plan (each state within the tolerance of it) never moves the estimate, so a promise that holds
-# is not broken by it.
+# predicts each tick's velocity, so a tick whose velocity misses the prediction (made with the load as estimated)
+# tells the load: the miss over the map's gain. Every plan is made on the bounds shifted by the estimate, where the law
+# is exact again. A model error misses too, so a miss is taken for a load only where a model error cannot explain it
+# (see _estimate): suddenly under a held input, or the same from two ticks under different inputs; from two ticks
+# under one input (a gain error looks the same) only provisionally. The misses are measured beyond four times the
+# follow tolerance: a tick that follows a plan (each state within the tolerance of it) never moves the estimate, so
+# a promise that holds is not broken by it.
 _LOAD_TOL = 4.0 * _FOLLOW_TOL
 # A provisional load is confirmed by the first tick under a new input if that tick tells it to this fraction of the
 # larger bound (a gain error g misses by g times the input's change, a fraction g of the bounds; a load learned in the
@@ -78,6 +78,8 @@ _LOAD_DISTINCT = 1e-3
 # Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
 # rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
 _LOAD_AGREE = 1e-9
+# The fallback keeps an unstable axis's velocity this fraction of the band's width inside its edge (see _inside_band).
+_EDGE_MARGIN = 1e-12
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
 # How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
@@ -138,6 +140,12 @@ class ExactSampled(AxisController):
     map (:meth:`TickMap.advance`) lands it on the target and no tick ends beyond the cap. Every sign change of u
     is one of: the switch to braking, the landing tick, and (where the cruise needs a hold of the other sign, or the
     cap tick's input has it) one more.
+
+    Under a steady load the plant steps u + load: the law estimates the load from its map's one-tick miss
+    (:attr:`load`, see ``_estimate``) and plans every tick plan on the bounds shifted by it, so on the loaded plant it
+    is exact again once the estimate has settled (one tick after a load starts on an affine map). A load that leaves
+    no input to hold the axis is held against with the opposing bound and marked (:attr:`load_blocked`). The
+    output is the decided total input minus the load, clipped to the unshifted bounds.
     """
 
     name = "exact"
@@ -628,6 +636,9 @@ class ExactSampled(AxisController):
                 if lo <= u_a <= hi and lo <= u_b <= hi:
                     if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1)), exact):
                         continue
+                    if m.a > 0.0 and n2 > 1 and self._on_edge(*self.tick_map.advance(
+                            *self.tick_map.advance(xi, v, first, n1), self._snap(u_a), 1)):
+                        continue  # a final arc from the band's edge (to rounding) never leaves it
                     blocks = [(first, n1)] if n1 > 0 else []
                     blocks.append((self._snap(u_a), 1))
                     if n2 > _ARC_MARGIN:
@@ -661,7 +672,28 @@ class ExactSampled(AxisController):
         (u_pos, s_pos), (u_neg, s_neg) = ((u1, s1), (u2, s2)) if s1 > 0.0 else ((u2, s2), (u1, s1))
         # Bisection, to 4e-16 of the larger end of the bracket.
         u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
-        return self._clip(u)
+        return self._inside_band(xi, v, self._clip(u))
+
+    def _inside_band(self, xi, v, u):
+        """``u``, or on an unstable axis the input whose tick ends _EDGE_MARGIN of the band's width inside the edge
+        the tick would reach (or cross): on the edge the velocity stays put under the braking input and the axis
+        drives past the target, while a representable distance inside the drift takes it off the edge by itself."""
+        if self.model.a <= 0.0:
+            return u
+        lo, hi = self.model.velocity_bounds
+        margin = _EDGE_MARGIN * (hi - lo)
+        v_end = self._tick_end(xi, v, u)[1]
+        if not self._on_edge(0.0, v_end):
+            return u
+        goal = hi - margin if v_end > hi - margin else lo + margin
+        return self._clip(u + (goal - v_end) / self._gv)
+
+    def _on_edge(self, _x, v) -> bool:
+        """Whether velocity v lies within _EDGE_MARGIN of the band's width of an unstable axis's band edge (or
+        beyond it)."""
+        lo, hi = self.model.velocity_bounds
+        margin = _EDGE_MARGIN * (hi - lo)
+        return not lo + margin <= v <= hi - margin
 
     def _lands(self, xi, v, blocks, landing: bool = True) -> bool:
         """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map (unless

@@ -71,7 +71,7 @@ def test_a_move_that_starts_under_a_steady_load_arrives_near_the_loaded_optimum(
         t_star = loaded_time(trace.model, move.x0, move.target, loads[name][1])  # gear 1: the load is in units of u
         assert abs(move.x0[0]) <= 1e-6, (name, move.x0)  # the load was caught at rest, before the move
         assert mm.arrival_time is not None, name
-        # measured: within 1.01 x T* of the loaded plant (0.6 to 3 ticks late), 1-3 sign changes
+        # measured: 0.2 to 1.3 ticks after the loaded plant's T* (at most 1.0096 x), 1-2 sign changes
         assert mm.arrival_time <= 1.15 * t_star + 5 * h, (name, mm.arrival_time, t_star)
         assert mm.switches_after == 0 and not move.final_approach, name
         assert abs(trace.position[-1] - move.target) <= 1e-9, name

@@ -11,9 +11,10 @@ import numpy as np
 from ..core import roots
 from ..core.discrete import TickMap
 from ..core.planner import switching_function_f
-from ..errors import InfeasibleStateError
+from ..errors import InfeasibleStateError, InvalidParameter
 from . import soft_plans
 from .base import AxisController
+from .friction_landing import lost_input
 from .ptos import PTOS
 from .refit import refit_tick_map
 from .soft_plans import free_pair
@@ -43,6 +44,9 @@ _ARC_MARGIN = 1
 _MAX_SIGN_CHANGES = 6
 APPROACH_ALPHA = 0.5
 APPROACH_K2_TICKS = 0.05
+# The final approach's load estimate follows each tick's by this fraction (a gain error off by a factor 2 either
+# way keeps the observer's loop stable: its gain times the plant's over the model's stays below 2).
+APPROACH_OBSERVER = 0.5
 # Before that, when a re-plan follows a tick whose velocity was not the map's prediction, the law fits the velocity
 # map v+ = beta*v + delta*u + c to the last _FIT_TICKS ticks it saw (least squares). If those ticks hold two inputs
 # (with one, a gain error and a constant load cannot be told apart), c is the map's own (no load acted) and the fit
@@ -52,6 +56,30 @@ APPROACH_K2_TICKS = 0.05
 _FIT_TICKS = 32
 _FIT_MIN_TICKS = 12
 _FIT_TOL = 1e-7
+# A steady load (a payload, a cable chain, a tilted base) shifts the plant's input: it steps u + load. The exact map
+# predicts each tick's velocity, so a tick whose velocity misses the prediction (made with the load as estimated)
+# tells the load: the miss over the map's gain. Every plan is made on the bounds shifted by the estimate, where the law
+# is exact again. A model error misses too, so a miss is taken for a load only where a model error cannot explain it
+# (see _estimate): suddenly under a held input, or the same from two ticks under different inputs; from two ticks
+# under one input (a gain error looks the same) only provisionally. The misses are measured beyond four times the
+# follow tolerance: a tick that follows a plan (each state within the tolerance of it) never moves the estimate, so
+# a promise that holds is not broken by it.
+_LOAD_TOL = 4.0 * _FOLLOW_TOL
+# A provisional load is confirmed by the first tick under a new input if that tick tells it to this fraction of the
+# larger bound (a gain error g misses by g times the input's change, a fraction g of the bounds; a load learned in the
+# friction's band is known to ~1e-9 of them).
+_LOAD_CONFIRM = 1e-6
+# Slower than this (relative to the move's velocity scale) an axis is near rest for the load estimate under model error.
+_LOAD_REST = 1e-3
+# A gain error below this fraction is taken for a load (a drift error changes what a tick tells with v, by ~|da|*v/b).
+_LOAD_GAIN = 1e-3
+# Two ticks whose inputs differ by this fraction of the larger bound and that tell the same load rule out a gain error.
+_LOAD_DISTINCT = 1e-3
+# Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
+# rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
+_LOAD_AGREE = 1e-9
+# The fallback keeps an unstable axis's velocity this fraction of the band's width inside its edge (see _inside_band).
+_EDGE_MARGIN = 1e-12
 # A promise to hold the rest input is renewed this often (the check then runs on the states reached).
 _REST_HOLD_TICKS = 1000
 # How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
@@ -112,6 +140,12 @@ class ExactSampled(AxisController):
     map (:meth:`TickMap.advance`) lands it on the target and no tick ends beyond the cap. Every sign change of u
     is one of: the switch to braking, the landing tick, and (where the cruise needs a hold of the other sign, or the
     cap tick's input has it) one more.
+
+    Under a steady load the plant steps u + load: the law estimates the load from its map's one-tick miss
+    (:attr:`load`, see ``_estimate``) and plans every tick plan on the bounds shifted by it, so on the loaded plant it
+    is exact again once the estimate has settled (one tick after a load starts on an affine map). A load that leaves
+    no input to hold the axis is held against with the opposing bound and marked (:attr:`load_blocked`). The
+    output is the decided total input minus the load, clipped to the unshifted bounds.
     """
 
     name = "exact"
@@ -124,6 +158,7 @@ class ExactSampled(AxisController):
         elif abs(tick_map.period - self.period) > 1e-12 * self.period:
             raise ValueError(f"tick map period {tick_map.period!r} s differs from the control period {period!r} s")
         self.tick_map = tick_map
+        self._soft = tick_map.soft  # the simulator's friction law as believed at first (a refit may drop it)
         self._gp, self._gv = tick_map.input_response(1)  # Gamma: one tick of unit input from rest
         self._scale_x = self._scale_v = 1.0
         # A promise: (kind, ticks from the promise for which it holds, the output), and ticks since it was made.
@@ -135,13 +170,25 @@ class ExactSampled(AxisController):
         self._wait = 0  # ticks of a timed hold before the move starts
         self._adrift = False  # the last re-plan followed a tick off the plan
         self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
-        self._last = None  # (v, u) of the last tick
+        self._last = None  # (v, u) of the last tick, u as applied
+        self._off_map = False  # the last tick's velocity was not the map's prediction (a load, model error)
+        self._tick_before = None  # the tick before the last: (v, u applied, v one tick later, load it told, off map)
+        # the load before one taken provisionally (see _estimate), or None; and whether a new input is to confirm it
+        self._provisional, self._confirm = None, False
+        self._gain_error = False  # a provisional load turned out a gain error (until the refit)
         self.corrections = 0
+        self.load = 0.0  # the steady load as estimated [units of u]: the plant steps u + load
+        self.load_blocked = False  # the current move's target lies beyond what the bounds can do against the load
+        self._bound_scale = 1.0
+        self._unshifted = model  # the controller's model with the move's bound scale, bounds not shifted
 
     def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
         """As :meth:`AxisController.set_target`; with ``delay_ticks`` the move starts that many ticks later, the
         hold input 0 until then whatever the state (a synchronized move's wait, :attr:`SyncPlan.delays`)."""
         super().set_target(target, bound_scale)
+        self._bound_scale, self._unshifted = bound_scale, self.model
+        self.load_blocked = False
+        self._shift()
         self._scale_x = self._scale_v = 1.0
         self._hold, self._since, self._queue = (None, 1, 0.0), 0, []
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
@@ -152,18 +199,161 @@ class ExactSampled(AxisController):
         """Whether the current move has been handed to the final approach (the plant is not the planned map)."""
         return self._approach is not None
 
+    def learned(self) -> dict:
+        """What the law has measured of its plant, as plain data: ``load`` [units of u] (the steady load as
+        estimated), ``load_blocked`` (the current move's load leaves no input to hold the axis) and ``fitted``: the
+        axis model the refit implies (``{"a", "b", "coulomb"}``), or None before a refit."""
+        m = self.base_model
+        fitted = {"a": m.a, "b": m.b, "coulomb": m.coulomb} if self.corrections else None
+        return {"load": self.load, "load_blocked": self.load_blocked, "fitted": fitted}
+
     def __call__(self, x1, x2):
         if self._last is not None:
             self._seen.append((self._last[0], self._last[1], x2))
-        u = self._decide(x1, x2)
+            self._estimate(self._last[0], self._last[1], x2)
+        # the law decides the plant's total input (u + load); the output is that minus the load
+        m = self._unshifted
+        u = min(max(self._decide(x1, x2) - self.load, m.u_min), m.u_max)
         self._last = (x2, u)
         return u
+
+    def _estimate(self, v_prev, u_prev, v):
+        """The load estimate after the tick from v_prev under the applied u_prev to v (see the comment on loads)."""
+        tm = self.tick_map
+        off = self._off_map = abs(v - tm.advance(0.0, v_prev, u_prev + self.load, 1)[1]) > _LOAD_TOL * self._scale_v
+        told = self.load
+        if off:
+            told = self._told(v_prev, u_prev, v)
+        before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
+        if self._approach is not None:
+            # The final approach is a feedback loop: the load (with whatever model error it hides) is its integral
+            # action, a low-pass of what each tick tells
+            if off and told is not None:
+                self._provisional, self._confirm = None, False
+                self._set_load(self.load + APPROACH_OBSERVER * (told - self.load))
+            return
+        if self._provisional is not None and before is not None and u_prev != before[1]:
+            self._confirm = True
+        if self._confirm and told is not None:
+            # The first tick under a new input tells a load from a gain error: it tells the same load, or misses
+            # by the gain error times the input's change.
+            self._confirm = False
+            provisional, self._provisional = self._provisional, None
+            m = self._unshifted
+            if abs(told - self.load) > max(_LOAD_CONFIRM * max(m.u_max, -m.u_min),
+                                           _LOAD_GAIN * abs(u_prev - before[1])):
+                self._gain_error = True  # no more provisional loads until the refit has measured it
+                self._set_load(provisional)
+                return
+            self._set_load(told)  # a load: its full shift
+        if told is None or not off:
+            return
+        m = self._unshifted
+        bound = max(m.u_max, -m.u_min)
+        if self.load != 0.0 and abs(told - self.load) <= _LOAD_CONFIRM * bound and self._clear(v_prev, v):
+            # a load known to a few digits (learned in the friction's band), told exactly
+            self._set_load(told)
+            return
+        if before is None:
+            return
+        if u_prev == before[1] and before[3] is not None and self._gain_error and \
+                max(abs(v_prev), abs(v)) <= _LOAD_REST * self._scale_v:
+            # Near rest a model error hides no load: a drift error's miss goes with v, a gain error's with the
+            # input and the load together, which the estimate drives to zero as the input comes to hold the axis
+            # (each tick tells the load again, a gain error's fraction closer).
+            self._provisional, self._confirm = None, False
+            self._set_load(told)
+            return
+        if not before[4]:
+            if u_prev == before[1] and self._informative(before):
+                # The map held on the tick before, and the input did not change: a model error departs gradually
+                # (its miss is a function of v and u), so a sudden miss is a load that changed.
+                self._provisional, self._confirm = None, False
+                self._set_load(told)
+            return
+        if before[3] is None or abs(told - before[3]) > _LOAD_AGREE * bound:
+            return
+        if abs(u_prev - before[1]) >= _LOAD_DISTINCT * bound:
+            # Two ticks under different inputs lost the same: a load (a gain error loses in proportion to the input)
+            self._provisional, self._confirm = None, False
+            self._set_load(told)
+        elif not self._gain_error:
+            # Two ticks under one input lost the same: a load, or a gain error (alike under one input). Taken for a
+            # load provisionally, until the input changes (see _shift); one that would leave no input to move the
+            # axis is taken for the gain error.
+            confirmed = self.load if self._provisional is None else self._provisional
+            self._provisional = confirmed
+            self._set_load(told)
+            if self._blocked:
+                self._provisional = None
+                self._set_load(confirmed)
+
+    def _told(self, v_prev, u, v):
+        """The load a tick (v_prev under the applied u to v) tells: sliding clear of the friction's band, the map is
+        affine in the input with the gain delta, exactly; in the band only on the identified map (a fitted friction
+        law only approximates the simulator's), and not where the input has less than half its effect (there the
+        friction takes it: nothing to tell). None where it tells nothing."""
+        tm = self.tick_map
+        if self._clear(v_prev, v):
+            return self.load + (v - tm.advance(0.0, v_prev, u + self.load, 1)[1]) / tm.delta
+        if tm.soft is not self._soft:
+            return None
+        load = self.load
+        for _ in range(3):  # Newton on the miss: the gain is a finite difference, good to ~1e-7 in the band
+            got = lost_input(tm, v_prev, u, v, -load)
+            if got is None:
+                return None
+            load = -got[0]
+        return load
+
+    def _informative(self, tick) -> bool:
+        """Whether a tick (v_prev, u, v, ...) on the map says the map holds for the input: one that would tell a
+        load (see _told), not one spent where the input has no effect (a gain error is invisible there)."""
+        return not self.tick_map.coulomb or self._told(tick[0], tick[1], tick[2]) is not None
+
+    def _clear(self, *velocities) -> bool:
+        """Whether these velocities are clear of the band where the simulator's friction is not Coulomb's (twice its
+        widest edge, as the refit's sliding ticks, and a period's reach beyond)."""
+        laws = [law for law in (self._soft, self.tick_map.soft) if law is not None]
+        top = max(self._unshifted.u_max, -self._unshifted.u_min)
+        for law in laws:
+            clear = 2.0 * max(abs(e) for w in (-top, top) for e in law.edges(w))
+            if not all(abs(v) > clear + law.margin(v, top) for v in velocities):
+                return False
+        return True
+
+    def _set_load(self, load):
+        self.load = load
+        self._shift()
+
+    def _shift(self):
+        """The planning model: the move's bounds shifted by the load estimate; by a provisional one only where it
+        takes authority away (a gain error taken for a load must not make the law count on braking it lacks). A
+        load that leaves one bound unable to move the axis blocks the moves."""
+        m = self._unshifted
+        self._blocked = False
+        if self.load == 0.0 and self._provisional is None:
+            self.model = m
+            return
+        lo, hi = m.u_min + self.load, m.u_max + self.load
+        if self._provisional is not None:
+            lo, hi = max(lo, m.u_min + self._provisional), min(hi, m.u_max + self._provisional)
+        try:
+            self.model = dataclasses.replace(m, u_max=hi, u_min=lo)
+        except InvalidParameter:
+            self._blocked = True
 
     def _decide(self, x1, x2):
         if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
             self._hold, self._since = ("wait", self._wait, 0.0), 0
             self._wait -= 1
             return 0.0
+        if self._blocked:
+            # No input holds the axis against the load, let alone brings it to rest at the target: the bound that
+            # opposes the load, held (a move marked, not hunted)
+            self.load_blocked = True
+            m = self._unshifted
+            return (m.u_min if self.load > 0.0 else m.u_max) + self.load
         if self._approach is None:
             u = self._exact(x1, x2)
             if u != 0.0 and math.copysign(1.0, u) != self._sign:
@@ -173,7 +363,7 @@ class ExactSampled(AxisController):
                 return u
             self._approach = PTOS(self.base_model, self.period, alpha=APPROACH_ALPHA,
                                   k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9))
-            self._approach.set_target(self.target, self.model.u_max / self.base_model.u_max)
+            self._approach.set_target(self.target, self._bound_scale)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
         if self._at_rest(xi, x2):
@@ -237,7 +427,7 @@ class ExactSampled(AxisController):
         if self._at_rest(xi, x2):
             self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
             return 0.0
-        if self.corrections == 0 and self._departed(x2):
+        if self.corrections == 0 and self._off_map:
             self._correct()
             m = self.model
         try:
@@ -316,11 +506,10 @@ class ExactSampled(AxisController):
         kind, _, u = self._hold
         xi = np.asarray(x1, dtype=float) - self.target
         v = np.asarray(x2, dtype=float)
-        rest = self._at_rest_many(xi, v)
         if kind == "rest":
-            return rest
+            return self._at_rest_many(xi, v) & self._quiet(v)
         if kind == "wait":
-            return np.ones(xi.shape, dtype=bool)
+            return self._quiet(v)
         if kind != "follow":
             return np.zeros(xi.shape, dtype=bool)
         # The state must follow the model's arc under u to rounding; then every tick's plan is the tail of the one
@@ -332,32 +521,41 @@ class ExactSampled(AxisController):
         tol = 0.5 * _FOLLOW_TOL
         return (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
 
-    def _departed(self, v_now) -> bool:
-        """Whether the last tick's velocity is not what the map predicted (a model error or a disturbance)."""
-        if not self._seen:
-            return False
-        v, u, _ = self._seen[-1]
-        tm = self.tick_map
+    def _quiet(self, v) -> np.ndarray:
+        """Whether each tick of a held stretch (velocities ``v`` at ticks 1.., shape (K,)) leaves the load estimate
+        as it is: its velocity is the map's prediction from the tick before (a held rest or wait checks no plan)."""
+        tm, u = self.tick_map, self._last[1] + self.load
+        prev = np.concatenate(([self._last[0]], v[:-1]))
         if tm.coulomb:
-            return abs(v_now - tm.advance(0.0, v, u, 1)[1]) > _FOLLOW_TOL * self._scale_v
-        return abs(v_now - (tm.beta * v + tm.delta * u + tm.c2)) > _FOLLOW_TOL * self._scale_v
+            pred = np.array([tm.advance(0.0, w, u, 1)[1] for w in prev.tolist()])
+        else:
+            pred = tm.beta * prev + tm.delta * u + tm.c2
+        return np.cumprod(np.abs(v - pred) <= _LOAD_TOL * self._scale_v).astype(bool)
 
     def _correct(self) -> bool:
         """Refit the map to the ticks seen (:func:`~tmc_mujoco.control.refit.refit_tick_map`, see _FIT_TICKS) and
         plan on it, and on the axis model it implies, from now on; False if the ticks determine no map."""
         tm = self.tick_map
-        fitted = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL)
-        if fitted is None:
+        known = self.load if self._provisional is None else self._provisional
+        got = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL, known)
+        if got is None:
             return False
+        fitted, load = got
+        base = self.base_model
+        try:
+            base = dataclasses.replace(base, a=base.a + (math.log(fitted.beta) - math.log(tm.beta)) / self.period,
+                                       b=base.b * fitted.delta / tm.delta, coulomb=fitted.coulomb)
+        except InvalidParameter:  # a fit no axis has (friction beyond the bounds): the ticks told nothing usable
+            return False
+        self.load, self._provisional, self._gain_error = load, None, False
         self.tick_map = fitted
         self._gp, self._gv = fitted.input_response(1)
-        base = self.base_model
-        scale = self.model.u_max / base.u_max
-        drift = (math.log(fitted.beta) - math.log(tm.beta)) / self.period
-        self.base_model = dataclasses.replace(base, a=base.a + drift, b=base.b * fitted.delta / tm.delta,
-                                              coulomb=fitted.coulomb)
-        self.model = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
+        scale = self._bound_scale
+        self.base_model = base
+        self._unshifted = self.base_model if scale == 1.0 else self.base_model.scaled(bound_scale=scale)
+        self._shift()
         self._hold, self._queue = (None, 1, 0.0), []
+        self._sign_changes = 0  # a limit cycle is counted on the map the law plans on: this one starts afresh
         self.corrections += 1
         return True
 
@@ -366,11 +564,12 @@ class ExactSampled(AxisController):
             # Only the last _FIT_TICKS of these ticks stay in the window: walk those.
             vals = np.asarray(x2, dtype=float).tolist()
             start = max(0, len(vals) - (self._seen.maxlen or len(vals)))
-            prev, u_prev = (self._last[0], self._last[1]) if start == 0 else (vals[start - 1], self._hold[2])
+            u = self._last[1]  # the output held
+            prev = self._last[0] if start == 0 else vals[start - 1]
             for v in vals[start:]:
-                self._seen.append((prev, u_prev, v))
-                prev, u_prev = v, self._hold[2]
-            self._last = (vals[-1], self._hold[2])
+                self._seen.append((prev, u, v))
+                prev = v
+            self._last = (vals[-1], u)
         self._since += len(x1)
         self._wait = max(0, self._wait - len(x1))
         if len(x1):
@@ -437,6 +636,9 @@ class ExactSampled(AxisController):
                 if lo <= u_a <= hi and lo <= u_b <= hi:
                     if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1)), exact):
                         continue
+                    if m.a > 0.0 and n2 > 1 and self._on_edge(*self.tick_map.advance(
+                            *self.tick_map.advance(xi, v, first, n1), self._snap(u_a), 1)):
+                        continue  # a final arc from the band's edge (to rounding) never leaves it
                     blocks = [(first, n1)] if n1 > 0 else []
                     blocks.append((self._snap(u_a), 1))
                     if n2 > _ARC_MARGIN:
@@ -470,7 +672,28 @@ class ExactSampled(AxisController):
         (u_pos, s_pos), (u_neg, s_neg) = ((u1, s1), (u2, s2)) if s1 > 0.0 else ((u2, s2), (u1, s1))
         # Bisection, to 4e-16 of the larger end of the bracket.
         u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
-        return self._clip(u)
+        return self._inside_band(xi, v, self._clip(u))
+
+    def _inside_band(self, xi, v, u):
+        """``u``, or on an unstable axis the input whose tick ends _EDGE_MARGIN of the band's width inside the edge
+        the tick would reach (or cross): on the edge the velocity stays put under the braking input and the axis
+        drives past the target, while a representable distance inside the drift takes it off the edge by itself."""
+        if self.model.a <= 0.0:
+            return u
+        lo, hi = self.model.velocity_bounds
+        margin = _EDGE_MARGIN * (hi - lo)
+        v_end = self._tick_end(xi, v, u)[1]
+        if not self._on_edge(0.0, v_end):
+            return u
+        goal = hi - margin if v_end > hi - margin else lo + margin
+        return self._clip(u + (goal - v_end) / self._gv)
+
+    def _on_edge(self, _x, v) -> bool:
+        """Whether velocity v lies within _EDGE_MARGIN of the band's width of an unstable axis's band edge (or
+        beyond it)."""
+        lo, hi = self.model.velocity_bounds
+        margin = _EDGE_MARGIN * (hi - lo)
+        return not lo + margin <= v <= hi - margin
 
     def _lands(self, xi, v, blocks, landing: bool = True) -> bool:
         """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map (unless

@@ -1,8 +1,9 @@
 """Exact minimum-time control of Cartesian (gantry) robots, simulated in MuJoCo and recorded to Rerun.
 
 The public API. Planning (``AxisModel``, ``MinTimePlan``, ``plan_synchronized``, ``SyncPlan``, ``plan_line``,
-``LinePlan``, ``plan_path``, ``PathPlan``) needs numpy only;
-``run`` imports MuJoCo and ``write_rrd`` imports Rerun when first used, so ``import tmc_mujoco`` stays light.
+``LinePlan``, ``plan_path``, ``PathPlan``) and the per-tick controllers (``make_controller``) need numpy only;
+``run`` and ``identify_axes`` import MuJoCo and ``write_rrd`` imports Rerun when first used, so ``import tmc_mujoco``
+stays light.
 
 A run, end to end::
 
@@ -41,6 +42,8 @@ _LAZY = {
     "LineArc": "core.line", "LinePlan": "core.line", "plan_line": "core.line",
     "PathPlan": "core.path", "plan_path": "core.path",
     "SyncPlan": "core.sync", "plan_synchronized": "core.sync",
+    "CONTROLLERS": "control", "make_controller": "control",
+    "identify_axes": "sim.identify",
     "run_metrics": "metrics", "RunResult": "result", "Scenario": "scenario",
     "run": "sim.path_run",  # the ordinary run, or a path run for a scenario with [path]
     "write_rrd": "viz.recording",
@@ -77,6 +80,7 @@ def __getattr__(name: str):
 
 __all__ = [
     "AxisModel",
+    "CONTROLLERS",
     "InfeasibleStateError",
     "InvalidParameter",
     "LineArc",
@@ -93,7 +97,9 @@ __all__ = [
     "SyncPlan",
     "TmcError",
     "__version__",
+    "identify_axes",
     "load_scenario",
+    "make_controller",
     "plan_line",
     "plan_path",
     "plan_synchronized",

@@ -107,6 +107,42 @@ class AxisModel:
         object.__setattr__(self, "v_max", v_max)
         object.__setattr__(self, "coulomb", coulomb)
 
+    @classmethod
+    def from_physical(cls, mass: float, damping: float = 0.0, *, force_max: float, force_min: float | None = None,
+                      frictionloss: float = 0.0, v_max: float | None = None, gravity: float = 0.0) -> AxisModel:
+        """The axis ``mass*y'' + damping*y' = F + gravity - frictionloss*sgn(y')`` in units of force.
+
+        The input u is the drive force above the hold force ``-gravity`` [N], so ``b = 1/mass`` and the bounds are
+        ``force_max + gravity`` and ``force_min + gravity``; ``coulomb`` is ``frictionloss`` [N].
+
+        Args:
+            mass: the mass the drive moves [kg] (carried bodies plus reflected rotor inertia), > 0.
+            damping: viscous damping [N*s/m] (``a = -damping/mass``; negative values give an unstable axis).
+            force_max: the largest drive force [N], along the axis's positive direction.
+            force_min: the most negative drive force [N]; defaults to ``-force_max``.
+            frictionloss: dry (Coulomb) friction force [N], >= 0.
+            v_max: speed limit [m/s]; None: no cap.
+            gravity: constant load along the axis [N], e.g. ``-mass*9.81`` on an axis pointing up.
+
+        Raises:
+            InvalidParameter: a value out of range, or bounds that cannot hold the axis at rest against the load
+                (``force_min < -gravity < force_max`` is needed) or move it against the friction.
+        """
+        m = _finite("mass", mass)
+        if not m > 0.0:
+            raise InvalidParameter(f"mass must be > 0 kg, got {m!r}")
+        c = _finite("damping", damping)
+        f_hi = _finite("force_max", force_max)
+        f_lo = -f_hi if force_min is None else _finite("force_min", force_min)
+        g = _finite("gravity", gravity)
+        if not f_lo < -g < f_hi:
+            raise InvalidParameter(
+                f"the hold force {-g!r} N (against gravity = {g!r} N) must lie strictly inside "
+                f"[force_min, force_max] = [{f_lo!r}, {f_hi!r}] N"
+            )
+        return cls(-c / m, 1.0 / m, f_hi + g, f_lo + g, v_max=math.inf if v_max is None else v_max,
+                   coulomb=frictionloss)
+
     def _limits(self, u_max: float, u_min: float) -> tuple[float, float]:
         """The validated ``(v_max, coulomb)``."""
         try:
@@ -445,6 +481,22 @@ class MinTimePlan:
         x = np.where(first, x_a, x_b) + self.target
         v = np.where(first, v_a, v_b)
         return np.stack([x, v], axis=-1)
+
+    def acceleration_at(self, t):
+        """Acceleration [m/s^2] at time(s) ``t`` [s] from the plan's start, ``a*x2 + b*u - |b|*coulomb*sgn(x2)``
+        on the arc that runs then (0 on a cruise and from ``duration`` on); shape ``t.shape``. At a switch it is the
+        next arc's."""
+        t = np.asarray(t, dtype=float)
+        v = self.state_at(t)[..., 1]
+        if self.pieces:
+            acc = np.zeros(t.shape)
+            for p in self.pieces:
+                sel = (t >= p.start) & (t < p.end)
+                if p.kind != "cruise":
+                    acc = np.where(sel, self.axis.a * v + p.acc, acc)
+            return acc
+        acc = np.where(t < self.switch_time, self.acc1, self.acc2)
+        return np.where(t < self.duration, self.axis.a * v + acc, 0.0)
 
     def control_at(self, t):
         """Input at time(s) ``t`` [s]; the hold input 0 from ``duration`` on."""

@@ -196,6 +196,11 @@ class LinePlan:
         x = np.where(s <= 0.5 * self.length, start + s * d, goal - (self.length - s) * d)
         return np.stack([x, v * d], axis=-1)
 
+    def acceleration_at(self, t):
+        """Per-axis acceleration [m/s^2] at time(s) ``t`` [s]: the path acceleration of the arc that runs then
+        (``path_at``'s third column) along the direction; shape ``t.shape + (n_axes,)``; 0 at rest."""
+        return self.path_at(t)[..., 2:3] * np.asarray(self.direction)
+
     def control_at(self, t):
         """Per-axis input u (above the hold) that keeps the axes on the line at time(s) ``t`` [s]; shape
         ``t.shape + (n_axes,)``: ``u_i = (d_i (v' - a_i v) + F_i sgn(d_i)) / b_i`` while moving, with

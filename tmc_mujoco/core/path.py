@@ -45,15 +45,23 @@ class PathPlan:
 
     def state_at(self, t):
         """Per-axis position [m] and velocity [m/s] at time(s) ``t`` [s]; shape ``t.shape + (n_axes, 2)``."""
+        return self._per_segment(t, "state_at", (len(self.waypoints[0]), 2))
+
+    def acceleration_at(self, t):
+        """Per-axis acceleration [m/s^2] at time(s) ``t`` [s] (:meth:`LinePlan.acceleration_at` of the segment that
+        runs then); shape ``t.shape + (n_axes,)``; 0 from the end on."""
+        return self._per_segment(t, "acceleration_at", (len(self.waypoints[0]),))
+
+    def _per_segment(self, t, method: str, shape: tuple[int, ...]):
         t = np.asarray(t, dtype=float)
-        out = np.empty(t.shape + (len(self.waypoints[0]), 2))
-        out[...] = self.segments[0].state_at(np.minimum(t, 0.0))
+        out = np.empty(t.shape + shape)
+        out[...] = getattr(self.segments[0], method)(np.minimum(t, 0.0))
         for k, (seg, t0) in enumerate(zip(self.segments, self.starts, strict=True)):
             sel = t >= t0
             if k + 1 < len(self.segments):
                 sel = sel & (t < self.starts[k + 1])
             if sel.any():
-                out[sel] = seg.state_at(t[sel] - t0)
+                out[sel] = getattr(seg, method)(t[sel] - t0)
         return out
 
 

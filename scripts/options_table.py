@@ -1,7 +1,8 @@
-"""The README's table of scenario ``[options]`` keys, generated from the options the controllers declare.
+"""The table of scenario ``[options]`` keys in docs/scenarios.md, generated from the options the controllers
+declare.
 
-``python scripts/options_table.py`` rewrites the table between the README's ``options:begin``/``options:end``
-markers; ``--check`` only exits 1 if the README's table is not the generated one.
+``python scripts/options_table.py`` rewrites the table between that page's ``options:begin``/``options:end``
+markers; ``--check`` only exits 1 if the page's table is not the generated one.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+PAGE = Path(__file__).resolve().parent.parent / "docs" / "scenarios.md"
 BEGIN, END = "<!-- options:begin -->", "<!-- options:end -->"
 
 
@@ -36,14 +37,14 @@ def table() -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--check", action="store_true", help="exit 1 if the README's table is not the generated one")
+    p.add_argument("--check", action="store_true", help="exit 1 if the docs' table is not the generated one")
     args = p.parse_args(argv)
-    text = README.read_text()
+    text = PAGE.read_text()
     start, stop = text.index(BEGIN) + len(BEGIN), text.index(END)
     new = f"{text[:start]}\n{table()}\n{text[stop:]}"
     if args.check:
         return 0 if new == text else 1
-    README.write_text(new)
+    PAGE.write_text(new)
     return 0
 
 

@@ -1,5 +1,6 @@
-"""The README's "Python API" section: its example runs as written and its files read back as the run, and every
-name the section documents exists with the meaning it gives (``final_time`` the last arc's duration, not T*)."""
+"""The docs' "Python API" page (docs/python-api.md): its example runs as written and its files read back as the
+run, and every name the page documents exists with the meaning it gives (``final_time`` the last arc's duration,
+not T*)."""
 
 import json
 import re
@@ -12,13 +13,11 @@ import pytest
 import tmc_mujoco as tmc
 from tmc_mujoco import errors
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "python-api.md"
 
 
 def _section() -> str:
-    text = README.read_text()
-    start = text.index("### Python API")
-    return text[start:text.index("\n### ", start + 1)]
+    return PAGE.read_text()
 
 
 def test_api_example_runs_and_its_files_are_the_run(tmp_path):

@@ -1,5 +1,5 @@
 """``[path]`` scenarios: a per-axis ``reference`` beside ``[path]`` is refused, ``simulate`` writes the path's
-summary fields, and the README's complete ``[path]`` example runs as written."""
+summary fields, and the docs' complete ``[path]`` example runs as written."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from tmc_mujoco import scenario as scen
 from tmc_mujoco.cli import main
 from tmc_mujoco.errors import ScenarioError
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PATHS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "paths.md"
 PATH_SCENARIO = """name = "p"
 model = "cartesian3"
 duration = 1.5
@@ -60,10 +60,10 @@ def test_an_ordinary_summary_has_no_path_fields(tmp_path, capsys):
 
 
 def readme_path_example() -> str:
-    """The README's complete ``[path]`` scenario: the toml block right after the line naming it."""
-    text = README.read_text()
+    """The docs' complete ``[path]`` scenario (docs/paths.md): the toml block right after the line naming it."""
+    text = PATHS_PAGE.read_text()
     m = re.search(r"A complete `\[path\]` scenario[^\n]*\n+```toml\n(.*?)```", text, re.S)
-    assert m, "README: no toml block after 'A complete `[path]` scenario'"
+    assert m, "docs/paths.md: no toml block after 'A complete `[path]` scenario'"
     return m.group(1)
 
 

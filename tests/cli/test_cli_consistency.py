@@ -63,20 +63,20 @@ def test_every_parser_refuses_abbreviations():
     assert all(sub.choices[name].allow_abbrev is False for name in COMMANDS)
 
 
-def test_every_declared_option_is_in_the_readme_table():
-    readme = (ROOT / "README.md").read_text()
+def test_every_declared_option_is_in_the_docs_table():
+    readme = (ROOT / "docs" / "scenarios.md").read_text()
     table = readme[readme.index("<!-- options:begin -->"): readme.index("<!-- options:end -->")]
     keys = {key for cls in CONTROLLERS.values() for key in cls.options}
     assert keys, "no options declared"
     for key in sorted(keys):
         row = next((line for line in table.splitlines() if line.startswith(f"| `{key}` |")), None)
-        assert row is not None, f"[options] key {key!r} is not in the README's options table"
+        assert row is not None, f"[options] key {key!r} is not in the options table of docs/scenarios.md"
         for name, cls in CONTROLLERS.items():
             if key in cls.options:
                 assert f"`{name}`" in row, (key, name)
 
 
-def test_readme_options_table_is_the_generated_one():
+def test_docs_options_table_is_the_generated_one():
     sys.path.insert(0, str(ROOT / "scripts"))
     try:
         import options_table

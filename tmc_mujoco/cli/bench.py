@@ -30,7 +30,8 @@ def _seed(text: str) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser("bench", help="benchmarks with ratios: plan latency, min_time, controllers, sim, "
                               "Ruckig, OCP",
-                              description=__doc__.split("\n\n")[0])
+                              description=__doc__.split("\n\n")[0],
+                              epilog="exit codes: 0 done; 2 bad input (flags, outputs), nothing written")
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="small sizes, 3 repeats, no scaling (seconds)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the random states, an integer >= 0 (default 0)")

@@ -19,6 +19,9 @@ def register(sub) -> None:
         description="Plan and simulate one synchronized move of a gantry (default: the bundled gantry scenario, "
         "models/cartesian3.xml with its drives' speed caps): every axis arrives at its target at T_sync = the "
         "slowest axis's minimum time; the others run the time-optimal plan of their bounds scaled down.",
+        epilog="exit codes: 0 done, every move arrived; 2 bad input (scenario, model, flags, outputs, an unreachable "
+               "live viewer), nothing written; 3 the run failed (a MuJoCo warning, a contact or a joint limit on an "
+               "axis), nothing written; 4 the run finished but some move did not arrive, every output written",
     )
     for axis, which in zip(GANTRY_AXES, ("first", "second", "third"), strict=True):
         p.add_argument(axis, type=float, help=f"target [m] of the {which} axis ({axis} on the bundled gantry)")

@@ -14,7 +14,12 @@ MAX_SAMPLES = 10**6
 
 
 def register(sub) -> None:
-    p = sub.add_parser("plan", help="exact minimum-time plan of one axis")
+    p = sub.add_parser("plan", help="exact minimum-time plan of one axis",
+                       description="The exact minimum-time plan of one axis x1' = x2, x2' = a*x2 + b*u - "
+                                   "|b|*coulomb*sgn(x2), u in [u_min, u_max], |x2| <= v_max, from --x0 to --target "
+                                   "at rest: T*, the switch time and state, the inputs; no simulation.",
+                       epilog="exit codes: 0 done; 2 bad input (an axis or a state out of range, an infeasible "
+                              "state, an output that cannot be written), nothing written")
     p.add_argument("--a", type=float, required=True, help="drift a [1/s]")
     p.add_argument("--b", type=float, required=True, help="input gain b")
     p.add_argument("--u-max", type=float, required=True, help="upper input bound (> 0)")

@@ -10,13 +10,18 @@ from .common import add_progress_arg
 def register(subparsers) -> None:
     """Add ``reproduce`` to the ``tmc-mujoco`` sub-commands."""
     from ..apps.reproduce import HORIZON, MAX_HORIZON
+    from ..apps.reproduce.paper import MIN_HORIZON
 
     p = subparsers.add_parser("reproduce", help="the paper's Section IV (Tables 1-2), chattering and lookup-table "
                                                 "studies in MuJoCo; writes report.md, report.json, figures/*.png "
-                                                "and .rrd files")
+                                                "and .rrd files",
+                              epilog="exit codes: 0 done; 2 bad input (flags, outputs), nothing written; 3 a run "
+                                     "failed, nothing written")
     p.add_argument("--out", default="out/reproduce", help="output folder (default out/reproduce/)")
     p.add_argument("--horizon", type=float, default=HORIZON,
-                   help=f"simulated time [s], in (0, {MAX_HORIZON:g}] (default 20, the paper's)")
+                   help=f"simulated time [s], in [{MIN_HORIZON:g}, {MAX_HORIZON:g}] (the tables cover 0 < t < 8) "
+                        "and a whole number of ticks of every control period the studies use (default 20, the "
+                        "paper's)")
     p.add_argument("--no-rrd", action="store_true", help="do not write recordings")
     p.add_argument("--decimate", type=int, default=1,
                    help="keep every N-th tick in the recordings' plots (default 1; the tables and figures use "

@@ -33,7 +33,9 @@ def register(subparsers) -> None:
     from ..apps import sweep
 
     p = subparsers.add_parser("sweep", help="Monte-Carlo sweep of perturbed runs (process pool or Dask cluster)",
-                              description=sweep.__doc__.split("\n\n")[0])
+                              description=sweep.__doc__.split("\n\n")[0],
+                              epilog="exit codes: 0 done; 1 the results were written but no case succeeded; 2 bad "
+                                     "input (SPEC, flags, outputs), nothing written")
     p.add_argument("spec", help="sweep SPEC TOML file (schema: python -m pydoc tmc_mujoco.apps.sweep)")
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes, at most the CPU count (default: the CPU count)")

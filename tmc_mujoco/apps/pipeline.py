@@ -138,7 +138,7 @@ def _write_files(result: RunResult, metrics: dict, paths: tuple, formats: tuple,
     if plot is not None:
         from ..viz.figures import write_figure
 
-        write_figure(result, plot, metrics, fmt=formats[0])
+        write_figure(result, plot, metrics, fmt=formats[0], tool_path=rec["tool_path"])
     if trajectory is not None:
         from ..export import run_columns, write_table
 

@@ -25,6 +25,7 @@ _EXTRA = "pip install 'tmc_mujoco[plot]'"
 # One color per signal, the same as the recording's plots (tab10).
 _POSITION, _REFERENCE, _VELOCITY, _CONTROL, _CURVE, _SWITCH = (
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#d62728")
+_DISTURBANCE = "#8c564b"
 
 
 def figure_class():
@@ -59,15 +60,19 @@ def save(fig, path: Path | str, fmt: str, dpi: float = 110.0) -> Path:
     return Path(path)
 
 
-def run_figure(result: RunResult, metrics: dict | None = None, *, title: str | None = None):
-    """One row per axis: the phase plane, position and reference, velocity, input.
+def run_figure(result: RunResult, metrics: dict | None = None, *, title: str | None = None, tool_path: bool = False):
+    """One row per axis: the phase plane, position and reference, velocity, input; with ``tool_path`` a last row
+    with the tool's path in the plane of the first two axes and of the first and the third.
 
     Args:
         result: the run; read are ``time`` (N,) [s] and per axis ``position`` [m], ``reference`` [m],
-            ``velocity`` [m/s], ``control`` [units of u], the axis model and each move's plan.
+            ``velocity`` [m/s], ``control`` [units of u], ``disturbance`` [units of u], the axis model and each
+            move's plan.
         metrics: the run's :func:`~tmc_mujoco.metrics.run_metrics`; the measured arrival of each move is marked.
             If None, computed with the default tolerances.
         title: the figure's title (default: scenario and controller).
+        tool_path: add the tool-path row (``move``; a run with at least two axes). On a Cartesian gantry the axes'
+            positions are the tool's displacement from its home, so the path is drawn in axis coordinates.
 
     Returns:
         A matplotlib ``Figure`` (not attached to pyplot).
@@ -75,16 +80,41 @@ def run_figure(result: RunResult, metrics: dict | None = None, *, title: str | N
     Figure = figure_class()
     metrics = run_metrics(result) if metrics is None else metrics
     names = list(result.axes)
-    fig = Figure(figsize=(15.0, 3.1 * len(names) + 0.6), layout="constrained")
-    grid = fig.subplots(len(names), 4, squeeze=False, gridspec_kw={"width_ratios": [1.25, 1, 1, 1]})
+    extra = int(tool_path and len(names) >= 2)
+    fig = Figure(figsize=(15.0, 3.1 * (len(names) + extra) + 0.6), layout="constrained")
+    grid = fig.subplots(len(names) + extra, 4, squeeze=False, gridspec_kw={"width_ratios": [1.25, 1, 1, 1]})
     time = np.asarray(result.time, dtype=float)
-    for row, name in zip(grid, names, strict=True):
+    for row, name in zip(grid, names, strict=False):
         trace = result.axes[name]
         phase_panel(row[0], trace, time, title=f"{name}: phase plane")
         time_panels(row[1:], trace, time, metrics.get(name, []), name)
+    if extra:
+        tool_path_panels(grid[-1], result)
     fig.suptitle(title or f"{result.scenario}  (controller {result.controller}, "
                           f"control period {result.control_period * 1e3:g} ms)")
     return fig
+
+
+def tool_path_panels(row, result: RunResult) -> None:
+    """The tool's path through the axes' positions: the first against the second axis, and against the third if
+    there is one; start, each set-point and the end marked. Unused panels of ``row`` are hidden."""
+    traces = list(result.axes.values())
+    pairs = [(0, 1)] + ([(0, 2)] if len(traces) >= 3 else [])
+    for ax, (i, j) in zip(row, pairs, strict=False):
+        xi, xj = np.asarray(traces[i].position, dtype=float), np.asarray(traces[j].position, dtype=float)
+        ax.plot(xi, xj, color=_POSITION, lw=1.2, label="tool path")
+        ax.plot(xi[:1], xj[:1], "o", color=_POSITION, ms=5, label="start")
+        ri, rj = np.asarray(traces[i].reference, dtype=float), np.asarray(traces[j].reference, dtype=float)
+        change = np.flatnonzero((np.diff(ri) != 0.0) | (np.diff(rj) != 0.0)) + 1
+        keep = np.concatenate([[0], change])
+        ax.plot(ri[keep], rj[keep], "*", color=_REFERENCE, ms=9, ls="none", label="set-point")
+        ax.set_xlabel(f"{traces[i].name} [m]")
+        ax.set_ylabel(f"{traces[j].name} [m]")
+        ax.set_title(f"tool path: {traces[i].name}-{traces[j].name}", fontsize=10)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=7, loc="best")
+    for ax in row[len(pairs):]:
+        ax.set_visible(False)
 
 
 def phase_panel(ax, trace: AxisTrace, time: np.ndarray, *, title: str = "phase plane") -> None:
@@ -119,34 +149,52 @@ def phase_panel(ax, trace: AxisTrace, time: np.ndarray, *, title: str = "phase p
 
 def time_panels(axes, trace: AxisTrace, time: np.ndarray, move_metrics, name: str) -> None:
     """Position and reference, velocity, and the input with its bounds, against time; each move's planned switch
-    (dotted) and measured arrival (solid grey) marked."""
+    (dotted) and measured arrival (solid grey) marked, and the disturbances shaded; every mark in the legend."""
     ax_x, ax_v, ax_u = axes
     ax_x.plot(time, trace.position, color=_POSITION, lw=1.2, label="x1")
     ax_x.step(time, trace.reference, where="post", color=_REFERENCE, lw=1.0, ls="--", label="reference")
     ax_x.set_ylabel("position [m]")
-    ax_x.legend(fontsize=7, loc="best")
-    ax_v.plot(time, trace.velocity, color=_VELOCITY, lw=1.2)
+    ax_v.plot(time, trace.velocity, color=_VELOCITY, lw=1.2, label="x2")
     ax_v.set_ylabel("velocity [m/s]")
     # The input is held for a control period: drawn as steps, so bang-bang reads as bang-bang.
-    ax_u.step(time, trace.control, where="post", color=_CONTROL, lw=1.0)
-    for bound in (trace.model.u_min, trace.model.u_max):
-        ax_u.axhline(bound, color="0.5", lw=0.7, ls=":")
+    ax_u.step(time, trace.control, where="post", color=_CONTROL, lw=1.0, label="u")
+    for k, bound in enumerate((trace.model.u_min, trace.model.u_max)):
+        ax_u.axhline(bound, color="0.5", lw=0.7, ls=":", **({} if k else {"label": "bounds"}))
     ax_u.set_ylabel("input u [units of u]")
     for ax, what in ((ax_x, "position"), (ax_v, "velocity"), (ax_u, "input")):
         _mark_moves(ax, trace, move_metrics)
+        _mark_disturbances(ax, trace, time)
         ax.set_xlabel("time [s]")
         ax.set_title(f"{name}: {what}", fontsize=10)
         ax.set_xlim(time[0], time[-1])
+        ax.legend(fontsize=7, loc="best")
 
 
 def _mark_moves(ax, trace: AxisTrace, move_metrics) -> None:
+    switch, arrived = {"label": "switch (plan)"}, {"label": "arrival (measured)"}
     for move in trace.moves:
         ran = move.executed
         if ran is not None and 0.0 < ran.switch_time < ran.duration:
-            ax.axvline(move.t_start + move.delay + ran.switch_time, color=_SWITCH, lw=0.7, ls=":")
+            ax.axvline(move.t_start + move.delay + ran.switch_time, color=_SWITCH, lw=0.7, ls=":", **switch)
+            switch = {}
         arrival = move_metrics[move.index].arrival_time if move.index < len(move_metrics) else None
         if arrival is not None:
-            ax.axvline(move.t_start + arrival, color="0.6", lw=0.7)
+            ax.axvline(move.t_start + arrival, color="0.6", lw=0.7, **arrived)
+            arrived = {}
+
+
+def disturbance_intervals(trace: AxisTrace, time: np.ndarray) -> list[tuple[float, float]]:
+    """The ``[start, stop)`` intervals [s] during which the axis's disturbance is nonzero (held per tick)."""
+    on = np.asarray(trace.disturbance, dtype=float) != 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], on, [False]]).astype(int)))
+    return [(float(time[a]), float(time[min(b, time.size - 1)])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _mark_disturbances(ax, trace: AxisTrace, time: np.ndarray) -> None:
+    label = {"label": "disturbance"}
+    for start, stop in disturbance_intervals(trace, time):
+        ax.axvspan(start, stop, color=_DISTURBANCE, alpha=0.15, lw=0, **label)
+        label = {}
 
 
 def _span(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
@@ -159,10 +207,10 @@ def _span(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
 
 
 def write_figure(result: RunResult, path: Path | str, metrics: dict | None = None, *, fmt: str | None = None,
-                 title: str | None = None) -> Path:
+                 title: str | None = None, tool_path: bool = False) -> Path:
     """:func:`run_figure` written to ``path``; the format from ``fmt`` or else the suffix of ``path``."""
     fmt = fmt or figure_format(path)
-    return save(run_figure(result, metrics, title=title), path, fmt)
+    return save(run_figure(result, metrics, title=title, tool_path=tool_path), path, fmt)
 
 
 # --- the paper's figures, redrawn from runs of one axis (``reproduce``) ----------------------------------------------

@@ -58,3 +58,13 @@ def test_readme_exit_codes_are_the_cli_docstring():
     for code in ("0 done", "1 sweep", "2 bad input", "3 the run failed", "4 simulate, move", "130 interrupted",
                  "128+N"):
         assert code in doc, code
+
+
+def test_every_per_axis_entity_of_the_recording_is_in_the_entity_table():
+    from tmc_mujoco.viz import entities
+
+    doc_paths = re.findall(r"^``((?:plots|phase)/\{axis\}/[^`|]+?)(?: \||``)", entities.__doc__, re.M)
+    assert "plots/{axis}/v_max/upper" in doc_paths and "phase/{axis}/v_max" in doc_paths
+    table = (ROOT / "docs" / "recordings.md").read_text()
+    for path in doc_paths:
+        assert f"`{path.strip()}" in table, path

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, limits, planner
 
-# Representable ranges (the README's "Known limits"). Durations enter the solver squared (K(t2) ~ t2^2, T^2 ~ |xi|/|A|,
+# Representable ranges (docs/limits.md). Durations enter the solver squared (K(t2) ~ t2^2, T^2 ~ |xi|/|A|,
 # (v/A)^2), so T* must lie between ~sqrt(DBL_MIN) and ~sqrt(DBL_MAX) (2^-8 of it, room for the O(1) factors); the
 # axis's length scale |A|/a^2 must be a normal float. On an unstable axis e^(a*t) overflows beyond a*t = ln(DBL_MAX).
 _TINY = sys.float_info.min

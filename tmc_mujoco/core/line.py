@@ -299,7 +299,7 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
 
 
 def _check_scale(axes, p0, p1, delta, d, v0) -> None:
-    """Refuse a line whose durations fall outside the axes' representable range (README "Known limits"): along the
+    """Refuse a line whose durations fall outside the axes' representable range (docs/limits.md): along the
     line, axis i moves ``delta_i`` with the path acceleration ``b_i u_i / d_i``, so its durations scale as its own
     move of ``delta_i`` (``sqrt(|delta_i|/|A_i|)``, ``|v_i|/|A_i|``, ``|a_i delta_i|/|A_i|``, as
     ``AxisModel.plan`` checks); the binding (slowest) axis sets the plan's scale."""

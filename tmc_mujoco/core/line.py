@@ -196,6 +196,11 @@ class LinePlan:
         x = np.where(s <= 0.5 * self.length, start + s * d, goal - (self.length - s) * d)
         return np.stack([x, v * d], axis=-1)
 
+    def acceleration_at(self, t):
+        """Per-axis acceleration [m/s^2] at time(s) ``t`` [s]: the path acceleration of the arc that runs then
+        (``path_at``'s third column) along the direction; shape ``t.shape + (n_axes,)``; 0 at rest."""
+        return self.path_at(t)[..., 2:3] * np.asarray(self.direction)
+
     def control_at(self, t):
         """Per-axis input u (above the hold) that keeps the axes on the line at time(s) ``t`` [s]; shape
         ``t.shape + (n_axes,)``: ``u_i = (d_i (v' - a_i v) + F_i sgn(d_i)) / b_i`` while moving, with
@@ -294,7 +299,7 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
 
 
 def _check_scale(axes, p0, p1, delta, d, v0) -> None:
-    """Refuse a line whose durations fall outside the axes' representable range (README "Known limits"): along the
+    """Refuse a line whose durations fall outside the axes' representable range (docs/limits.md): along the
     line, axis i moves ``delta_i`` with the path acceleration ``b_i u_i / d_i``, so its durations scale as its own
     move of ``delta_i`` (``sqrt(|delta_i|/|A_i|)``, ``|v_i|/|A_i|``, ``|a_i delta_i|/|A_i|``, as
     ``AxisModel.plan`` checks); the binding (slowest) axis sets the plan's scale."""

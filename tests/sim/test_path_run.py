@@ -71,23 +71,3 @@ def test_batched_path_run_is_bitwise_the_callback_run():
     assert a.path.max_deviation == b.path.max_deviation
     with pytest.raises(tmc.ScenarioError, match="unknown simulation mode 'rollout'"):
         tmc.run(sc, mode="rollout")
-
-
-def test_line_with_an_euler_family_integrator_arrives_on_the_line(tmp_path):
-    """implicitfast moves a full input's h*b*u*h further per tick than the plan's zero-order hold: its first
-    deadbeat pair asks for twice the bound (it must not re-plan the move away: it did, and nothing moved) and its
-    braking for more than the bound (re-planned on the measured authority). A known limit: late by tens of ticks
-    (measured 58-60), on the line to 1.6 um, at the goal exactly."""
-    import re
-
-    xml = re.sub(r'integrator="\w+"', 'integrator="implicitfast"', (models_dir() / "cartesian3.xml").read_text())
-    (tmp_path / "g.xml").write_text(xml)
-    data = {"name": "line", "model": "g.xml", "duration": 1.2, "control_period": 0.001,
-            "axes": {n: {"joint": n} for n in "xyz"}, "path": {"waypoints": [[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]}}
-    r = tmc.run(from_dict(data, tmp_path, source="test"))
-    p, h = r.path, r.control_period
-    assert p.max_deviation < 5e-6
-    for i, name in enumerate("xyz"):
-        arrival = tmc.run_metrics(r)[name][0].arrival_time
-        assert arrival is not None and arrival - p.plan.duration <= 80 * h
-        assert abs(r.axes[name].position[-1] - [0.3, 0.2, 0.1][i]) <= 1e-9

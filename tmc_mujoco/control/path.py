@@ -12,8 +12,13 @@ goal at rest, so the same law lands on it exactly and holds it (the hold input i
 
 The plan to track is made for it (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`): its switch and its end
 fall on ticks, so no input has to change inside a tick, and its bounds are narrowed a little for the simulator's own
-map. A polyline's next segment starts at the first tick at which every axis is at the corner at rest (to 1e-9), so
-an axis that lags at a corner is waited for instead of being left behind.
+map. It is planned on the map itself, whatever the integrator: in the coordinates ``z = x - L*v``, ``V = kappa*v``
+each axis's map is exactly the zero-order hold of a continuous axis (:func:`map_frame`, :func:`map_models`), so the
+line is planned for those axes and the references are taken back to ``(x, v)``. On RK4 this is the continuous plan;
+on MuJoCo's Euler family (positions ahead of the hold by about h/2 per unit of velocity) a plan on the continuous
+axes asked for twice the bound at the start and more than the bound when braking, and the re-plans that followed
+arrived tens of ticks late. A polyline's next segment starts at the first tick at which every axis is at the
+corner at rest (to 1e-9), so an axis that lags at a corner is waited for instead of being left behind.
 
 Model error and loads. Each tick the controller compares the velocity each axis reached with its map's prediction
 for the input applied: the difference, as an input, is what the axis lost (a load, a gain or damping error). A
@@ -60,6 +65,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..core.arcs import phi1_f, phi2_f
 from ..core.axis import AxisModel
 from ..core.discrete import TickMap
 from ..core.line_ticks import tick_aligned_line
@@ -74,7 +80,8 @@ class PathController:
         models: the controller's model of each axis (bounds, and the map where ``tick_maps`` is None).
         period: control period h [s].
         plan: a :class:`~tmc_mujoco.core.line.LinePlan` or :class:`~tmc_mujoco.core.path.PathPlan`.
-        tick_maps: the exact one-period map of each axis (as the simulator steps it), or None.
+        tick_maps: the exact one-period map of each axis (as the simulator steps it), or None (the hold of
+            ``models``). ``plan`` is planned on :func:`map_models` of the two.
         t_start: time [s] of the plan's start.
         headroom: relative narrowing of every bound in a re-plan, as in the plan given
             (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`).
@@ -92,12 +99,6 @@ class PathController:
     #: With the two-tick deadbeat on a map whose gain is off by a factor g, the loop's spectral radius is 0.80 at
     #: g = 1, 0.90 at g = 1.25 and 1.02 at g = 1.3 (a weight of 1, no filter, is unstable above g = 1).
     OBSERVER_GAIN = 0.2
-
-    #: Ticks into a segment's plan before a clipped input may re-plan it, on a map whose positions lead its
-    #: effective arc (:attr:`TickMap.lead`). Semi-implicit Euler moves a full input's h*b*u*h further per tick than
-    #: the plan's zero-order hold, so its first deadbeat pair asks for no input and then twice the bound: that is the
-    #: integrator's start, not a lost axis, and a re-plan from it would restart the plan at every tick.
-    START_TICKS = 3
 
     #: Ticks into a segment's plan before a fitted drift may re-plan it (the fit needs the speed to have grown).
     DRIFT_TICKS = 20
@@ -124,8 +125,8 @@ class PathController:
         self.maps = (tuple(tick_maps) if tick_maps is not None
                      else tuple(TickMap.zero_order_hold(m.a, m.b, period) for m in self.models))
         self.t_start = float(t_start)
-        # a map whose positions lead its effective arc (semi-implicit Euler) starts every plan with a clipped pair
-        self._leads = any(abs(tm.lead) > 1e-3 * self.period for tm in self.maps)
+        self.frames = [map_frame(tm) for tm in self.maps]  # per axis (lead, kappa): the plan's coordinates
+        self.plan_models = map_models(self.models, self.maps)
         self.k = 0  # the segment being tracked
         self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)
         self.replans = 0
@@ -133,8 +134,8 @@ class PathController:
         self.authority = [1.0] * len(self.models)  # response to a large input over the model's, per axis
         self.bound_scale = [1.0] * len(self.models)  # of each axis's bounds in the re-plans
         self.deficit = [0.0] * len(self.models)  # input the axis lost on the tick before (load, model error)
-        self.fits = [_DampingFit(m) for m in self.models]
-        self.drift = [m.a for m in self.models]  # of each axis in the re-plans
+        self.fits = [_DampingFit(m) for m in self.plan_models]
+        self.drift = [m.a for m in self.plan_models]  # of each axis in the re-plans
         self._last = None  # (velocities, inputs, friction offsets) of the tick before
         self._held_friction = [0.0] * len(self.models)  # the friction offsets in this tick's inputs
         self._next = [None] * len(self.models)  # per soft axis, the second input of the last exact pair
@@ -143,7 +144,14 @@ class PathController:
 
     def _reference(self, tau: float) -> np.ndarray:
         # past its end a segment's plan is its corner at rest: the next one starts only from there (see __call__)
-        return np.asarray(self.segments[self.k].state_at(tau))
+        return self._on_map(self.segments[self.k].state_at(tau))
+
+    def _on_map(self, states) -> np.ndarray:
+        """The axes' states (shape (..., n_axes, 2)) from the plan's coordinates (z, V) to the map's (x, v)."""
+        states = np.asarray(states, dtype=float)
+        lead, kappa = np.array(self.frames).T
+        v = states[..., 1] / kappa
+        return np.stack([states[..., 0] + lead * v, v], axis=-1)
 
     def __call__(self, t: float, xs: Sequence[float], vs: Sequence[float]) -> list[float]:
         """Inputs u (above the hold) for the tick that starts at time ``t`` [s] in state ``xs`` [m], ``vs`` [m/s]."""
@@ -167,8 +175,7 @@ class PathController:
             self._replan(xs, vs, [])
         u = self._inputs(xs, vs)
         over = self._saturated(u)
-        if (over and (self.ticks >= self.START_TICKS or not self._leads)
-                and self.clock + 2.0 * h < self.segments[self.k].duration and self._replan(xs, vs, over)):
+        if over and self.clock + 2.0 * h < self.segments[self.k].duration and self._replan(xs, vs, over):
             # A load or a model error asks for more than a bound: the rest of the segment from the state projected
             # on the line, on the authority each saturated axis showed, so the axes stay together on the line
             # rather than one lagging on the old clock.
@@ -264,7 +271,7 @@ class PathController:
         if self._landings[0] is not seg:  # only the current segment's: a re-plan replaces it
             h, n_end = self.period, seg.duration / self.period
             aligned = abs(n_end - round(n_end)) <= 1e-6
-            states = np.array([seg.state_at(seg.duration - n * h) for n in range(_braking_ticks(seg, h) + 1)])
+            states = self._on_map([seg.state_at(seg.duration - n * h) for n in range(_braking_ticks(seg, h) + 1)])
             out = []
             for i, (tm, m, di) in enumerate(zip(self.maps, self.models, seg.direction, strict=True)):
                 if tm.soft is None or di == 0.0 or not aligned:
@@ -348,8 +355,10 @@ class PathController:
         seg = self.segments[self.k]
         d = np.asarray(seg.direction)
         p0 = np.asarray(seg.start)
-        s = float((np.asarray(xs) - p0) @ d)
-        v = max(float(np.asarray(vs) @ d), 0.0)
+        lead, kappa = np.array(self.frames).T
+        vs = np.asarray(vs, dtype=float)
+        s = float((np.asarray(xs) - lead * vs - p0) @ d)  # projected in the plan's coordinates (see map_frame)
+        v = max(float((kappa * vs) @ d), 0.0)
         if not 0.0 < s < seg.length:
             return False
         for i in over:
@@ -358,7 +367,7 @@ class PathController:
             self.bound_scale[i] = min(self.bound_scale[i], authority * (1.0 - self.MARGIN))
         self.drift = [max(a, fit.drift()) for a, fit in zip(self.drift, self.fits, strict=True)]
         axes = [dataclasses.replace(m.scaled(bound_scale=f), a=a) for m, f, a in
-                zip(sliding_models(self.models, seg.direction), self.bound_scale, self.drift, strict=True)]
+                zip(sliding_models(self.plan_models, seg.direction), self.bound_scale, self.drift, strict=True)]
         try:
             new = tick_aligned_line(axes, tuple(p0 + s * d), seg.goal, self.period, self.headroom, v0=v)
         except TmcError:  # too fast to stop by the goal: keep the old plan, the inputs clipped
@@ -397,6 +406,36 @@ def _braking_ticks(seg, period: float) -> int:
 def _brake_bound(model: AxisModel, tm: TickMap, sigma: float) -> float:
     """The input bound that brakes an axis moving with velocity sign ``sigma``."""
     return model.u_min if sigma * tm.delta > 0.0 else model.u_max
+
+
+def map_frame(tm: TickMap) -> tuple[float, float]:
+    """(lead L [s], kappa) of an axis's one-tick map: in the coordinates ``z = x - L*v``, ``V = kappa*v`` the map is
+    exactly the zero-order hold of a continuous axis (``z' = V``, ``V' = a'*V + kappa*b'*u``, a' and b' the map's
+    effective drift and gain). A line planned for those axes is therefore one the map can follow tick by tick on its
+    bounds; the plant's positions are then ahead of it by ``L*v``, along the line where every axis's L/kappa agree.
+    (0, 1) for the exact zero-order hold and, to O(h^5), RK4; about (h/2, 1) for MuJoCo's Euler family, which
+    moves the position with the new velocity: a line planned on the continuous axes asks it for no input on the
+    first tick and twice the bound on the second, and more than the bound when braking.
+
+    The two follow from matching ``z+ - z`` with the hold's ``h*phi1*V + h^2*phi2*kappa*b'*u``: ``alpha + L*(1 -
+    beta) = kappa*h*phi1`` and ``gamma - L*delta = kappa*h*delta*phi2/phi1`` (phi of log(beta)); the constant terms
+    c1, c2 (rounding of a hold) are left to the deadbeat.
+    """
+    h, lam = tm.period, math.log(tm.beta)
+    p1, p2 = phi1_f(lam), phi2_f(lam)
+    kappa = (tm.alpha + tm.gamma / tm.delta * (1.0 - tm.beta)) / (h * (p1 - lam * p2))
+    return tm.gamma / tm.delta - kappa * h * p2 / p1, kappa
+
+
+def map_models(models: Sequence[AxisModel], maps: Sequence[TickMap]) -> list[AxisModel]:
+    """The axes a line is planned on for a controller stepping ``maps``: each map's continuous twin in the plan's
+    coordinates (:func:`map_frame`), with the model's bounds, friction, and its velocity cap on ``V = kappa*v``."""
+    out = []
+    for m, tm in zip(models, maps, strict=True):
+        _, kappa = map_frame(tm)
+        gain = kappa * tm.delta / (tm.period * phi1_f(math.log(tm.beta)))
+        out.append(AxisModel(tm.effective_drift, gain, m.u_max, m.u_min, v_max=kappa * m.v_max, coulomb=m.coulomb))
+    return out
 
 
 def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> list[AxisModel]:

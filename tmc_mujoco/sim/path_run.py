@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..control.path import PathController, held_deviation_bound, sliding_models
+from ..control.path import PathController, held_deviation_bound, map_models, sliding_models
 from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
@@ -111,7 +111,7 @@ class PathRun(_Run):
         maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
                                   gain_scale=scenario.mismatch_b) for ax in self.axes]
         self.true_plan = true_plan or sliding_path([ax.ident.model for ax in self.axes], spec.waypoints)
-        self.ctl_plan = controller_plan(models, spec.waypoints, self.period)
+        self.ctl_plan = controller_plan(map_models(models, maps), spec.waypoints, self.period)
         self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start,
                                        headroom=HEADROOM)
         n_steps = self.n_ticks * self.n_sub + 1

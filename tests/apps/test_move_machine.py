@@ -108,11 +108,13 @@ def test_the_bundled_move_keeps_the_drives_caps(line, capsys):
     caps = {n: a.model.v_max for n, a in out.result.axes.items()}
     assert caps == {"x": 0.25, "y": 0.3, "z": math.inf}
     peaks = _peaks(out)
-    assert peaks["x"] >= 0.25 * (1 - 1e-9)  # the move cruises at x's cap: the cap binds
+    # the move cruises at x's cap: the cap binds (a line's cruise a little under it, so that it starts and ends on
+    # ticks: by less than a tick in the cruise's 1200, measured 5.7e-4 relative)
+    assert peaks["x"] >= 0.25 * (1 - (1e-3 if line else 1e-9))
     for n in ("x", "y"):
         m = out.result.axes[n].model
         slack = _cap_slack({"a": m.a, "b": m.b, "u_min": m.u_min, "u_max": m.u_max, "v_max": m.v_max}, h)
-        assert peaks[n] <= caps[n] + slack, (n, peaks[n])  # measured: 0 over (point-to-point), 3.5e-4 m/s (line)
+        assert peaks[n] <= caps[n] + (0.0 if line else slack), (n, peaks[n])  # measured: 0 over (either)
     if not line:
         assert peaks["x"] <= 0.25 * (1 + 1e-12)  # the exact law cruises on the cap itself
 

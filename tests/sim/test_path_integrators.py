@@ -76,12 +76,13 @@ def _own(xml: str) -> str:
     return xml.replace('ctrlrange="-40 40"', 'ctrlrange="-30 30"')
 
 
-def _run(tmp_path, gantry, integrator, waypoints, mode="callback"):
+def _run(tmp_path, gantry, integrator, waypoints, mode="callback", caps=None):
     xml = (models_dir() / "cartesian3.xml").read_text()
     xml = re.sub(r'integrator="\w+"', f'integrator="{integrator}"', _own(xml) if gantry == "own" else xml)
     (tmp_path / "g.xml").write_text(xml)
-    data = {"name": "line", "model": "g.xml", "duration": 1.0, "control_period": H,
-            "axes": {n: {"joint": n} for n in "xyz"}, "path": {"waypoints": waypoints}}
+    axes = {n: {"joint": n} | ({"v_max": caps[n]} if caps and n in caps else {}) for n in "xyz"}
+    data = {"name": "line", "model": "g.xml", "duration": 1.0, "control_period": H, "axes": axes,
+            "path": {"waypoints": waypoints}}
     return run_planned(from_dict(data, tmp_path, source="test"), margin=0.2, mode=mode)
 
 
@@ -96,14 +97,8 @@ def _corner_times(r, waypoints, tol=1e-6):
     return out
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-@pytest.mark.parametrize("gantry", ["bundled", "own"])
-@pytest.mark.parametrize("waypoints", [LINE, POLYLINE], ids=["line", "polyline"])
-def test_every_integrator_on_time_on_the_line_at_the_goal(tmp_path, gantry, integrator, waypoints):
-    r = _run(tmp_path, gantry, integrator, waypoints)
+def _on_time_on_the_line_at_the_goal(r, waypoints):
     p = r.path
-    # before the law planned on the map, the Euler family arrived 60-122 ticks late, 1.6-8.5 um off
-    assert p.max_deviation <= 10e-6
     # per segment: each corner, then the goal, at most 3 ticks later than the line's own time to it from the last
     late = [t - s for t, s in zip(_corner_times(r, waypoints), p.plan.starts[1:], strict=True)]
     metrics = tmc.run_metrics(r)
@@ -113,6 +108,30 @@ def test_every_integrator_on_time_on_the_line_at_the_goal(tmp_path, gantry, inte
     assert np.all(steps <= 3.0 * H), steps / H
     for i, name in enumerate("xyz"):
         assert abs(r.axes[name].position[-1] - waypoints[-1][i]) <= 1e-9
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("gantry", ["bundled", "own"])
+@pytest.mark.parametrize("waypoints", [LINE, POLYLINE], ids=["line", "polyline"])
+def test_every_integrator_on_time_on_the_line_at_the_goal(tmp_path, gantry, integrator, waypoints):
+    r = _run(tmp_path, gantry, integrator, waypoints)
+    # before the law planned on the map, the Euler family arrived 60-122 ticks late, 1.6-8.5 um off
+    assert r.path.max_deviation <= 10e-6
+    _on_time_on_the_line_at_the_goal(r, waypoints)
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("waypoints", [LINE, [[0.0, 0.0, 0.0], [0.1, 0.4, -0.05]], POLYLINE],
+                         ids=["x-capped", "y-capped", "polyline"])
+def test_capped_lines_cruise_on_or_under_the_caps(tmp_path, integrator, waypoints):
+    """The bundled gantry's drive caps (scenarios/gantry.toml). The cruise used to start and end inside a tick: x
+    peaked at 0.250348 m/s, the binding input clipped, the line was re-planned and arrived up to 9 ticks late."""
+    caps = {"x": 0.25, "y": 0.3}
+    r = _run(tmp_path, "bundled", integrator, waypoints, caps=caps)
+    for name, cap in caps.items():
+        assert np.abs(r.axes[name].velocity).max() <= cap
+    assert r.path.replans == 0 and r.path.max_deviation <= 10e-6
+    _on_time_on_the_line_at_the_goal(r, waypoints)
 
 
 @pytest.mark.parametrize("integrator", ["Euler", "implicitfast"])

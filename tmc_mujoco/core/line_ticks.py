@@ -11,6 +11,9 @@ switch on the tick before or after its own (neither scale may rise above 1, so t
 times are close below whole ticks), and then each phase's own count rounded up. Each input then changes only at
 ticks, and the sampled controller can follow every arc with the headroom left for the simulator's own one-tick map;
 the plan is at most about a tick longer than the exact one in each phase.
+
+A plan that cruises at a velocity cap has a third phase, and a third unknown: every cap is scaled by ``mu`` <= 1, so
+that the cruise too starts and ends on ticks, on or under the caps (:func:`_aligned_cruise`).
 """
 
 from __future__ import annotations
@@ -18,8 +21,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from ..errors import InfeasibleStateError
 from .line import ACCELERATE, BRAKE, CRUISE, LinePlan, plan_line
+
+
+def _cruise_time(plan: LinePlan) -> float:
+    return sum(a.duration for a in plan.arcs if a.kind == CRUISE)
 
 
 def _phase_times(plan: LinePlan) -> tuple[float, float]:
@@ -53,16 +62,18 @@ def tick_aligned_line(axes, start, goal, period: float, headroom: float = 1e-3, 
         v0: path speed at the start [m/s] (a re-plan from a moving state; as :func:`~tmc_mujoco.core.line.plan_line`).
 
     Returns:
-        The aligned plan, or the plan on bounds narrowed by ``headroom`` where no alignment is found (a cruise at
-        a velocity cap, a phase shorter than two ticks, no convergence).
+        The aligned plan, or the plan on bounds narrowed by ``headroom`` where no alignment is found (a phase
+        shorter than two ticks, no convergence).
 
     Raises:
         InfeasibleStateError: ``v0`` too fast to stop by the goal on the narrowed bounds (from ``plan_line``).
     """
     base = [ax.scaled(bound_scale=1.0 - headroom) for ax in axes]
     plan = plan_line(base, start, goal, v0)
-    if plan.length == 0.0 or any(a.kind == CRUISE for a in plan.arcs):
+    if plan.length == 0.0:
         return plan
+    if any(a.kind == CRUISE for a in plan.arcs):
+        return _aligned_cruise(base, start, goal, v0, plan, period, max_iter)
     t_acc, t_brk = _phase_times(plan)
     if t_acc < 2.0 * period or t_brk < 2.0 * period:
         return plan
@@ -116,5 +127,60 @@ def _aligned(base, start, goal, v0: float, plan: LinePlan, goals: tuple[float, f
         dd = (j[0] * rb - ra * j[2]) / det
         s = [s[0] - du, s[1] - dd]
         if not (s[0] <= 0.0 + 1e-6 and s[1] <= 0.0 + 1e-6):  # never above the narrowed bounds (to the FD step)
+            return None
+    return None
+
+
+def _aligned_cruise(base, start, goal, v0: float, plan: LinePlan, period: float, max_iter: int) -> LinePlan:
+    """The plan with a cruise whose three phases (accelerating, cruising, braking) last whole ticks: the two phase
+    scales and a scale ``mu`` <= 1 of every velocity cap solved (Newton on their logarithms) for the three times. A
+    cruise that starts or ends inside a tick makes the two-tick deadbeat overshoot the cap there and clip (measured:
+    x at 0.250348 m/s against its 0.25 m/s cap, and a re-plan). The tick counts tried: the fewest in all, with each
+    bang phase rounded down or up, then one more tick; the unaligned plan where none converges."""
+    times0 = (*_phase_times(plan), _cruise_time(plan))
+    if min(times0) < 2.0 * period:
+        return plan
+    n = [t / period - 1e-9 for t in times0]
+    total = math.ceil(sum(n))
+    for extra in (0, 1):
+        for na in (math.floor(n[0]), math.ceil(n[0])):
+            for nb in (math.floor(n[1]), math.ceil(n[1])):
+                nc = total + extra - na - nb
+                if min(na, nb, nc) < 2:
+                    continue
+                aligned = _solve_cruise(base, start, goal, v0, plan, (na * period, nb * period, nc * period),
+                                        max_iter)
+                if aligned is not None:
+                    return aligned
+    return plan
+
+
+def _solve_cruise(base, start, goal, v0: float, plan: LinePlan, goals: tuple[float, float, float], max_iter: int):
+    """As :func:`_aligned`, with the velocity caps' scale as a third unknown for the cruise's time."""
+    def times(x):
+        su, sd, sc = (math.exp(c) for c in x)
+        axes = [dataclasses.replace(ax, v_max=ax.v_max * sc) for ax in _split_scaled(base, plan.direction, su, sd)]
+        try:
+            p = plan_line(axes, start, goal, v0)
+        except InfeasibleStateError:
+            return plan, np.full(3, math.nan)
+        if not any(a.kind == CRUISE for a in p.arcs):
+            return p, np.full(3, math.nan)
+        return p, np.array([*_phase_times(p), _cruise_time(p)])
+
+    x, goal_t, h = np.zeros(3), np.asarray(goals), 1e-7
+    for _ in range(max_iter):
+        p, t = times(x)
+        r = t - goal_t
+        if not np.all(np.isfinite(r)):
+            return None
+        if np.all(np.abs(r) <= 1e-12 * goal_t):
+            return p
+        jac = np.column_stack([(times(x + h * e)[1] - t) / h for e in np.eye(3)])
+        try:
+            x = x - np.linalg.solve(jac, r)
+        except np.linalg.LinAlgError:
+            return None
+        if not (np.all(np.isfinite(x)) and np.all(x <= 1e-6)):  # never above the narrowed bounds or the caps
             return None
     return None

@@ -78,7 +78,10 @@ def _own(xml: str) -> str:
 
 def _run(tmp_path, gantry, integrator, waypoints, mode="callback", caps=None):
     xml = (models_dir() / "cartesian3.xml").read_text()
-    xml = re.sub(r'integrator="\w+"', f'integrator="{integrator}"', _own(xml) if gantry == "own" else xml)
+    xml = _own(xml) if gantry == "own" else xml
+    if gantry == "frictionless":
+        xml = re.sub(r'frictionloss="[\d.]+"', 'frictionloss="0"', xml)
+    xml = re.sub(r'integrator="\w+"', f'integrator="{integrator}"', xml)
     (tmp_path / "g.xml").write_text(xml)
     axes = {n: {"joint": n} | ({"v_max": caps[n]} if caps and n in caps else {}) for n in "xyz"}
     data = {"name": "line", "model": "g.xml", "duration": 1.0, "control_period": H, "axes": axes,
@@ -111,7 +114,7 @@ def _on_time_on_the_line_at_the_goal(r, waypoints):
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
-@pytest.mark.parametrize("gantry", ["bundled", "own"])
+@pytest.mark.parametrize("gantry", ["bundled", "own", "frictionless"])
 @pytest.mark.parametrize("waypoints", [LINE, POLYLINE], ids=["line", "polyline"])
 def test_every_integrator_on_time_on_the_line_at_the_goal(tmp_path, gantry, integrator, waypoints):
     r = _run(tmp_path, gantry, integrator, waypoints)

@@ -36,7 +36,8 @@ class PathTrace:
     Attributes:
         plan: the plan on the plant's own models, their dry friction taken off their bounds along each segment
             (``t_line = plan.duration``).
-        controller_plan: the plan the controller tracked (on its models: they differ under model error).
+        controller_plan: the plan the controller tracked, on the continuous twins of its one-tick maps
+            (:func:`~tmc_mujoco.control.path.map_models`; positions ``x - L*v``, velocities ``kappa*v``).
         t_start: start of the move [s].
         step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
             shape (M, n_axes).
@@ -92,7 +93,8 @@ def sliding_path(models, waypoints, plan=plan_line) -> PathPlan:
 
 
 def controller_plan(models, waypoints, period: float) -> PathPlan:
-    """The plan the controller tracks: each segment's line with its switch and its end on ticks
+    """The plan the controller tracks (``models``: :func:`~tmc_mujoco.control.path.map_models` of its maps): each
+    segment's line with its switch, its cruise and its end on ticks
     (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
     segment ends at rest on a tick, where the next one starts."""
     return sliding_path(models, waypoints, lambda axes, p, q: tick_aligned_line(axes, p, q, period, HEADROOM))

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..control.path import PathController, held_deviation_bound, sliding_models
+from ..control.path import PathController, held_deviation_bound, map_models, sliding_models
 from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
@@ -36,7 +36,8 @@ class PathTrace:
     Attributes:
         plan: the plan on the plant's own models, their dry friction taken off their bounds along each segment
             (``t_line = plan.duration``).
-        controller_plan: the plan the controller tracked (on its models: they differ under model error).
+        controller_plan: the plan the controller tracked, on the continuous twins of its one-tick maps
+            (:func:`~tmc_mujoco.control.path.map_models`; positions ``x - L*v``, velocities ``kappa*v``).
         t_start: start of the move [s].
         step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
             shape (M, n_axes).
@@ -92,7 +93,8 @@ def sliding_path(models, waypoints, plan=plan_line) -> PathPlan:
 
 
 def controller_plan(models, waypoints, period: float) -> PathPlan:
-    """The plan the controller tracks: each segment's line with its switch and its end on ticks
+    """The plan the controller tracks (``models``: :func:`~tmc_mujoco.control.path.map_models` of its maps): each
+    segment's line with its switch, its cruise and its end on ticks
     (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
     segment ends at rest on a tick, where the next one starts."""
     return sliding_path(models, waypoints, lambda axes, p, q: tick_aligned_line(axes, p, q, period, HEADROOM))
@@ -111,7 +113,7 @@ class PathRun(_Run):
         maps = [identify_tick_map(m, ax.ident, self.period, qpos0, damping_scale=scenario.mismatch_a,
                                   gain_scale=scenario.mismatch_b) for ax in self.axes]
         self.true_plan = true_plan or sliding_path([ax.ident.model for ax in self.axes], spec.waypoints)
-        self.ctl_plan = controller_plan(models, spec.waypoints, self.period)
+        self.ctl_plan = controller_plan(map_models(models, maps), spec.waypoints, self.period)
         self.path_ctl = PathController(models, self.period, self.ctl_plan, maps, t_start=spec.start,
                                        headroom=HEADROOM)
         n_steps = self.n_ticks * self.n_sub + 1

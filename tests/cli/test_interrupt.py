@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from tmc_mujoco.resources import bundled_scenarios
+
 SCRIPT = Path(sys.executable).with_name("tmc-mujoco")
 
 # SIGINT sent to itself the moment a module is first imported: at a known point, however loaded the machine is
@@ -65,9 +67,14 @@ def _wait_for_numpy(pid: int, timeout: float = 60.0) -> None:
 @pytest.mark.skipif(not SCRIPT.exists() or not Path("/proc/self/maps").exists(),
                     reason="needs the console script next to this interpreter and /proc")
 @pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.6])
-def test_sigint_after_a_delay_to_the_console_script(delay, tmp_path):
-    # the gantry demo runs ~1.4 s on a quiet machine: each delay lands in the imports, the parsing or the run
-    proc = subprocess.Popen([str(SCRIPT), *_simulate_args(tmp_path)], cwd=tmp_path, text=True,
+def test_sigint_after_a_delay_to_the_console_script(delay, tmp_path, tmp_path_factory):
+    # The gantry demo stretched to 120 s of simulated time (the moves end by 12 s, then it holds): ~6 s of wall time
+    # on a quiet machine, so each delay lands in the parsing or the run, never after it (the 12 s demo alone takes
+    # ~0.9 s, and a late signal found it finished and its summary written).
+    scenario = tmp_path_factory.mktemp("scenario") / "long.toml"
+    scenario.write_text(bundled_scenarios()["gantry"].read_text().replace("duration = 12.0 ", "duration = 120.0 "))
+    assert "duration = 120.0" in scenario.read_text()
+    proc = subprocess.Popen([str(SCRIPT), *_simulate_args(tmp_path), str(scenario)], cwd=tmp_path, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     _wait_for_numpy(proc.pid)
     time.sleep(delay)

@@ -440,9 +440,10 @@ def map_models(models: Sequence[AxisModel], maps: Sequence[TickMap]) -> list[Axi
 
 def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> list[AxisModel]:
     """Each axis as it slides along ``direction``: its dry friction, an input offset of the motion's sign
-    (``-|b|*coulomb*sgn(v)`` is ``b*(u - sgn(b)*coulomb*sgn(v))``), moved into its bounds, so that the line planner
-    (which knows no friction) plans the accelerations the axis really has. Axes without friction, or not moving,
-    are returned as they are."""
+    (``-|b|*coulomb*sgn(v)`` is ``b*(u - sgn(b)*coulomb*sgn(v))``), moved into its bounds. Along one segment the
+    motion's sign does not change, so planning these frictionless models gives the same accelerations as planning
+    the frictional ones, and the plan's inputs are then the drive's own (the offset included), which the path law
+    applies tick by tick. Axes without friction, or not moving, are returned as they are."""
     out = []
     for m, di in zip(models, direction, strict=True):
         if m.coulomb == 0.0 or di == 0.0:

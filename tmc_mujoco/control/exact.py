@@ -8,95 +8,31 @@ import math
 
 import numpy as np
 
-from ..core import roots
 from ..core.discrete import TickMap
-from ..core.planner import switching_function_f
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import soft_plans
 from .base import AxisController
-from .friction_landing import lost_input
+from .exact_constants import (
+    _FIT_MIN_TICKS,
+    _FIT_TICKS,
+    _FIT_TOL,
+    _FOLLOW_TOL,
+    _FRICTION_REST,
+    _LOAD_TOL,
+    _MAX_SIGN_CHANGES,
+    _REST_HOLD_TICKS,
+    _REST_TOL,
+    _SOFT_LEAD,
+    APPROACH_ALPHA,
+    APPROACH_K2_TICKS,
+)
+from .exact_load import LoadEstimate
+from .exact_ticks import TickPlans
 from .ptos import PTOS
 from .refit import refit_tick_map
-from .soft_plans import free_pair
-
-# Relative slack on the bounds when accepting a tick plan. A plan that rides a bound for many ticks needs exactly
-# the bound; rounding puts it a few ulps beyond, and the clipped input's error (1e-9 of one tick) stays inside the
-# rest band.
-_BOUND_SLACK = 1e-9
-# At rest within this band (relative to the move's position and velocity scales, at least 1 m and 1 m/s) the hold
-# input is applied, so rounding noise never flips the sign of u. The landing error is set by the representation of the
-# target: one ulp of position, amplified by the dead-beat gain (~1/(b h^2)), is ~1e-13 m/s. On an unstable axis (a > 0)
-# that drift grows like e^(a t) and is corrected (one dead-beat pair) only once it leaves the band: ~8/a seconds later.
-_REST_TOL = 1e-9
-# A frictional axis slower than this (relative to the move's velocity scale) whose friction stops it within the
-# rest band is at rest too: chasing the last 1e-8 m/s with inputs of +-the friction would only hunt.
-_FRICTION_REST = 1e-6
-# How closely (relative to the move's scales) the measured state must follow the plan for it to be kept.
-_FOLLOW_TOL = 1e-12
-# The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the
-# rounding accumulated along the arc.
-_ARC_MARGIN = 1
-# On the plant it plans on the law changes the sign of u at most twice per move (the switch, and possibly the landing
-# tick); a disturbance or a small model error adds a re-plan or two, each with its own switch. More changes than this
-# mean a limit cycle (the plant is not the map it plans on): the law then hands the rest of the move to a final
-# approach that tolerates it, PTOS on the same model with the braking curve discounted to APPROACH_ALPHA and a
-# velocity loop of APPROACH_K2_TICKS/h, wide enough that a gain off by a factor 2 either way stays stable.
-_MAX_SIGN_CHANGES = 6
-APPROACH_ALPHA = 0.5
-APPROACH_K2_TICKS = 0.05
-# The final approach's load estimate follows each tick's by this fraction (a gain error off by a factor 2 either
-# way keeps the observer's loop stable: its gain times the plant's over the model's stays below 2).
-APPROACH_OBSERVER = 0.5
-# Before that, when a re-plan follows a tick whose velocity was not the map's prediction, the law fits the velocity
-# map v+ = beta*v + delta*u + c to the last _FIT_TICKS ticks it saw (least squares). If those ticks hold two inputs
-# (with one, a gain error and a constant load cannot be told apart), c is the map's own (no load acted) and the fit
-# explains every tick to _FIT_TOL of the input's effect, the law plans on the fitted map from then on: a model error
-# in a or b is measured rather than endured, and the penalty shrinks with the error. Once per controller: a later
-# departure is a disturbance, which the re-plans absorb.
-_FIT_TICKS = 32
-_FIT_MIN_TICKS = 12
-_FIT_TOL = 1e-7
-# A steady load (a payload, a cable chain, a tilted base) shifts the plant's input: it steps u + load. The exact map
-# predicts each tick's velocity, so a tick whose velocity misses the prediction (made with the load as estimated)
-# tells the load: the miss over the map's gain. Every plan is made on the bounds shifted by the estimate, where the law
-# is exact again. A model error misses too, so a miss is taken for a load only where a model error cannot explain it
-# (see _estimate): suddenly under a held input, or the same from two ticks under different inputs; from two ticks
-# under one input (a gain error looks the same) only provisionally. The misses are measured beyond four times the
-# follow tolerance: a tick that follows a plan (each state within the tolerance of it) never moves the estimate, so
-# a promise that holds is not broken by it.
-_LOAD_TOL = 4.0 * _FOLLOW_TOL
-# A provisional load is confirmed by the first tick under a new input if that tick tells it to this fraction of the
-# larger bound (a gain error g misses by g times the input's change, a fraction g of the bounds; a load learned in the
-# friction's band is known to ~1e-9 of them).
-_LOAD_CONFIRM = 1e-6
-# Slower than this (relative to the move's velocity scale) an axis is near rest for the load estimate under model error.
-_LOAD_REST = 1e-3
-# A gain error below this fraction is taken for a load (a drift error changes what a tick tells with v, by ~|da|*v/b).
-_LOAD_GAIN = 1e-3
-# Two ticks whose inputs differ by this fraction of the larger bound and that tell the same load rule out a gain error.
-_LOAD_DISTINCT = 1e-3
-# Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
-# rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
-_LOAD_AGREE = 1e-9
-# The fallback keeps an unstable axis's velocity this fraction of the band's width inside its edge (see _inside_band).
-_EDGE_MARGIN = 1e-12
-# A promise to hold the rest input is renewed this often (the check then runs on the states reached).
-_REST_HOLD_TICKS = 1000
-# How many ticks below and beyond ceil(T*/h) the tick planner searches before it falls back: the discrete plant an
-# integrator steps can need a tick less or more than the continuous T* (semi-implicit Euler moves h*b*u*h further per
-# tick than the zero-order hold of the continuous axis).
-_FEWER_TICKS = 2
-_EXTRA_TICKS = 3
-# A simulator's dry friction near zero velocity (TickMap.soft) is piecewise affine in the two free inputs of a tick
-# plan: Newton from the sliding solution settles in a few iterations once it stays in one piece.
-_SOFT_TOL = 1e-13
-_SOFT_LEAD = 4
-# Ticks to go below which a tick plan is refined on the friction law even while the plant departs from the map
-# (above, the refinement, ~1.4 ms, would be repeated every tick for a landing the departures undo).
-_SOFT_NEAR = 12
 
 
-class ExactSampled(AxisController):
+class ExactSampled(LoadEstimate, TickPlans, AxisController):
     """Minimum-time control under a zero-order hold of period h, exact up to rounding.
 
     The continuous-time optimum switches at an instant that is almost never a tick and ends at T*, which is almost
@@ -216,132 +152,6 @@ class ExactSampled(AxisController):
         u = min(max(self._decide(x1, x2) - self.load, m.u_min), m.u_max)
         self._last = (x2, u)
         return u
-
-    def _estimate(self, v_prev, u_prev, v):
-        """The load estimate after the tick from v_prev under the applied u_prev to v (see the comment on loads)."""
-        tm = self.tick_map
-        off = self._off_map = abs(v - tm.advance(0.0, v_prev, u_prev + self.load, 1)[1]) > _LOAD_TOL * self._scale_v
-        told = self.load
-        if off:
-            told = self._told(v_prev, u_prev, v)
-        before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
-        if self._approach is not None:
-            # The final approach is a feedback loop: the load (with whatever model error it hides) is its integral
-            # action, a low-pass of what each tick tells
-            if off and told is not None:
-                self._provisional, self._confirm = None, False
-                self._set_load(self.load + APPROACH_OBSERVER * (told - self.load))
-            return
-        if self._provisional is not None and before is not None and u_prev != before[1]:
-            self._confirm = True
-        if self._confirm and told is not None:
-            # The first tick under a new input tells a load from a gain error: it tells the same load, or misses
-            # by the gain error times the input's change.
-            self._confirm = False
-            provisional, self._provisional = self._provisional, None
-            m = self._unshifted
-            if abs(told - self.load) > max(_LOAD_CONFIRM * max(m.u_max, -m.u_min),
-                                           _LOAD_GAIN * abs(u_prev - before[1])):
-                self._gain_error = True  # no more provisional loads until the refit has measured it
-                self._set_load(provisional)
-                return
-            self._set_load(told)  # a load: its full shift
-        if told is None or not off:
-            return
-        m = self._unshifted
-        bound = max(m.u_max, -m.u_min)
-        if self.load != 0.0 and abs(told - self.load) <= _LOAD_CONFIRM * bound and self._clear(v_prev, v):
-            # a load known to a few digits (learned in the friction's band), told exactly
-            self._set_load(told)
-            return
-        if before is None:
-            return
-        if u_prev == before[1] and before[3] is not None and self._gain_error and \
-                max(abs(v_prev), abs(v)) <= _LOAD_REST * self._scale_v:
-            # Near rest a model error hides no load: a drift error's miss goes with v, a gain error's with the
-            # input and the load together, which the estimate drives to zero as the input comes to hold the axis
-            # (each tick tells the load again, a gain error's fraction closer).
-            self._provisional, self._confirm = None, False
-            self._set_load(told)
-            return
-        if not before[4]:
-            if u_prev == before[1] and self._informative(before):
-                # The map held on the tick before, and the input did not change: a model error departs gradually
-                # (its miss is a function of v and u), so a sudden miss is a load that changed.
-                self._provisional, self._confirm = None, False
-                self._set_load(told)
-            return
-        if before[3] is None or abs(told - before[3]) > _LOAD_AGREE * bound:
-            return
-        if abs(u_prev - before[1]) >= _LOAD_DISTINCT * bound:
-            # Two ticks under different inputs lost the same: a load (a gain error loses in proportion to the input)
-            self._provisional, self._confirm = None, False
-            self._set_load(told)
-        elif not self._gain_error:
-            # Two ticks under one input lost the same: a load, or a gain error (alike under one input). Taken for a
-            # load provisionally, until the input changes (see _shift); one that would leave no input to move the
-            # axis is taken for the gain error.
-            confirmed = self.load if self._provisional is None else self._provisional
-            self._provisional = confirmed
-            self._set_load(told)
-            if self._blocked:
-                self._provisional = None
-                self._set_load(confirmed)
-
-    def _told(self, v_prev, u, v):
-        """The load a tick (v_prev under the applied u to v) tells: sliding clear of the friction's band, the map is
-        affine in the input with the gain delta, exactly; in the band only on the identified map (a fitted friction
-        law only approximates the simulator's), and not where the input has less than half its effect (there the
-        friction takes it: nothing to tell). None where it tells nothing."""
-        tm = self.tick_map
-        if self._clear(v_prev, v):
-            return self.load + (v - tm.advance(0.0, v_prev, u + self.load, 1)[1]) / tm.delta
-        if tm.soft is not self._soft:
-            return None
-        load = self.load
-        for _ in range(3):  # Newton on the miss: the gain is a finite difference, good to ~1e-7 in the band
-            got = lost_input(tm, v_prev, u, v, -load)
-            if got is None:
-                return None
-            load = -got[0]
-        return load
-
-    def _informative(self, tick) -> bool:
-        """Whether a tick (v_prev, u, v, ...) on the map says the map holds for the input: one that would tell a
-        load (see _told), not one spent where the input has no effect (a gain error is invisible there)."""
-        return not self.tick_map.coulomb or self._told(tick[0], tick[1], tick[2]) is not None
-
-    def _clear(self, *velocities) -> bool:
-        """Whether these velocities are clear of the band where the simulator's friction is not Coulomb's (twice its
-        widest edge, as the refit's sliding ticks, and a period's reach beyond)."""
-        laws = [law for law in (self._soft, self.tick_map.soft) if law is not None]
-        top = max(self._unshifted.u_max, -self._unshifted.u_min)
-        for law in laws:
-            clear = 2.0 * max(abs(e) for w in (-top, top) for e in law.edges(w))
-            if not all(abs(v) > clear + law.margin(v, top) for v in velocities):
-                return False
-        return True
-
-    def _set_load(self, load):
-        self.load = load
-        self._shift()
-
-    def _shift(self):
-        """The planning model: the move's bounds shifted by the load estimate; by a provisional one only where it
-        takes authority away (a gain error taken for a load must not make the law count on braking it lacks). A
-        load that leaves one bound unable to move the axis blocks the moves."""
-        m = self._unshifted
-        self._blocked = False
-        if self.load == 0.0 and self._provisional is None:
-            self.model = m
-            return
-        lo, hi = m.u_min + self.load, m.u_max + self.load
-        if self._provisional is not None:
-            lo, hi = max(lo, m.u_min + self._provisional), min(hi, m.u_max + self._provisional)
-        try:
-            self.model = dataclasses.replace(m, u_max=hi, u_min=lo)
-        except InvalidParameter:
-            self._blocked = True
 
     def _decide(self, x1, x2):
         if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
@@ -575,136 +385,3 @@ class ExactSampled(AxisController):
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))
             self._scale_v = max(self._scale_v, float(np.max(np.abs(x2))))
-
-    def _tick_plan(self, xi, v, plan, u1=None):
-        """The shortest feasible tick sequence (n1 x first, u_a, n2 x second, u_b) as blocks [(input, ticks)], or
-        None. Of a second bang longer than ``_ARC_MARGIN`` ticks, its last ticks and ``u_b`` are left out: they are
-        planned again from the measured state, so the landing absorbs the rounding accumulated along the arc.
-
-        Candidates per N: the plan's order (u1 then u2) with n1 next to t1/h, and "already on the final arc"
-        (u2 for N - 2 ticks, then the free pair), which is what a state a rounding error before the curve needs.
-        """
-        m, h, tm = self.model, self.period, self.tick_map
-        lo = m.u_min * (1.0 + _BOUND_SLACK)
-        hi = m.u_max * (1.0 + _BOUND_SLACK)
-        u1, u2 = plan.controls if u1 is None else (u1, plan.controls[1])
-        gp, gv = self._gp, self._gv
-        limited = m.limited
-        soft = self.tick_map.soft is not None
-        if limited:  # ticks slide with the approach's velocity sign; each candidate is checked on the real map
-            sigma = -math.copysign(1.0, plan.acc2)
-            tm = soft_plans.Sliding(self.tick_map, sigma)
-        n_star = max(1, math.ceil(plan.duration / h - 1e-9))
-        k1 = int(plan.switch_time / h)
-        reached = False
-        for n in range(max(1, n_star - _FEWER_TICKS), n_star + _EXTRA_TICKS + 1):
-            if n == 1:  # one tick: the state must lie on the one-tick line
-                u = -tm.advance(xi, v, 0.0, 1)[1] / gv  # velocity zero after one tick
-                x_end, _ = tm.advance(xi, v, u, 1)
-                if lo <= u <= hi and abs(x_end) <= 1e-12 * max(1.0, abs(xi)):
-                    return [(self._snap(u), 1)]
-                continue
-            candidates = [(u1, k1, u2), (u1, k1 - 1, u2), (u1, k1 + 1, u2), (u2, n - 2, u2)]
-            if soft:
-                candidates[3:3] = [(u1, k1 - j, u2) for j in range(2, _SOFT_LEAD + 2)]
-            pairs = [(first, n1, second, n - 2 - n1, free_pair(tm, gp, gv, xi, v, first, n1, second, n - 2 - n1))
-                     for first, n1, second in candidates if 0 <= n1 <= n - 2]
-            if soft:
-                # The friction law near standstill only ever weakens the input (measured): no exact plan is
-                # shorter than the shortest sliding one (with either sign: a plan that overshoots on the continuous
-                # axis may stop short on the map), so the (costly) refinement starts there.
-                other = soft_plans.Sliding(self.tick_map, sigma=-sigma)
-                alts = [free_pair(other, gp, gv, xi, v, first, n1, second, n2) for first, n1, second, n2, _ in pairs]
-                if not reached and not any(p and lo <= p[0] <= hi and lo <= p[1] <= hi
-                                           for p in [q for *_, q in pairs] + alts):
-                    continue
-                reached = True
-            for i, (first, n1, second, n2, pair) in enumerate(pairs):
-                if pair is None:
-                    continue
-                u_a, u_b = pair
-                exact = not (soft and self._adrift and n > _SOFT_NEAR)
-                if soft and exact:
-                    # the sliding solutions are only where the exact one starts from; a plan re-made every tick
-                    # because the plant is not the map lands inexactly anyway until its last ticks
-                    tol = (self._scale_x * _SOFT_TOL, self._scale_v * _SOFT_TOL)
-                    refined = soft_plans.refine_pair(self.tick_map, xi, v, (first, n1), (second, n2),
-                                                     [pair, alts[i]], lo, hi, tol, (m.u_min, m.u_max))
-                    if refined is None:
-                        continue
-                    u_a, u_b = refined
-                if lo <= u_a <= hi and lo <= u_b <= hi:
-                    if limited and not self._lands(xi, v, ((first, n1), (u_a, 1), (second, n2), (u_b, 1)), exact):
-                        continue
-                    if m.a > 0.0 and n2 > 1 and self._on_edge(*self.tick_map.advance(
-                            *self.tick_map.advance(xi, v, first, n1), self._snap(u_a), 1)):
-                        continue  # a final arc from the band's edge (to rounding) never leaves it
-                    blocks = [(first, n1)] if n1 > 0 else []
-                    blocks.append((self._snap(u_a), 1))
-                    if n2 > _ARC_MARGIN:
-                        blocks.append((second, n2 - _ARC_MARGIN))
-                    else:
-                        blocks += [(second, n2)] * (n2 > 0) + [(None, 1)]  # u_b: from the state it meets
-                    return blocks
-        return None
-
-    def _snap(self, u):
-        """Clip to the bounds, and a value within the slack of a bound is that bound: riding a bound uses it exactly."""
-        m = self.model
-        for bound in (m.u_min, m.u_max):
-            if abs(u - bound) <= _BOUND_SLACK * abs(bound):
-                return bound
-        return self._clip(u)
-
-    def _onto_curve(self, xi, v, u1, u2):
-        """Constant u in [min(u1,u2), max(u1,u2)] whose tick ends on the switching curve."""
-        m = self.model
-
-        acc_pos, acc_neg = m.braking_accelerations if m.limited else (m.acc_pos, m.acc_neg)
-
-        def s_of(u):
-            x_end, v_end = self._tick_end(xi, v, u)
-            return switching_function_f(m.a, acc_pos, acc_neg, x_end, v_end)
-
-        s1, s2 = s_of(u1), s_of(u2)
-        if s2 == 0.0 or (s1 > 0.0) == (s2 > 0.0):
-            return u2  # already on the curve to rounding: ride it
-        (u_pos, s_pos), (u_neg, s_neg) = ((u1, s1), (u2, s2)) if s1 > 0.0 else ((u2, s2), (u1, s1))
-        # Bisection, to 4e-16 of the larger end of the bracket.
-        u, _ = roots.illinois_f(s_of, u_pos, s_pos, u_neg, s_neg, rtol=4e-16, bisect=True, max_iter=200)
-        return self._inside_band(xi, v, self._clip(u))
-
-    def _inside_band(self, xi, v, u):
-        """``u``, or on an unstable axis the input whose tick ends _EDGE_MARGIN of the band's width inside the edge
-        the tick would reach (or cross): on the edge the velocity stays put under the braking input and the axis
-        drives past the target, while a representable distance inside the drift takes it off the edge by itself."""
-        if self.model.a <= 0.0:
-            return u
-        lo, hi = self.model.velocity_bounds
-        margin = _EDGE_MARGIN * (hi - lo)
-        v_end = self._tick_end(xi, v, u)[1]
-        if not self._on_edge(0.0, v_end):
-            return u
-        goal = hi - margin if v_end > hi - margin else lo + margin
-        return self._clip(u + (goal - v_end) / self._gv)
-
-    def _on_edge(self, _x, v) -> bool:
-        """Whether velocity v lies within _EDGE_MARGIN of the band's width of an unstable axis's band edge (or
-        beyond it)."""
-        lo, hi = self.model.velocity_bounds
-        margin = _EDGE_MARGIN * (hi - lo)
-        return not lo + margin <= v <= hi - margin
-
-    def _lands(self, xi, v, blocks, landing: bool = True) -> bool:
-        """Whether ``blocks`` [(input, ticks)] bring (xi, v) to the target on the friction-following map (unless
-        not ``landing``), with no tick ending beyond the cap."""
-        tm, m = self.tick_map, self.model
-        cap = m.v_max * (1.0 + _FOLLOW_TOL)
-        x, w = xi, v
-        for u, n in blocks:
-            for _ in range(n if n <= 2 else 1):
-                x, w = tm.advance(x, w, u, 1 if n <= 2 else n)
-                if abs(w) > cap:
-                    return False
-        # to the rest band: the dead-beat pair's rounding (~1e-12 of the scales) is what the landing leaves anyway
-        return not landing or (abs(x) <= _REST_TOL * self._scale_x and abs(w) <= _REST_TOL * self._scale_v)

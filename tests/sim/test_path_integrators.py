@@ -1,5 +1,5 @@
 """Lines and polylines on every MuJoCo integrator: the path law plans on the one-tick map MuJoCo steps
-(:func:`~tmc_mujoco.control.path.map_frame`), so the Euler family follows its line as RK4 does.
+(:func:`~tmc_mujoco.control.path_models.map_frame`), so the Euler family follows its line as RK4 does.
 
 Expected values: the map's frame from the integrators' own update rules, solved by hand; the runs against the
 true plant's exact line time (its identified axes, ``plan_line``), the waypoints and the goal."""
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import tmc_mujoco as tmc
-from tmc_mujoco.control.path import map_frame, map_models
+from tmc_mujoco.control.path_models import map_frame, map_models
 from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.discrete import TickMap
 from tmc_mujoco.resources import models_dir

@@ -13,12 +13,12 @@ goal at rest, so the same law lands on it exactly and holds it (the hold input i
 The plan to track is made for it (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`): its switch and its end
 fall on ticks, so no input has to change inside a tick, and its bounds are narrowed a little for the simulator's own
 map. It is planned on the map itself, whatever the integrator: in the coordinates ``z = x - L*v``, ``V = kappa*v``
-each axis's map is exactly the zero-order hold of a continuous axis (:func:`map_frame`, :func:`map_models`), so the
-line is planned for those axes and the references are taken back to ``(x, v)``. On RK4 this is the continuous plan;
-on MuJoCo's Euler family (positions ahead of the hold by about h/2 per unit of velocity) a plan on the continuous
-axes asked for twice the bound at the start and more than the bound when braking, and the re-plans that followed
-arrived tens of ticks late. A polyline's next segment starts at the first tick at which every axis is at the
-corner at rest (to 1e-9), so an axis that lags at a corner is waited for instead of being left behind.
+each axis's map is exactly the zero-order hold of a continuous axis (:mod:`.path_models`), so the line is planned
+for those axes and the references are taken back to ``(x, v)``. On RK4 this is the continuous plan; on MuJoCo's
+Euler family (positions ahead of the hold by about h/2 per unit of velocity) a plan on the continuous axes asked for
+twice the bound at the start and more than the bound when braking, and the re-plans that followed arrived tens of
+ticks late. A polyline's next segment starts at the first tick at which every axis is at the corner at rest (to
+1e-9), so an axis that lags at a corner is waited for instead of being left behind.
 
 Model error and loads. Each tick the controller compares the velocity each axis reached with its map's prediction
 for the input applied: the difference, as an input, is what the axis lost (a load, a gain or damping error). A
@@ -34,16 +34,17 @@ the fitted drift. Past the plan, an axis whose deadbeat input is far beyond its 
 its switching curve until the deadbeat fits again: a saturated two-tick deadbeat winds up and rings for seconds.
 
 Dry friction (a model's ``coulomb``): along a segment it is an input offset of each axis's direction of motion, so
-the plan is made on the bounds less that offset (:func:`sliding_models`). Near standstill the simulator's friction is
-not Coulomb's: its constraint is unsaturated and the acceleration is its reference ``-r*v`` whatever the input, which
-weakens the last tick of every stop. Where the map carries that law (``TickMap.soft``), each axis's two inputs are
-solved on it exactly (:mod:`.friction_landing`: clear of the band they are the sliding deadbeat's), and an axis whose
-last two ticks cannot make up the band's loss within its bounds (the binding one) brakes on its bound for the few
-ticks before them that it needs (:meth:`PathController._landing`), so that every axis lands on the plan's tick. The
-observer learns only from ticks on which the input had its sliding effect (elsewhere it holds its estimate), and an
-axis within :attr:`PathController.REST` of a goal at rest gets the hold, which the friction keeps. Under a model error
-the exact pair can amplify the band's misprediction into a two-tick ring; after :attr:`PathController.MAX_FLIPS`
-sign changes past the plan the axis is driven without the band's law, and the observer breaks it free.
+the plan is made on the bounds less that offset (:func:`~.path_models.sliding_models`). Near standstill the
+simulator's friction is not Coulomb's: its constraint is unsaturated and the acceleration is its reference ``-r*v``
+whatever the input, which weakens the last tick of every stop. Where the map carries that law (``TickMap.soft``),
+each axis's two inputs are solved on it exactly (:mod:`.friction_landing`: clear of the band they are the sliding
+deadbeat's), and an axis whose last two ticks cannot make up the band's loss within its bounds (the binding one)
+brakes on its bound for the few ticks before them that it needs (:meth:`PathController._landing`), so that every
+axis lands on the plan's tick. The observer learns only from ticks on which the input had its sliding effect
+(elsewhere it holds its estimate), and an axis within :attr:`PathController.REST` of a goal at rest gets the hold,
+which the friction keeps. Under a model error the exact pair can amplify the band's misprediction into a two-tick
+ring; after :attr:`PathController.MAX_FLIPS` sign changes past the plan the axis is driven without the band's law,
+and the observer breaks it free.
 
 Measured on the bundled gantry, with its dry friction (1 ms ticks; the tool's largest distance from the line over
 every physics step, the arrival after the true plant's exact line time, on (0,0,0)->(0.3,0.2,0.1) / ->(0.1,0.4,-0.05);
@@ -65,12 +66,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..core.arcs import phi1_f, phi2_f
 from ..core.axis import AxisModel
 from ..core.discrete import TickMap
 from ..core.line_ticks import tick_aligned_line
 from ..errors import TmcError
 from .friction_landing import exact_pair, landing_ticks, lost_input
+from .path_models import map_frame, map_models, sliding_models
 
 
 class PathController:
@@ -81,7 +82,7 @@ class PathController:
         period: control period h [s].
         plan: a :class:`~tmc_mujoco.core.line.LinePlan` or :class:`~tmc_mujoco.core.path.PathPlan`.
         tick_maps: the exact one-period map of each axis (as the simulator steps it), or None (the hold of
-            ``models``). ``plan`` is planned on :func:`map_models` of the two.
+            ``models``). ``plan`` is planned on :func:`~.path_models.map_models` of the two.
         t_start: time [s] of the plan's start.
         headroom: relative narrowing of every bound in a re-plan, as in the plan given
             (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`).
@@ -406,52 +407,6 @@ def _braking_ticks(seg, period: float) -> int:
 def _brake_bound(model: AxisModel, tm: TickMap, sigma: float) -> float:
     """The input bound that brakes an axis moving with velocity sign ``sigma``."""
     return model.u_min if sigma * tm.delta > 0.0 else model.u_max
-
-
-def map_frame(tm: TickMap) -> tuple[float, float]:
-    """(lead L [s], kappa) of an axis's one-tick map: in the coordinates ``z = x - L*v``, ``V = kappa*v`` the map is
-    exactly the zero-order hold of a continuous axis (``z' = V``, ``V' = a'*V + kappa*b'*u``, a' and b' the map's
-    effective drift and gain). A line planned for those axes is therefore one the map can follow tick by tick on its
-    bounds; the plant's positions are then ahead of it by ``L*v``, along the line where every axis's L/kappa agree.
-    (0, 1) for the exact zero-order hold and, to O(h^5), RK4; about (h/2, 1) for MuJoCo's Euler family, which
-    moves the position with the new velocity: a line planned on the continuous axes asks it for no input on the
-    first tick and twice the bound on the second, and more than the bound when braking.
-
-    The two follow from matching ``z+ - z`` with the hold's ``h*phi1*V + h^2*phi2*kappa*b'*u``: ``alpha + L*(1 -
-    beta) = kappa*h*phi1`` and ``gamma - L*delta = kappa*h*delta*phi2/phi1`` (phi of log(beta)); the constant terms
-    c1, c2 (rounding of a hold) are left to the deadbeat.
-    """
-    h, lam = tm.period, math.log(tm.beta)
-    p1, p2 = phi1_f(lam), phi2_f(lam)
-    kappa = (tm.alpha + tm.gamma / tm.delta * (1.0 - tm.beta)) / (h * (p1 - lam * p2))
-    return tm.gamma / tm.delta - kappa * h * p2 / p1, kappa
-
-
-def map_models(models: Sequence[AxisModel], maps: Sequence[TickMap]) -> list[AxisModel]:
-    """The axes a line is planned on for a controller stepping ``maps``: each map's continuous twin in the plan's
-    coordinates (:func:`map_frame`), with the model's bounds, friction, and its velocity cap on ``V = kappa*v``."""
-    out = []
-    for m, tm in zip(models, maps, strict=True):
-        _, kappa = map_frame(tm)
-        gain = kappa * tm.delta / (tm.period * phi1_f(math.log(tm.beta)))
-        out.append(AxisModel(tm.effective_drift, gain, m.u_max, m.u_min, v_max=kappa * m.v_max, coulomb=m.coulomb))
-    return out
-
-
-def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> list[AxisModel]:
-    """Each axis as it slides along ``direction``: its dry friction, an input offset of the motion's sign
-    (``-|b|*coulomb*sgn(v)`` is ``b*(u - sgn(b)*coulomb*sgn(v))``), moved into its bounds. Along one segment the
-    motion's sign does not change, so planning these frictionless models gives the same accelerations as planning
-    the frictional ones, and the plan's inputs are then the drive's own (the offset included), which the path law
-    applies tick by tick. Axes without friction, or not moving, are returned as they are."""
-    out = []
-    for m, di in zip(models, direction, strict=True):
-        if m.coulomb == 0.0 or di == 0.0:
-            out.append(m)
-            continue
-        off = math.copysign(m.coulomb, m.b) * math.copysign(1.0, di)
-        out.append(AxisModel(m.a, m.b, m.u_max - off, m.u_min - off, v_max=m.v_max))
-    return out
 
 
 def held_deviation_bound(plan, models: Sequence[AxisModel], period: float, samples: int = 4000) -> float:

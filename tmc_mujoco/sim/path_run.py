@@ -17,7 +17,8 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..control.path import PathController, held_deviation_bound, map_models, sliding_models
+from ..control.path import PathController, held_deviation_bound
+from ..control.path_models import map_models, sliding_models
 from ..core.line import plan_line
 from ..core.line_ticks import tick_aligned_line
 from ..core.path import PathPlan, plan_path
@@ -37,7 +38,7 @@ class PathTrace:
         plan: the plan on the plant's own models, their dry friction taken off their bounds along each segment
             (``t_line = plan.duration``).
         controller_plan: the plan the controller tracked, on the continuous twins of its one-tick maps
-            (:func:`~tmc_mujoco.control.path.map_models`; positions ``x - L*v``, velocities ``kappa*v``).
+            (:func:`~tmc_mujoco.control.path_models.map_models`; positions ``x - L*v``, velocities ``kappa*v``).
         t_start: start of the move [s].
         step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
             shape (M, n_axes).
@@ -81,7 +82,7 @@ HEADROOM = 3e-4
 
 def sliding_path(models, waypoints, plan=plan_line) -> PathPlan:
     """The path through ``waypoints``, each segment planned by ``plan(axes, start, goal)`` on the axes as they slide
-    along it (:func:`~tmc_mujoco.control.path.sliding_models`: dry friction moved into the bounds)."""
+    along it (:func:`~tmc_mujoco.control.path_models.sliding_models`: dry friction moved into the bounds)."""
     nominal = plan_path(models, waypoints)  # validates the waypoints
     segments, starts, t = [], [], 0.0
     for seg in nominal.segments:
@@ -93,7 +94,7 @@ def sliding_path(models, waypoints, plan=plan_line) -> PathPlan:
 
 
 def controller_plan(models, waypoints, period: float) -> PathPlan:
-    """The plan the controller tracks (``models``: :func:`~tmc_mujoco.control.path.map_models` of its maps): each
+    """The plan the controller tracks (``models``: :func:`~tmc_mujoco.control.path_models.map_models` of its maps): each
     segment's line with its switch, its cruise and its end on ticks
     (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
     segment ends at rest on a tick, where the next one starts."""

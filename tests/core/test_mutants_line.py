@@ -154,7 +154,7 @@ def test_terminal_and_brake_speeds_by_hand():
 def test_arc_time_and_speed_down_by_hand():
     from scipy.integrate import solve_ivp
 
-    from tmc_mujoco.core.line import _arc_time, _speed_down
+    from tmc_mujoco.core.line_arcs import _arc_time, _speed_down
 
     assert _arc_time(-1.0, 2.0, 2.0, 2.0) == 0.0  # at an equilibrium speed, staying there: no time
     assert _arc_time(-1.0, 2.0, 2.0, 3.0) == math.inf  # from it to elsewhere: never

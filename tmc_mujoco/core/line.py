@@ -34,10 +34,19 @@ import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import roots
-from .arcs import arc, log1p_ratio_f, phi1_f, phi2_f
-from .axis import _T_MAX, _T_MIN
+from .arcs import arc
+from .checks import _T_MAX, _T_MIN
+from .line_arcs import (
+    ACCELERATE,
+    BRAKE,
+    CRUISE,
+    _arc_time,
+    _dist_down,
+    _dist_up,
+    _switch_on_accel,
+    _switch_on_brake,
+)
 
-ACCELERATE, CRUISE, BRAKE = "accelerate", "cruise", "brake"
 _EPS = roots.EPS
 
 
@@ -64,40 +73,6 @@ class LineArc:
     v0: float
     s1: float
     v1: float
-
-
-def _arc_time(a: float, c: float, v_from: float, v_to: float) -> float:
-    """Time [s] for ``v' = a*v + c`` to go from ``v_from`` to ``v_to`` (``a*v_from + c`` of the direction)."""
-    rate = a * v_from + c
-    dv = v_to - v_from
-    if rate == 0.0 or math.isinf(dv):  # from an equilibrium speed, or to an unbounded one: never
-        return math.inf if dv != 0.0 else 0.0
-    w = a * dv / rate
-    return math.inf if w <= -1.0 else dv / rate * log1p_ratio_f(w)
-
-
-def _dist_up(a: float, c: float, v_lo: float, t: float) -> float:
-    """Distance [m] covered in ``t`` accelerating from ``v_lo`` (positive terms only)."""
-    z = a * t
-    return v_lo * t * phi1_f(z) + c * t * t * phi2_f(z)
-
-
-def _dist_down(a: float, c: float, v_lo: float, t: float) -> float:
-    """Distance [m] covered in the last ``t`` of a braking arc that ends at ``v_lo`` (evaluated backward: both terms
-    positive, since c < 0)."""
-    z = -a * t
-    return v_lo * t * phi1_f(z) - c * t * t * phi2_f(z)
-
-
-def _speed_up(a: float, c: float, v_lo: float, t: float) -> float:
-    z = a * t
-    return v_lo * math.exp(z) + c * t * phi1_f(z)
-
-
-def _speed_down(a: float, c: float, v_lo: float, t: float) -> float:
-    """Speed ``t`` before the end of a braking arc that ends at ``v_lo``."""
-    z = -a * t
-    return v_lo * math.exp(z) - c * t * phi1_f(z)
 
 
 def _envelope(lines: list[tuple[float, float, int]], upper: bool, v_stop: float):
@@ -438,53 +413,6 @@ def _brake_from(down, cum_dn, w) -> float:
         _, _, a, c, _ = _piece_at(down, lo)
         best += _dist_down(a, c, lo, _arc_time(a, c, w, lo))
     return best
-
-
-def _guess(rest: float, rate: float, t_hi: float) -> float:
-    """A start for the arc duration [s]: the double integrator's time over the distance left, inside the bracket."""
-    t = math.sqrt(max(rest, 0.0) / rate) if rate > 0.0 else 1.0
-    return min(t, 0.5 * t_hi) if t > 0.0 else 0.5 * t_hi if math.isfinite(t_hi) else 1.0
-
-
-def _switch_on_accel(pu, pd, w0, w1, base_up, base_dn, length) -> float:
-    """Peak speed from the root in the accelerating arc's duration tau (from w0)."""
-    _, _, au, cu, _ = pu
-    _, _, ad, cd, _ = pd
-    rate0 = au * w0 + cu
-    # up to a terminal speed the arc never ends: a finite bracket from the rounded time would cut the root off
-    t_hi = math.inf if au < 0.0 and w1 >= -cu / au else _arc_time(au, cu, w0, w1)
-
-    def fun(tau):
-        v = _speed_up(au, cu, w0, tau)
-        sig = _arc_time(ad, cd, v, w0) if v > w0 else 0.0
-        r = base_up + _dist_up(au, cu, w0, tau) + base_dn + _dist_down(ad, cd, w0, sig) - length
-        dv = rate0 * math.exp(au * tau)  # Up(v), exact near a terminal speed
-        return r, v + dv * v / -(ad * v + cd)
-
-    tau = roots.newton_f(fun, _guess(length - base_up - base_dn, rate0, t_hi), 0.0, t_hi,
-                         rtol=2.0 * _EPS, final_small_step=True)
-    tau = max(tau, 0.0)
-    return min(_speed_up(au, cu, w0, tau), w1), (ACCELERATE, w0, tau)
-
-
-def _switch_on_brake(pu, pd, w0, w1, base_up, base_dn, length) -> float:
-    """Peak speed from the root in the braking arc's duration sigma (down to w0), below a brake-speed limit."""
-    _, _, au, cu, _ = pu
-    _, _, ad, cd, _ = pd
-    rate0 = ad * w0 + cd
-    t_hi = _arc_time(ad, cd, w1, w0) if w1 < -cd / ad else math.inf
-
-    def fun(sig):
-        v = _speed_down(ad, cd, w0, sig)
-        tau = _arc_time(au, cu, w0, v) if v > w0 else 0.0
-        r = base_up + _dist_up(au, cu, w0, tau) + base_dn + _dist_down(ad, cd, w0, sig) - length
-        dv = -rate0 * math.exp(-ad * sig)  # -Lo(v), exact near the brake-speed limit
-        return r, v + dv * v / (au * v + cu)
-
-    sig = roots.newton_f(fun, _guess(length - base_up - base_dn, -rate0, t_hi), 0.0, t_hi,
-                         rtol=2.0 * _EPS, final_small_step=True)
-    sig = max(sig, 0.0)
-    return min(_speed_down(ad, cd, w0, sig), w1), (BRAKE, w0, sig)
 
 
 def _assemble(up, down, cum_up, cum_dn, v0, v_peak, cruise, last, length) -> tuple[LineArc, ...]:

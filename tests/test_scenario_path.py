@@ -89,3 +89,32 @@ def test_the_readme_path_example_runs_and_arrives(tmp_path, capsys):
         mv = s["axes"][name]["moves"][0]
         assert mv["target"] == goal and abs(mv["final_error"][0]) <= 1e-9
         assert mv["arrival_time"] - s["t_line"] <= 3 * (len(sc.path.waypoints) - 1) * sc.control_period  # per segment
+
+
+@pytest.mark.parametrize("controller", ["lqr", "ptos", "paper"])
+def test_a_controller_other_than_the_exact_law_beside_path_is_refused(tmp_path, controller):
+    path = tmp_path / "p.toml"
+    path.write_text(f'controller = "{controller}"\n' + PATH_SCENARIO)
+    with pytest.raises(ScenarioError) as exc:
+        scen.load(path)
+    msg = str(exc.value)
+    assert msg.startswith(f"{path}: controller: a [path] scenario is driven by the path law") and (
+        repr(controller) in msg and "\n" not in msg)
+    path.write_text(PATH_SCENARIO)
+    with pytest.raises(ScenarioError, match=r"^controller '\w+': a \[path\] scenario is driven by the path law"):
+        scen.load(path).with_controller(controller)
+
+
+def test_the_exact_controller_beside_path_is_accepted(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('controller = "exact"\n' + PATH_SCENARIO)
+    s = scen.load(path)
+    assert s.path is not None and s.with_controller("exact").controller == "exact"
+
+
+def test_simulate_with_another_controller_on_a_path_scenario_exits_2(tmp_path, capsys):
+    path = tmp_path / "p.toml"
+    path.write_text(PATH_SCENARIO)
+    assert main(["simulate", str(path), "--no-rrd", "--controller", "lqr", "--summary", str(tmp_path / "s.json")]) == 2
+    err = capsys.readouterr().err
+    assert "path law" in err and "Traceback" not in err and not (tmp_path / "s.json").exists()

@@ -80,6 +80,9 @@ class Scenario:
     def with_controller(self, name: str) -> Scenario:
         if name not in CONTROLLERS:
             raise ScenarioError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLERS)}")
+        if self.path is not None and name != "exact":
+            raise ScenarioError(f"controller {name!r}: a [path] scenario is driven by the path law, which plans on "
+                                "the exact tick maps; expected 'exact' (or a scenario without [path])")
         return replace(self, controller=name)
 
 
@@ -197,6 +200,9 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
     ma, mb = _mismatch(rd, data)
     options = _options(rd, data)
     path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
+    if path is not None and controller != "exact":  # it would be ignored: the path law drives every axis
+        rd.fail("controller", f"a [path] scenario is driven by the path law; expected 'exact' or no controller, "
+                              f"got {controller!r}")
     if path is not None:  # the axes start at the first waypoint; each axis's move ends at the last one
         axes = {n: AxisSpec(a.joint, (path.waypoints[0][i], 0.0), ((0.0, path.waypoints[-1][i]),), a.v_max)
                 for i, (n, a) in enumerate(axes.items())}

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
+import numpy as np
 import pytest
 
 from tmc_mujoco.control.exact import ExactSampled
@@ -220,3 +221,25 @@ def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
             arrived += mms[1].arrival_time is not None
             worst = max(worst, abs(mms[1].final_error[0]))
     assert arrived >= {"RK4": 42, "implicitfast": 46}[integrator] and worst <= 3e-5, (arrived, worst)
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("friction", [True, False])
+def test_the_estimates_one_tick_prediction_is_the_maps(tmp_path, integrator, friction):
+    """The load estimate predicts each tick's velocity with the commonest cases of ``TickMap.advance`` written out
+    (at rest, held by the friction; sliding clear of its band; an affine map): on the identified maps of the inline
+    gantry, over velocities at rest, in the friction's band and sliding, inputs inside and beyond the friction, it
+    agrees with ``advance`` to rounding (far inside the 4e-12 of the velocity scale it is compared at)."""
+    from tmc_mujoco.sim.plant import identify_tick_map
+    from tmc_mujoco.sim.run import prepare
+
+    sc = _gantry(tmp_path, integrator, {}, friction=friction)
+    m, ids = prepare(sc)
+    rng = np.random.default_rng(7)
+    for ident in ids.values():
+        tm = identify_tick_map(m, ident, PERIOD, m.qpos0)
+        law = ExactSampled(ident.model, PERIOD, tm)
+        lo, hi = ident.model.u_min, ident.model.u_max
+        for v in [0.0] * 50 + rng.uniform(-1.0, 1.0, 300).tolist() + rng.uniform(-1e-3, 1e-3, 300).tolist():
+            u = float(rng.uniform(lo, hi) * rng.choice([1.0, 1e-2]))
+            assert law._predicted(v, u) == pytest.approx(tm.advance(0.0, v, u, 1)[1], rel=1e-14, abs=1e-15), (v, u)

@@ -24,11 +24,12 @@ class LoadEstimate:
 
     def _estimate(self, v_prev, u_prev, v):
         """The load estimate after the tick from v_prev under the applied u_prev to v (see the comment on loads)."""
-        tm = self.tick_map
-        off = self._off_map = abs(v - tm.advance(0.0, v_prev, u_prev + self.load, 1)[1]) > _LOAD_TOL * self._scale_v
-        told = self.load
-        if off:
-            told = self._told(v_prev, u_prev, v)
+        off = self._off_map = abs(v - self._predicted(v_prev, u_prev + self.load)) > _LOAD_TOL * self._scale_v
+        if not off and self._provisional is None and not self._confirm:
+            # the map held and nothing waits for a confirmation: the estimate stands (every tick on the nominal plant)
+            self._tick_before = (v_prev, u_prev, v, self.load, False)
+            return
+        told = self._told(v_prev, u_prev, v) if off else self.load
         before, self._tick_before = self._tick_before, (v_prev, u_prev, v, told, off)
         if self._approach is not None:
             # The final approach is a feedback loop: the load (with whatever model error it hides) is its integral
@@ -92,6 +93,34 @@ class LoadEstimate:
             if self._blocked:
                 self._provisional = None
                 self._set_load(confirmed)
+
+    def _predicted(self, v, u):
+        """The map's velocity one tick after v under the total input u: ``TickMap.advance``, with its two commonest
+        cases written out, a tick at rest that the friction holds and a tick sliding clear of the friction's band
+        (affine there: the map's own numbers agree with the closed form to rounding, far inside _LOAD_TOL)."""
+        tm = self.tick_map
+        soft = tm.soft
+        if soft is not None:
+            v_bwd, v_fwd = soft.edges(u)
+            if v == 0.0:
+                if v_bwd <= 0.0 <= v_fwd:
+                    return 0.0
+            else:
+                margin = soft.margin(v, u)
+                if v >= v_fwd + margin or v <= v_bwd - margin:  # the regime, as in advance: clear of the band
+                    sigma = 1.0 if v >= v_fwd + margin else -1.0
+                    edge = v_fwd + margin if sigma > 0.0 else v_bwd - margin
+                    w = tm.beta * v + tm.delta * (u - sigma * tm.friction_offset) + tm.c2
+                    if sigma * (w - edge) >= 0.0:
+                        return w
+        elif not tm.coulomb:
+            return tm.beta * v + tm.delta * u + tm.c2
+        elif v != 0.0:
+            sigma = 1.0 if v > 0.0 else -1.0
+            w = tm.beta * v + tm.delta * (u - sigma * tm.friction_offset) + tm.c2
+            if w * sigma >= 0.0:
+                return w
+        return tm.advance(0.0, v, u, 1)[1]
 
     def _told(self, v_prev, u, v):
         """The load a tick (v_prev under the applied u to v) tells: sliding clear of the friction's band, the map is

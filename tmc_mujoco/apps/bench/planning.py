@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -80,12 +81,19 @@ def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float,
 
 
 def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, Spread | str]:
-    """µs per controller call along the paper move's optimal trajectory; a string where a controller fails."""
+    """µs per controller call on the paper move, fed the states each controller meets on the plant it plans on.
+
+    The plant is the axis's zero-order-hold map (the map the exact law is given): a first pass steps it under the
+    controller's own outputs, the timed passes replay those states to fresh controllers (built untimed), which,
+    being deterministic, decide the same inputs. States sampled off the continuous optimum instead would miss the
+    map by the continuous plan's mid-tick switch, which a law that measures its plant takes for a load: not a tick
+    any run makes. A string where a controller fails."""
     from ...control import CONTROLLERS, make_controller
+    from ...core.discrete import TickMap
 
     x0, target = (-3.0, 5.0), 2.0
-    plan = PAPER_AXIS.plan(x0, target)
-    states = [tuple(map(float, s)) for s in plan.state_at(np.arange(0.0, plan.duration, period))]
+    n_ticks = math.ceil(PAPER_AXIS.plan(x0, target).duration / period) + 10  # the landing and a few ticks at rest
+    plant = TickMap.zero_order_hold(PAPER_AXIS.a, PAPER_AXIS.b, period)
     out: dict[str, Spread | str] = {}
     for name in CONTROLLERS:
         try:
@@ -93,8 +101,14 @@ def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, Spread | 
         except Exception as exc:  # noqa: BLE001 - a controller that cannot be built is reported, not fatal
             out[name] = f"{type(exc).__name__}: {exc}"
             continue
+        ctl.set_target(target)
+        states, (x, v) = [], x0
+        for _ in range(n_ticks):
+            states.append((x, v))
+            x, v = plant.advance(x, v, ctl(x, v), 1)
         times = []
-        for _ in range(repeats + 1):  # the first pass warms caches (and builds any lazily built table)
+        for _ in range(repeats + 1):  # the first pass warms caches
+            ctl = make_controller(name, PAPER_AXIS, period)
             ctl.set_target(target)
             t0 = time.perf_counter()
             for x1, x2 in states:

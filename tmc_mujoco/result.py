@@ -59,7 +59,9 @@ class AxisTrace:
 
     ``control`` is the controller's input u (ctrl units above the hold value); the actuator received
     ``control + u_hold``. ``disturbance`` is the external load in units of u: the joint also felt the force
-    ``gear * disturbance`` (MuJoCo's ``qfrc_applied``), which the actuator's limits do not clip.
+    ``gear * disturbance`` (MuJoCo's ``qfrc_applied``), which the actuator's limits do not clip. ``load_estimate``
+    is the steady load [units of u] the controller planned each tick with (the exact law's
+    :meth:`~tmc_mujoco.control.exact.ExactSampled.load_trace`), None for a controller that estimates none.
     """
 
     name: str
@@ -73,6 +75,7 @@ class AxisTrace:
     reference: np.ndarray
     switching: np.ndarray
     moves: tuple[Move, ...]
+    load_estimate: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

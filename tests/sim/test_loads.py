@@ -147,6 +147,24 @@ def test_the_bundled_gantry_under_the_issues_loads(tmp_path, integrator, mode):
     assert sorted(kinds) == ["under"] * 3 + ["with"] * 3
 
 
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+def test_the_trace_holds_the_load_the_law_planned_each_tick_with(tmp_path, mode):
+    """``AxisTrace.load_estimate`` beside the disturbance applied: 0 before the load (exactly: the nominal plant
+    tells none), the applied load to 1e-12 of it from the second tick after it starts (the first tick at rest under
+    the friction tells a load or a gain error alike; the second, under the same input, tells it again) to the end."""
+    sc, loads = _bundled_gantry_with_loads(tmp_path)
+    result = run(sc, mode=mode)
+    h = result.control_period
+    for name, trace in result.axes.items():
+        start, amplitude = loads[name]
+        k0 = round(start / h)
+        est, applied = trace.load_estimate, trace.disturbance
+        assert est.shape == applied.shape == result.time.shape
+        assert np.all(est[:k0 + 1] == 0.0) and np.all(applied[:k0] == 0.0), name
+        assert np.all(applied[k0:-1] == amplitude), name  # the run's load: stepped at k0, to the end
+        np.testing.assert_allclose(est[k0 + 2:], amplitude, rtol=1e-12, err_msg=name)
+
+
 def test_a_load_beyond_the_bound_is_reported_not_hunted():
     """A load of 1.5 x u_max pushing backward on an axis at rest: no input holds it, let alone brings it to a
     target. The law holds the bound that opposes the load and marks the move, this one and the next."""

@@ -117,6 +117,8 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         self.load_blocked = False  # the current move's target lies beyond what the bounds can do against the load
         self._bound_scale = 1.0
         self._unshifted = model  # the controller's model with the move's bound scale, bounds not shifted
+        self._ticks = 0  # ticks seen (called or observed): the run's tick index of the next call
+        self._load_changes = [(0, 0.0)]  # (tick, the load the law planned on from that tick's output on)
 
     def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
         """As :meth:`AxisController.set_target`; with ``delay_ticks`` the move starts that many ticks later, the
@@ -151,7 +153,18 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         m = self._unshifted
         u = min(max(self._decide(x1, x2) - self.load, m.u_min), m.u_max)
         self._last = (x2, u)
+        if self.load != self._load_changes[-1][1]:
+            self._load_changes.append((self._ticks, self.load))
+        self._ticks += 1
         return u
+
+    def load_trace(self, n: int) -> np.ndarray:
+        """The load estimate [units of u] each of the first ``n`` ticks' outputs was decided with (the ticks this
+        controller was called or told of, counted from its first call; later ones hold the last estimate); (n,)."""
+        trace = np.empty(n)
+        for (k, load), (k_next, _) in zip(self._load_changes, [*self._load_changes[1:], (n, 0.0)], strict=True):
+            trace[k:k_next] = load
+        return trace
 
     def _decide(self, x1, x2):
         if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
@@ -381,6 +394,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
                 prev = v
             self._last = (vals[-1], u)
         self._since += len(x1)
+        self._ticks += len(x1)
         self._wait = max(0, self._wait - len(x1))
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))

@@ -408,8 +408,9 @@ class _Run:
                 plan = ran = None
             mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i],
                            self._min_ticks(ax, plan), ran, delay, learned[i]))
+        load_trace = getattr(ax.controller, "load_trace", None)
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
-                         tuple(mv))
+                         tuple(mv), None if load_trace is None else load_trace(len(self.time)))
 
     def _min_ticks(self, ax: _Axis, plan) -> int | None:
         """The discrete plant's optimum for a move: the fewest ticks that land it exactly (None where it is not

@@ -5,7 +5,7 @@ from __future__ import annotations
 import rerun.blueprint as rrb
 
 from ..result import RunResult
-from .entities import TIMELINE, entity
+from .entities import TIMELINE, entity, shows_load
 
 
 def trajectory_time_range() -> rrb.VisibleTimeRanges:
@@ -19,9 +19,10 @@ def trajectory_time_range() -> rrb.VisibleTimeRanges:
 
 def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
     """The layout: 3D gantry (and camera) and events on the left; per axis of ``result.axes``, a row of four time
-    series (position and reference, velocity, control, switching function) and the phase plane on the right."""
+    series (position and reference, velocity, control, switching function; and the load applied and estimated where
+    :func:`~tmc_mujoco.viz.entities.shows_load`) and the phase plane on the right."""
     rows = []
-    for name in result.axes:
+    for name, trace in result.axes.items():
         plots = entity("plots", name)
         series = rrb.Vertical(
             rrb.TimeSeriesView(
@@ -31,6 +32,8 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
                                name=f"{name}: velocity [m/s]"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
+            *([rrb.TimeSeriesView(origin=plots, contents=["$origin/load/**"],
+                                  name=f"{name}: load [u]: applied, estimated")] if shows_load(trace) else []),
         )
         phase_root = entity("phase", name)
         phase = rrb.Spatial2DView(

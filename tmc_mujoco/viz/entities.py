@@ -10,6 +10,12 @@ a duration in seconds):
 ``plots/{axis}/position | reference | velocity | control | switching_function``
     ``rr.Scalars``, one sample per (decimated) control tick, sent as columns; ``rr.SeriesLines`` style static.
     Units: [m], [m], [m/s], [ctrl units above the hold value], [m].
+``plots/{axis}/load/applied | estimated``
+    Only for an axis that carried a disturbance or whose controller estimated a load (:func:`shows_load`):
+    ``rr.Scalars`` per (decimated) tick [units of u], the disturbance the run applied (``AxisTrace.disturbance``) and
+    the load the controller planned that tick with (``AxisTrace.load_estimate``; the exact law's estimate follows
+    the applied load one tick late, the tick whose miss tells it). ``estimated`` is absent for a controller that
+    estimates no load.
 ``plots/{axis}/v_max/upper | lower``
     Only for an axis with a velocity cap: ``+-v_max`` [m/s] at the run's first and last tick, in the velocity panel.
 ``phase/{axis}/v_max``
@@ -87,6 +93,11 @@ SIGNALS = {
     "control": ("control", "u", (214, 39, 40)),
     "switching_function": ("switching", "s [m]", (148, 103, 189)),
 }
+LOAD_SIGNALS = {
+    # entity name under plots/{axis}/load: (AxisTrace attribute, series name suffix, color)
+    "applied": ("disturbance", "load applied [u]", (127, 127, 127)),
+    "estimated": ("load_estimate", "load estimated [u]", (214, 39, 40)),
+}
 # Children of phase/{axis}; the last three get one entity per move.
 PHASE_CHILDREN = ("state", "trajectory", "switching_curve", "switch_point", "target")
 _PER_MOVE = PHASE_CHILDREN[2:]
@@ -120,6 +131,15 @@ def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
         rec.log(path, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
         values = np.asarray(getattr(trace, attr), dtype=float)[idx]
         rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=values))
+    if shows_load(trace):
+        for signal, (attr, label, color) in LOAD_SIGNALS.items():
+            series = getattr(trace, attr)
+            if series is None:
+                continue
+            path = entity("plots", name, "load", signal)
+            rec.log(path, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
+            values = np.asarray(series, dtype=float)[idx]
+            rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=values))
     cap = trace.model.v_max
     if np.isfinite(cap) and idx.size:  # the velocity cap, drawn in the velocity panel at the run's ends
         ends = time[idx[[0, -1]]]
@@ -127,6 +147,13 @@ def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
             path = entity("plots", name, "v_max", side)
             rec.log(path, rr.SeriesLines(names=f"{name}: v_max [m/s]", colors=[(120, 120, 120)]), static=True)
             rec.send_columns(path, indexes=[time_column(ends)], columns=rr.Scalars.columns(scalars=[value, value]))
+
+
+def shows_load(trace: AxisTrace) -> bool:
+    """Whether the recording draws the axis's load panel: it carried a disturbance or its controller estimated a
+    load (a nominal run's recording stays as it was)."""
+    est = trace.load_estimate
+    return bool(np.any(np.asarray(trace.disturbance) != 0.0)) or (est is not None and bool(np.any(est != 0.0)))
 
 
 def log_phase(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:

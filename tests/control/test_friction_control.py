@@ -56,7 +56,9 @@ def test_exact_law_refits_gain_and_friction_and_lands(gain, damping):
         law.set_target(target)
         for _ in range(1500):
             x, v = plant.advance(x, v, law(x, v), 1)
-        assert abs(x - target) <= 1e-9 and abs(v) <= 1e-9, (i, x - target, v)
+        # on the fitted friction law a slow axis coasts to rest within 1e-7 m (_FITTED_REST of the 1 m scale) rather
+        # than being landed on that law, which on MuJoCo misses by more than it gains
+        assert abs(x - target) <= 1e-7 and abs(v) <= 1e-9, (i, x - target, v)
     assert law.corrections == 1
     # the fit recovers the plant's own friction in input units: frictionloss / gear
     assert law.tick_map.coulomb == pytest.approx(1.5 / 2.0, rel=1e-6)

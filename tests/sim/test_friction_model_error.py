@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from test_loads import _gantry
 
 from tmc_mujoco.metrics import run_metrics
@@ -19,11 +20,14 @@ GRID = [(a, 1.0) for a in (0.5, 0.8, 1.25, 2.0)] + [(1.0, b) for b in (0.5, 0.8,
     [(a, b) for a in (0.5, 2.0) for b in (0.5, 2.0)]
 
 
+@pytest.mark.slow
 def test_friction_with_model_error_on_the_inline_gantry(tmp_path):
-    """Measured (108 axis-moves): median 1.016 x T*; 106 within 2 x T*; z with a x 1.25 does not arrive (its
-    second move ends in the final approach's friction limit cycle) and z with a and b x 2 arrives at 2.53 x T*
-    (before the load estimate: 104 within 2 x, three that never arrive). Gain errors alone: at most 1.64 x."""
-    ratios, gain_only = [], []
+    """Measured (108 axis-moves): every move arrives, median 1.015 x T*, worst 1.67 x (y, a and b x 2), none with a
+    sign change after arrival; 4 handed to the final approach. Before the final approach took the friction of the
+    push's sign in MuJoCo's band and a fitted friction law's axis could coast to rest within 1e-7 of the move's
+    scale, one never arrived (z, a x 1.25: a limit cycle of the approach) and one took 2.53 x; before the load
+    estimate, three never arrived. Gain errors alone: at most 1.64 x."""
+    ratios, gain_only, after = [], [], []
     for mismatch in GRID:
         sc = _gantry(tmp_path, "implicitfast", {}, duration=3.8)
         axes = {k: dataclasses.replace(v, reference=REFERENCES[k]) for k, v in sc.axes.items()}
@@ -32,9 +36,11 @@ def test_friction_with_model_error_on_the_inline_gantry(tmp_path):
             for move, mm in zip(result.axes[name].moves[1:], mms[1:], strict=True):
                 ratio = np.inf if mm.arrival_time is None else mm.arrival_time / move.plan.duration
                 ratios.append(ratio)
+                if mm.switches_after:
+                    after.append((mismatch, name, move.index, mm.switches_after))
                 if mismatch[0] == 1.0:
                     gain_only.append(ratio)
     ratios = np.array(ratios)
-    assert len(ratios) == 108
-    assert np.median(ratios) <= 1.02 and np.count_nonzero(ratios <= 2.0) >= 106
+    assert len(ratios) == 108 and not after
+    assert np.median(ratios) <= 1.02 and ratios.max() <= 1.7  # the issue's goals: <= 1.1 and every move <= 2
     assert max(gain_only) <= 1.65

@@ -224,12 +224,14 @@ def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_pa
                 assert mm.arrival_time <= 2.0 * t_star, (name, move.index)  # measured worst 1.92 (z, a x 1.25)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
 def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
     """With friction at 2 ms, loads of 10 % and 50 % and a or b x 0.8 / 1.25 inside the controller (48 axis-moves
-    per integrator). Measured: 42 of 48 arrive with RK4 (worst miss 2.8e-5 m), 46 with implicitfast (9.2e-8 m); the
-    others end in a limit cycle of MuJoCo's friction band against the final approach's Coulomb feed-forward, or
-    their refit took the load for friction."""
+    per integrator). Measured: all 48 arrive with implicitfast (worst miss 1.4e-8 m), 45 with RK4 (7.8e-7 m): y with
+    b x 0.8 under the 10 % load ends in a limit cycle of the final approach at +-2e-4 m/s (at rest the re-plans held
+    it against the load inside the friction's band, where a tick tells no load). Before the final approach took its
+    friction from the map: 46 and 42."""
     arrived, worst = 0, 0.0
     for mismatch, fraction in itertools.product(MODEL_ERRORS, (0.1, 0.5)):
         loads = {k: (0.4, -fraction * b) for k, b in SMALLER_BOUND.items()}
@@ -237,27 +239,6 @@ def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
         result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
         for mms in run_metrics(result).values():
             arrived += mms[1].arrival_time is not None
+            assert mms[1].switches_after == 0
             worst = max(worst, abs(mms[1].final_error[0]))
-    assert arrived >= {"RK4": 42, "implicitfast": 46}[integrator] and worst <= 3e-5, (arrived, worst)
-
-
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-@pytest.mark.parametrize("friction", [True, False])
-def test_the_estimates_one_tick_prediction_is_the_maps(tmp_path, integrator, friction):
-    """The load estimate predicts each tick's velocity with the commonest cases of ``TickMap.advance`` written out
-    (at rest, held by the friction; sliding clear of its band; an affine map): on the identified maps of the inline
-    gantry, over velocities at rest, in the friction's band and sliding, inputs inside and beyond the friction, it
-    agrees with ``advance`` to rounding (far inside the 4e-12 of the velocity scale it is compared at)."""
-    from tmc_mujoco.sim.plant import identify_tick_map
-    from tmc_mujoco.sim.run import prepare
-
-    sc = _gantry(tmp_path, integrator, {}, friction=friction)
-    m, ids = prepare(sc)
-    rng = np.random.default_rng(7)
-    for ident in ids.values():
-        tm = identify_tick_map(m, ident, PERIOD, m.qpos0)
-        law = ExactSampled(ident.model, PERIOD, tm)
-        lo, hi = ident.model.u_min, ident.model.u_max
-        for v in [0.0] * 50 + rng.uniform(-1.0, 1.0, 300).tolist() + rng.uniform(-1e-3, 1e-3, 300).tolist():
-            u = float(rng.uniform(lo, hi) * rng.choice([1.0, 1e-2]))
-            assert law._predicted(v, u) == pytest.approx(tm.advance(0.0, v, u, 1)[1], rel=1e-14, abs=1e-15), (v, u)
+    assert arrived >= {"RK4": 45, "implicitfast": 48}[integrator] and worst <= 1e-6, (arrived, worst)

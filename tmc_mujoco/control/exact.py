@@ -16,6 +16,7 @@ from .exact_constants import (
     _FIT_MIN_TICKS,
     _FIT_TICKS,
     _FIT_TOL,
+    _FITTED_REST,
     _FOLLOW_TOL,
     _FRICTION_REST,
     _LOAD_TOL,
@@ -184,8 +185,15 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
                 self._sign = math.copysign(1.0, u)
             if self._sign_changes <= _MAX_SIGN_CHANGES:
                 return u
-            self._approach = PTOS(self.base_model, self.period, alpha=APPROACH_ALPHA,
-                                  k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9))
+            soft, c = self.tick_map.soft, self.tick_map.coulomb
+            # the friction's band near standstill at the approach's inputs (about +-the friction)
+            band = {} if soft is None else {"band": max(abs(e) for w in (-c, 0.0, c) for e in soft.edges(w))}
+            # with the map's friction: the one the load estimate is consistent with (before a refit the model's
+            # may differ from it by the model error in b)
+            model = dataclasses.replace(self.base_model, coulomb=c) if c != self.base_model.coulomb else self.base_model
+            self._approach = PTOS(model, self.period, alpha=APPROACH_ALPHA,
+                                  k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9),
+                                  **band)
             self._approach.set_target(self.target, self._bound_scale)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
@@ -199,11 +207,16 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
         xi, v = abs(xi), abs(v)
         band = _REST_TOL * self._scale_x
-        if xi > band:
-            return False
-        if v <= _REST_TOL * self._scale_v:
+        if xi <= band and v <= _REST_TOL * self._scale_v:
             return True
-        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and xi + self._coast(v) <= band
+        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and \
+            xi + self._coast(v) <= self._friction_band()
+
+    def _friction_band(self) -> float:
+        """The rest band a frictional axis coasts into: the rest band, or on a friction law fitted by the refit
+        (which only approximates the simulator's near standstill) _FITTED_REST of the move's scale: a landing
+        planned on that law this close to the target misses by more than it would gain."""
+        return (_REST_TOL if self.tick_map.soft is self._soft else _FITTED_REST) * self._scale_x
 
     def _at_rest_many(self, xi, v) -> np.ndarray:
         """:meth:`_at_rest` over arrays."""
@@ -211,7 +224,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         band = _REST_TOL * self._scale_x
         rest = (xi <= band) & (v <= _REST_TOL * self._scale_v)
         if self.tick_map.coulomb != 0.0:
-            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= band)
+            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= self._friction_band())
         return rest
 
     def _coast(self, v):

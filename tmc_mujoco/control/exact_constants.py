@@ -12,6 +12,11 @@ _REST_TOL = 1e-9
 # A frictional axis slower than this (relative to the move's velocity scale) whose friction stops it within the
 # rest band is at rest too: chasing the last 1e-8 m/s with inputs of +-the friction would only hunt.
 _FRICTION_REST = 1e-6
+# On a friction law the refit fitted (an approximation of the simulator's near standstill) the band a slow axis may
+# coast into and count as at rest, relative to the move's position scale: a landing planned on that law from closer
+# than this misses by more than it gains (measured on MuJoCo: a two-tick pair at the bounds, 1e-5 m off, and a limit
+# cycle of the final approach), and the metrics' arrival band, 1e-6 m, is wider still.
+_FITTED_REST = 1e-7
 # How closely (relative to the move's scales) the measured state must follow the plan for it to be kept.
 _FOLLOW_TOL = 1e-12
 # The last tick of the final arc is planned again from the measured state, so the landing pair absorbs the

@@ -38,6 +38,10 @@ class PTOS(AxisController):
         model, period: as for every controller.
         alpha: acceleration discount of the switching curve, 0 < alpha < 1.
         k2: velocity-loop gain [1/s] (the acceleration commanded per m/s of velocity error).
+        band: a simulator's friction band near standstill [m/s], where its friction is a stiff damper rather than
+            Coulomb's constant (0: none). Moving away from the target inside it, the feed-forward takes the friction
+            of the push's sign: the velocity's would push on with the whole friction while the band's damping
+            resists only as much as it is pushed.
     """
 
     name = "ptos"
@@ -46,8 +50,9 @@ class PTOS(AxisController):
         "ptos_k2": Option("k2", "number", "velocity-loop gain [1/s]"),
     }
 
-    def __init__(self, model, period, alpha: float = 0.9, k2: float = 20.0):
+    def __init__(self, model, period, alpha: float = 0.9, k2: float = 20.0, band: float = 0.0):
         super().__init__(model, period)
+        self.band = float(band)
         if not 0.0 < alpha < 1.0:
             raise InvalidParameter(f"PTOS alpha must be in (0, 1), got {alpha!r}")
         if not k2 > max(model.a, 0.0):
@@ -155,5 +160,6 @@ class PTOS(AxisController):
         if m.coulomb and u != 0.0:
             # Coulomb feed-forward: the friction of the velocity's sign, or of the push's at rest (where a residue
             # of the friction law's decay, ~1e-20 m/s, has no direction)
-            u += math.copysign(m.coulomb, x2 if abs(x2) > _REST_VELOCITY else u)
+            rest = abs(x2) <= _REST_VELOCITY or (abs(x2) <= self.band and x2 * e < 0.0)
+            u += math.copysign(m.coulomb, u if rest else x2)
         return self._clip(u)

@@ -221,7 +221,9 @@ def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_pa
             assert mm.arrival_time is not None, (name, move.index)  # inside 1e-6 m and 1e-6 m/s, to the move's end
             if move.plan is not None and move.plan.duration > 0.0:
                 t_star = loaded_time(trace.model, move.x0, move.target, amplitude if move.t_start >= start else 0.0)
-                assert mm.arrival_time <= 2.0 * t_star, (name, move.index)  # measured worst 1.92 (z, a x 1.25)
+                # measured worst 1.18 (z, a and b x 1.25; 1.92 before the final approach's friction
+                # rules, docs/robustness.md)
+                assert mm.arrival_time <= 1.25 * t_star, (name, move.index)
 
 
 @pytest.mark.slow
@@ -230,8 +232,8 @@ def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
     """With friction at 2 ms, loads of 10 % and 50 % and a or b x 0.8 / 1.25 inside the controller (48 axis-moves
     per integrator). Measured: all 48 arrive with implicitfast (worst miss 1.4e-8 m), 45 with RK4 (7.8e-7 m): y with
     b x 0.8 under the 10 % load ends in a limit cycle of the final approach at +-2e-4 m/s (at rest the re-plans held
-    it against the load inside the friction's band, where a tick tells no load). Before the final approach took its
-    friction from the map: 46 and 42."""
+    it against the load inside the friction's band, where a tick tells no load). Before the final approach's friction
+    rules (docs/robustness.md): 46 and 42."""
     arrived, worst = 0, 0.0
     for mismatch, fraction in itertools.product(MODEL_ERRORS, (0.1, 0.5)):
         loads = {k: (0.4, -fraction * b) for k, b in SMALLER_BOUND.items()}

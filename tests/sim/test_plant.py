@@ -118,13 +118,14 @@ def test_the_exact_law_arrives_at_the_discrete_plants_optimum(tmp_path, name, in
 @pytest.mark.parametrize("frictionless", [True, False])
 def test_gantry_model_error_arrives_and_stays(tmp_path, mismatch, frictionless):
     result = run(_variant(tmp_path, "gantry", "implicitfast", mismatch, frictionless))
-    # measured worst 1.02 without friction, 1.79 with it (1.65 and 2.33 before the load estimate took a gain error
-    # under one input provisionally for a load)
-    bound = 1.1 if frictionless else 1.85
+    # measured worst 1.02 without friction (at most 5 sign changes, 1 after arrival), 1.39 with it (9, none after;
+    # 1.79 before the final approach's friction rules in docs/robustness.md; 1.65 and 2.33 before the load estimate
+    # took a gain error under one input provisionally for a load)
+    bound, changes, after = (1.1, 5, 1) if frictionless else (1.45, 9, 0)
     for axis, mm in _moves(result):
         assert mm.arrival_time is not None, (axis, mm.index)
         assert mm.arrival_time <= bound * mm.analytic_time + 0.002, (axis, mm.index)
-        assert mm.switches_after <= 1, (axis, mm.index)
+        assert mm.switches <= changes and mm.switches_after <= after, (axis, mm.index)
 
 
 @pytest.mark.parametrize("mismatch", [(0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2), (1.0, 1.2)])
@@ -133,7 +134,9 @@ def test_paper_axis_with_twenty_percent_error_arrives_and_stays(tmp_path, mismat
     for _, mm in _moves(result):
         assert mm.arrival_time is not None
         assert mm.arrival_time <= 3.1 * mm.analytic_time  # measured worst 3.02 (a x0.8, b x1.2)
-        assert mm.switches_after == 0
+        if mismatch != (0.8, 1.2):
+            assert mm.arrival_time <= 1.7 * mm.analytic_time  # measured 1.00-1.70
+        assert mm.switches <= 5 and mm.switches_after == 0
 
 
 def test_penalty_shrinks_with_the_error(tmp_path):

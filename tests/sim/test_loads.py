@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
+import numpy as np
 import pytest
 
 from tmc_mujoco.control.exact import ExactSampled
@@ -146,6 +147,24 @@ def test_the_bundled_gantry_under_the_issues_loads(tmp_path, integrator, mode):
     assert sorted(kinds) == ["under"] * 3 + ["with"] * 3
 
 
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+def test_the_trace_holds_the_load_the_law_planned_each_tick_with(tmp_path, mode):
+    """``AxisTrace.load_estimate`` beside the disturbance applied: 0 before the load (exactly: the nominal plant
+    tells none), the applied load to 1e-12 of it from the second tick after it starts (the first tick at rest under
+    the friction tells a load or a gain error alike; the second, under the same input, tells it again) to the end."""
+    sc, loads = _bundled_gantry_with_loads(tmp_path)
+    result = run(sc, mode=mode)
+    h = result.control_period
+    for name, trace in result.axes.items():
+        start, amplitude = loads[name]
+        k0 = round(start / h)
+        est, applied = trace.load_estimate, trace.disturbance
+        assert est.shape == applied.shape == result.time.shape
+        assert np.all(est[:k0 + 1] == 0.0) and np.all(applied[:k0] == 0.0), name
+        assert np.all(applied[k0:-1] == amplitude), name  # the run's load: stepped at k0, to the end
+        np.testing.assert_allclose(est[k0 + 2:], amplitude, rtol=1e-12, err_msg=name)
+
+
 def test_a_load_beyond_the_bound_is_reported_not_hunted():
     """A load of 1.5 x u_max pushing backward on an axis at rest: no input holds it, let alone brings it to a
     target. The law holds the bound that opposes the load and marks the move, this one and the next."""
@@ -202,15 +221,19 @@ def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_pa
             assert mm.arrival_time is not None, (name, move.index)  # inside 1e-6 m and 1e-6 m/s, to the move's end
             if move.plan is not None and move.plan.duration > 0.0:
                 t_star = loaded_time(trace.model, move.x0, move.target, amplitude if move.t_start >= start else 0.0)
-                assert mm.arrival_time <= 2.0 * t_star, (name, move.index)  # measured worst 1.92 (z, a x 1.25)
+                # measured worst 1.18 (z, a and b x 1.25; 1.92 before the final approach's friction
+                # rules, docs/robustness.md)
+                assert mm.arrival_time <= 1.25 * t_star, (name, move.index)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
 def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
     """With friction at 2 ms, loads of 10 % and 50 % and a or b x 0.8 / 1.25 inside the controller (48 axis-moves
-    per integrator). Measured: 42 of 48 arrive with RK4 (worst miss 2.8e-5 m), 46 with implicitfast (9.2e-8 m); the
-    others end in a limit cycle of MuJoCo's friction band against the final approach's Coulomb feed-forward, or
-    their refit took the load for friction."""
+    per integrator). Measured: all 48 arrive with implicitfast (worst miss 1.4e-8 m), 45 with RK4 (7.8e-7 m): y with
+    b x 0.8 under the 10 % load ends in a limit cycle of the final approach at +-2e-4 m/s (at rest the re-plans held
+    it against the load inside the friction's band, where a tick tells no load). Before the final approach's friction
+    rules (docs/robustness.md): 46 and 42."""
     arrived, worst = 0, 0.0
     for mismatch, fraction in itertools.product(MODEL_ERRORS, (0.1, 0.5)):
         loads = {k: (0.4, -fraction * b) for k, b in SMALLER_BOUND.items()}
@@ -218,5 +241,6 @@ def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
         result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
         for mms in run_metrics(result).values():
             arrived += mms[1].arrival_time is not None
+            assert mms[1].switches_after == 0
             worst = max(worst, abs(mms[1].final_error[0]))
-    assert arrived >= {"RK4": 42, "implicitfast": 46}[integrator] and worst <= 3e-5, (arrived, worst)
+    assert arrived >= {"RK4": 45, "implicitfast": 48}[integrator] and worst <= 1e-6, (arrived, worst)

@@ -16,6 +16,7 @@ from .exact_constants import (
     _FIT_MIN_TICKS,
     _FIT_TICKS,
     _FIT_TOL,
+    _FITTED_REST,
     _FOLLOW_TOL,
     _FRICTION_REST,
     _LOAD_TOL,
@@ -117,6 +118,8 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         self.load_blocked = False  # the current move's target lies beyond what the bounds can do against the load
         self._bound_scale = 1.0
         self._unshifted = model  # the controller's model with the move's bound scale, bounds not shifted
+        self._ticks = 0  # ticks seen (called or observed): the run's tick index of the next call
+        self._load_changes = [(0, 0.0)]  # (tick, the load the law planned on from that tick's output on)
 
     def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
         """As :meth:`AxisController.set_target`; with ``delay_ticks`` the move starts that many ticks later, the
@@ -151,7 +154,18 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         m = self._unshifted
         u = min(max(self._decide(x1, x2) - self.load, m.u_min), m.u_max)
         self._last = (x2, u)
+        if self.load != self._load_changes[-1][1]:
+            self._load_changes.append((self._ticks, self.load))
+        self._ticks += 1
         return u
+
+    def load_trace(self, n: int) -> np.ndarray:
+        """The load estimate [units of u] each of the first ``n`` ticks' outputs was decided with (the ticks this
+        controller was called or told of, counted from its first call; later ones hold the last estimate); (n,)."""
+        trace = np.empty(n)
+        for (k, load), (k_next, _) in zip(self._load_changes, [*self._load_changes[1:], (n, 0.0)], strict=True):
+            trace[k:k_next] = load
+        return trace
 
     def _decide(self, x1, x2):
         if self._wait > 0:  # a timed hold: promised for the ticks left, whatever the state
@@ -171,8 +185,15 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
                 self._sign = math.copysign(1.0, u)
             if self._sign_changes <= _MAX_SIGN_CHANGES:
                 return u
-            self._approach = PTOS(self.base_model, self.period, alpha=APPROACH_ALPHA,
-                                  k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9))
+            soft, c = self.tick_map.soft, self.tick_map.coulomb
+            # the friction's band near standstill at the approach's inputs (about +-the friction)
+            band = {} if soft is None else {"band": max(abs(e) for w in (-c, 0.0, c) for e in soft.edges(w))}
+            # with the map's friction: the one the load estimate is consistent with (before a refit the model's
+            # may differ from it by the model error in b)
+            model = dataclasses.replace(self.base_model, coulomb=c) if c != self.base_model.coulomb else self.base_model
+            self._approach = PTOS(model, self.period, alpha=APPROACH_ALPHA,
+                                  k2=max(APPROACH_K2_TICKS / self.period, 2.0 * abs(self.base_model.a) + 1e-9),
+                                  **band)
             self._approach.set_target(self.target, self._bound_scale)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
@@ -186,11 +207,16 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
         xi, v = abs(xi), abs(v)
         band = _REST_TOL * self._scale_x
-        if xi > band:
-            return False
-        if v <= _REST_TOL * self._scale_v:
+        if xi <= band and v <= _REST_TOL * self._scale_v:
             return True
-        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and xi + self._coast(v) <= band
+        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and \
+            xi + self._coast(v) <= self._friction_band()
+
+    def _friction_band(self) -> float:
+        """The rest band a frictional axis coasts into: the rest band, or on a friction law fitted by the refit
+        (which only approximates the simulator's near standstill) _FITTED_REST of the move's scale: a landing
+        planned on that law this close to the target misses by more than it would gain."""
+        return (_REST_TOL if self.tick_map.soft is self._soft else _FITTED_REST) * self._scale_x
 
     def _at_rest_many(self, xi, v) -> np.ndarray:
         """:meth:`_at_rest` over arrays."""
@@ -198,7 +224,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         band = _REST_TOL * self._scale_x
         rest = (xi <= band) & (v <= _REST_TOL * self._scale_v)
         if self.tick_map.coulomb != 0.0:
-            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= band)
+            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= self._friction_band())
         return rest
 
     def _coast(self, v):
@@ -381,6 +407,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
                 prev = v
             self._last = (vals[-1], u)
         self._since += len(x1)
+        self._ticks += len(x1)
         self._wait = max(0, self._wait - len(x1))
         if len(x1):
             self._scale_x = max(self._scale_x, float(np.max(np.abs(np.asarray(x1) - self.target))))

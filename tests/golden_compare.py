@@ -8,8 +8,10 @@ Rules, applied recursively to parsed JSON:
 - floats (and an int stored where a float now is, or the reverse): ``|a - b| <= REL * max(|a|, |b|) + ABS``.
 
 ``ABS`` is an absolute floor for rounding noise around zero. The stored quantities are positions [m], velocities
-[m/s], inputs and times [s] of order 1e-3..1e2; 1e-12 of those is thousands of ulps of the machine's rounding, and
-still a million times below the arrival tolerance (1e-6 m), so no change that matters to a run hides under it.
+[m/s], inputs and times [s] of order 1e-3..1e2, and landing errors of order 1e-11 m: those under model error are set
+by the rounding of thousands of ticks before (an unstable axis on a fitted map), and two machines were seen to give
+-3.16e-11 and -3.33e-11 m for one of them. 1e-10 absorbs that and is still ten thousand times below the arrival
+tolerance (1e-6 m), so no change that matters to a run hides under it; a change of 1e-9 is reported.
 
 Printed tables are compared the same way: the text with every number taken out must be equal, and each number must
 agree within one unit of its last printed digit (a value on a rounding boundary may print either way).
@@ -21,7 +23,7 @@ import math
 import re
 
 REL = 1e-12
-ABS = 1e-12
+ABS = 1e-10
 
 _NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 

@@ -84,8 +84,9 @@ def test_a_real_change_fails(name):
 
 def test_comparison_rules_by_hand():
     assert differences({"a": [1, 2.0]}, {"a": [1, 2.0 + 1e-13]}) == []
-    assert differences({"a": 0.0}, {"a": 5e-13}) == []
-    assert differences({"a": 0.0}, {"a": 5e-12}) != []
+    assert differences({"a": 0.0}, {"a": 5e-11}) == []
+    assert differences({"a": -3.16e-11}, {"a": -3.33e-11}) == []  # one landing under model error, two machines
+    assert differences({"a": 0.0}, {"a": 5e-10}) != []
     assert differences({"n": 3}, {"n": 4}) != []
     assert differences({"s": "ok"}, {"s": "not_arrived"}) != []
     assert differences({"x": None}, {"x": 0.0}) != []

@@ -383,7 +383,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
                                        b=base.b * fitted.delta / tm.delta, coulomb=fitted.coulomb)
         except InvalidParameter:  # a fit no axis has (friction beyond the bounds): the ticks told nothing usable
             return False
-        self.load, self._provisional, self._gain_error = load, None, False
+        self.load, self._provisional, self._gain_error = self._resolved(load), None, False
         self.tick_map = fitted
         self._gp, self._gv = fitted.input_response(1)
         scale = self._bound_scale

@@ -80,3 +80,7 @@ _LOAD_DISTINCT = 1e-3
 # Two ticks' loads agree when within this fraction of the larger bound (a constant load on the map's own plant: to
 # rounding, ~1e-12; a drift error's miss changes by ~|da|*u*h per tick, 1e-4 of the bound).
 _LOAD_AGREE = 1e-9
+# A load estimate below this fraction of the larger bound is none: a tick tells a constant load to ~1e-12 of the bounds,
+# so what is left of a load that came and went (or of a fitted constant) below this is rounding, and an input held at
+# it would be a sign the plant never felt (and one that differs from machine to machine).
+_LOAD_ZERO = 1e-10

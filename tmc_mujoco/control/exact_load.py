@@ -14,6 +14,7 @@ from .exact_constants import (
     _LOAD_GAIN,
     _LOAD_REST,
     _LOAD_TOL,
+    _LOAD_ZERO,
     APPROACH_OBSERVER,
 )
 from .friction_landing import lost_input
@@ -157,8 +158,13 @@ class LoadEstimate:
         return True
 
     def _set_load(self, load):
-        self.load = load
+        self.load = self._resolved(load)
         self._shift()
+
+    def _resolved(self, load: float) -> float:
+        """The load as the law plans on it: 0.0 below what a tick can tell (see _LOAD_ZERO)."""
+        m = self._unshifted
+        return 0.0 if abs(load) <= _LOAD_ZERO * max(m.u_max, -m.u_min) else load
 
     def _shift(self):
         """The planning model: the move's bounds shifted by the load estimate; by a provisional one only where it

@@ -1,4 +1,4 @@
-"""Tests of the exact minimum-time planner (tmc_mujoco.planner / AxisModel.plan / MinTimePlan).
+"""Tests of the exact minimum-time planner (tmc_mujoco.core.planner / AxisModel.plan / MinTimePlan).
 
 Expected values come only from independent sources:
 * hand-solved double-integrator cases (derivations in the test docstrings);

@@ -1,27 +1,26 @@
-"""Synchronized moves (tmc_mujoco.sync): the planner, the synchronized controller mode in MuJoCo, ``tmc-mujoco move``.
+"""Synchronized plans (tmc_mujoco.core.sync); the MuJoCo runs are in tests/sim/test_sync_run.py, ``tmc-mujoco
+move`` in tests/cli/test_move_cli.py.
 
 Independent checks: the scaled bang-bang plans are integrated open loop with scipy ``solve_ivp`` from the axis
-equations (not the planner's arc formulas); the MuJoCo runs are measured with the metrics module's arrival test.
-"""
+equations (not the planner's arc formulas).
 
+The tests below the mutation-run mark were written against that run's survivors (issue #17).
+
+Expected values come from outside the synchronizer: hand-solved band edges and scales, scipy's brentq on the
+single-axis planner (T*(lambda) = T_sync), scipy's solve_ivp on the axis equations, and the messages as documented.
+"""
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
-from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli
-from tmc_mujoco.apps import move as move_app
+from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError
 from tmc_mujoco.core import sync
-from tmc_mujoco.core.sync import REL_TOL, SyncError, plan_synchronized
-from tmc_mujoco.metrics import run_metrics
-from tmc_mujoco.resources import models_dir
-from tmc_mujoco.sim.model import identify_axes, load_model
-from tmc_mujoco.sim.run import run
+from tmc_mujoco.core.sync import REL_TOL, SyncError, SyncPlan, plan_synchronized
 
 PAPER = AxisModel(1.0, 2.0, 3.0)  # a > 0: band |x2| < 6 m/s
 X = AxisModel(-20 / 21.05, 1 / 21.05, 60.0)
@@ -185,151 +184,8 @@ def test_invalid_input():
         plan_synchronized([X], [0.0], [0.1])
 
 
-# --- MuJoCo: the synchronized controller mode --------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def gantry_ids():
-    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in move_app.GANTRY_AXES})
-
-
-@pytest.mark.parametrize(
-    "start, targets, slowest",
-    [
-        ((0.0, 0.0, 0.0), (0.4, -0.1, 0.25), "x"),  # z up, scaled
-        ((0.1, 0.0, 0.25), (-0.3, 0.1, -0.28), "x"),  # z down, scaled
-        ((0.0, 0.0, -0.28), (0.03, -0.05, 0.28), "z"),  # z up, slowest
-        ((0.0, 0.1, 0.28), (0.02, 0.1, -0.28), "z"),  # z down, slowest; y holds at its target
-    ],
-)
-def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
-    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
-    sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
-    assert move_app.GANTRY_AXES[sp.slowest] == slowest
-    # T_sync independently of plan_synchronized: the max of the axes' own T*, each planned alone
-    t_sync = max(m.plan((s, 0.0), t).duration for m, s, t in zip(models, start, targets, strict=True))
-    assert sp.t_sync == t_sync
-    result = run(move_app.move_scenario(start, targets, sp.t_sync))
-    metrics = run_metrics(result)
-    h = result.control_period
-    for i, name in enumerate(move_app.GANTRY_AXES):
-        mm = metrics[name][0]
-        trace = result.axes[name]
-        u = trace.control[:-1]
-        assert mm.arrival_time is not None, name
-        assert mm.final_error[0] == pytest.approx(0.0, abs=1e-9)
-        if sp.plans[i].duration == 0.0:  # holds at its target
-            assert mm.arrival_time == 0.0 and np.all(u == 0.0)
-            continue
-        assert abs(mm.arrival_time - t_sync) <= 2 * h, (name, mm.arrival_time, t_sync)
-        if name == slowest:
-            assert abs(mm.arrival_time - trace.moves[0].plan.duration) <= 2 * h  # its own T*
-        else:
-            lam = sp.scales[i]
-            m = models[i]
-            assert lam < 1.0
-            assert u.max() <= lam * m.u_max * (1 + 1e-9) and u.min() >= lam * m.u_min * (1 + 1e-9), (name, lam)
-            assert u.max() < m.u_max and u.min() > m.u_min
-
-
-def test_synchronized_scenario_every_step_synchronized():
-    from tmc_mujoco import scenario as scen
-
-    s = scen.load(scen.resolve("sync_demo"))
-    assert s.synchronized
-    result = run(s)
-    metrics = run_metrics(result)
-    h = result.control_period
-    n_moves = len(next(iter(s.axes.values())).reference)
-    for k in range(n_moves):
-        mms = {name: metrics[name][k] for name in s.axes}
-        # An axis whose step is 0 holds: its measured start differs from rest only by rounding (~1e-18 m/s here),
-        # so the planner sees a minute move, and the controller's rest band holds it at its target.
-        moving = {n: mm for n, mm in mms.items() if abs(mm.target - mm.x0[0]) > 1e-9 or abs(mm.x0[1]) > 1e-9}
-        assert moving
-        t_sync = max(mm.analytic_time for mm in moving.values())
-        for name, mm in mms.items():
-            assert mm.arrival_time is not None
-            expected = t_sync if name in moving else 0.0
-            assert abs(mm.arrival_time - expected) <= 2 * h, (k, name, mm.arrival_time, expected)
-
-
-# --- the ``move`` command ----------------------------------------------------------------------------------------
-def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
-    summ = tmp_path / "s.json"
-    rc = cli.main(["move", "-0.2", "0.15", "-0.1", "--from", "0.1", "0", "0.2", "--no-rrd", "--summary", str(summ)])
-    out = capsys.readouterr().out
-    assert rc == 0
-    data = json.loads(summ.read_text())
-    # move drives the bundled gantry scenario's machine: the identified axes with its drives' caps
-    caps = {n: a.v_max for n, a in move_app.machine().axes.items()}
-    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in move_app.GANTRY_AXES]
-    sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
-    assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
-    assert f"T_sync = {sp.t_sync:.9f} s" in out
-    assert {"scenario", "model", "controller", "timestep", "control_period", "duration", "axes"} <= set(data)
-    assert data["duration"] == pytest.approx(sp.t_sync + move_app.MARGIN, abs=1e-3)
-    for i, name in enumerate(move_app.GANTRY_AXES):
-        mv = data["axes"][name]["moves"][0]
-        assert mv["analytic_time"] == sp.t_sync and mv["own_time"] == sp.own_times[i]
-        assert mv["scale"] == sp.scales[i]
-        assert abs(mv["arrival_time"] - sp.t_sync) <= 2e-3
-        assert name in out
-
-
-@pytest.mark.parametrize(
-    "argv, message",
-    [
-        (["move", "0", "0", "0.5"], "target for axis 'z' = 0.5 m is outside joint 'z' range [-0.3, 0.3] m"),
-        (["move", "0", "-0.45", "0"], "target for axis 'y' = -0.45 m is outside joint 'y' range [-0.4, 0.4] m"),
-        (["move", "0", "0", "0", "--from", "0.6", "0", "0"],
-         "start for axis 'x' = 0.6 m is outside joint 'x' range [-0.5, 0.5] m"),
-        (["move", "nan", "0", "0"], "target for axis 'x' = nan m is not a finite number"),
-    ],
-)
-def test_cli_move_outside_workspace(argv, message, tmp_path, capsys):
-    summ = tmp_path / "s.json"
-    assert cli.main([*argv, "--no-rrd", "--summary", str(summ)]) == 2
-    err = capsys.readouterr().err
-    assert err == f"tmc-mujoco: error: {message}\n"
-    assert not summ.exists()
-
-
 def test_move_errors_are_tmc_errors():
     assert issubclass(SyncError, TmcError)
-
-
-def test_cli_move_recording_has_tool_path(tmp_path, capsys):
-    rr = pytest.importorskip("rerun")
-    pytest.importorskip("datafusion")
-    rrd, summ = tmp_path / "m.rrd", tmp_path / "s.json"
-    assert cli.main(["move", "0.2", "0.1", "0.15", "--rrd", str(rrd), "--summary", str(summ)]) == 0
-    capsys.readouterr()
-    result = run(move_app.move_scenario((0.0, 0.0, 0.0), (0.2, 0.1, 0.15), json.loads(summ.read_text())["t_sync"],
-                                        base=move_app.machine()))
-    tool = result.body_names.index("z_carriage")  # no body named tool*: the last body, as for the target
-    server = rr.server.Server(host="127.0.0.1", datasets={"run": [rrd]})
-    try:
-        dataset = server.client().get_dataset("run")
-        df = dataset.filter_contents(["/world/gantry/tool_path"]).reader(index=None).to_pandas()  # static
-    finally:
-        server.shutdown()
-    col = "/world/gantry/tool_path:LineStrips3D:strips"
-    strips = [s for s in df[col] if s is not None]
-    pts = np.array([np.asarray(p) for p in strips[0][0]], dtype=np.float32)
-    from tmc_mujoco.viz import entities, recording, world
-
-    idx = entities.decimated_indices(result.time.size, round(1.0 / (world.WORLD_RATE_HZ * 1e-3)))
-    np.testing.assert_array_equal(pts, result.body_pos[idx, tool].astype(np.float32))
-    # It runs from the start to the target: home + the commanded displacement.
-    home = result.body_pos[0, tool]
-    np.testing.assert_allclose(pts[-1], home + np.array([0.2, 0.1, 0.15]), atol=1e-6)
-    # The hook is opt-in: a default recording has no tool path.
-    plain = recording.write_rrd(result, tmp_path / "plain.rrd")
-    server = rr.server.Server(host="127.0.0.1", datasets={"plain": [plain]})
-    try:
-        paths = {str(getattr(c, "entity_path", "")) for c in server.client().get_dataset("plain").schema()}
-    finally:
-        server.shutdown()
-    assert "/world/gantry/target" in paths and "/world/gantry/tool_path" not in paths
 
 
 def test_axis_at_rest_to_rounding_holds_with_full_bounds():
@@ -340,93 +196,292 @@ def test_axis_at_rest_to_rounding_holds_with_full_bounds():
     assert sp.arrival_times[1] == sp.own_times[1]
 
 
-def test_synchronized_hold_rejects_a_load(tmp_path):
-    """sync_demo with a 20 N push while x holds: x returns to its set-point with its full force."""
-    from dataclasses import replace
+# --- the survivors of a mutation run (issue #17) ----------------------------------------------------------------------
 
-    from tmc_mujoco import scenario as scen
-    from tmc_mujoco.resources import scenarios_dir
-
-    base = scen.load(scenarios_dir() / "sync_demo.toml")
-    ref = base.axes["x"].reference
-    hold_steps = [i for i in range(1, len(ref)) if ref[i][1] == ref[i - 1][1]]
-    assert hold_steps, "sync_demo has a step where x keeps its set-point"
-    t0 = base.axes["x"].reference[hold_steps[0]][0]
-    sc = replace(base, disturbances=(scen.Disturbance("x", t0 + 0.5, t0 + 0.55, 20.0),))
-    r = run(sc)
-    x = r.axes["x"]
-    mm = run_metrics(r)["x"][hold_steps[0]]
-    assert mm.arrival_time is not None and abs(mm.final_error[0]) <= 1e-6
-    k = int(round((t0 + 0.55) / r.control_period))
-    assert np.abs(x.control[k : k + 100]).max() > 1.0  # it pushes back with real force
+EPS = np.finfo(float).eps
 
 
-def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
-    """simulate on sync_demo: per move analytic_time is the common T_sync (independently: the max of the axes'
-    own T* from the same states), own_time each axis's own T*, and every moving axis arrives within 2 ticks."""
-    out = tmp_path / "s.json"
-    assert cli.main(["simulate", "--scenario", "sync_demo", "--no-rrd", "--summary", str(out)]) == 0
-    data = json.loads(out.read_text())
-    axes = data["axes"]
-    n_moves = len(axes["x"]["moves"])
-    for k in range(n_moves):
-        moves = [axes[n]["moves"][k] for n in move_app.GANTRY_AXES]
-        # each axis's own T* planned here from the summary's model and move, not read from the summary
-        for n, mv in zip(move_app.GANTRY_AXES, moves, strict=True):
-            ax = axes[n]
-            limits = {"v_max": ax["v_max"] if ax["v_max"] is not None else math.inf, "coulomb": ax["coulomb"]}
-            own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], **limits).plan(
-                tuple(mv["x0"]), mv["target"]).duration
-            assert mv["own_time"] == pytest.approx(own, rel=1e-12, abs=1e-15), (n, k)
-            mv["own_time"] = own
-        t_sync = max(mv["own_time"] for mv in moves)
-        for mv in moves:
-            if mv["own_time"] <= sync.HOLD_FRACTION * t_sync:
-                assert mv["analytic_time"] == mv["own_time"]
-                continue
-            assert mv["analytic_time"] == pytest.approx(t_sync, rel=1e-12)
-            assert 0.0 <= mv["arrival_time"] - mv["analytic_time"] <= 2 * data["control_period"] + 1e-12
+def ref_scale(axis, x0, target, t_sync):
+    """lambda with T*(lambda) = t_sync by brentq on log T* of the planner (not the synchronizer)."""
+
+    def f(s):
+        try:
+            m = axis.scaled(bound_scale=math.exp(s))
+        except InvalidParameter:  # the scaled bounds no longer exceed the friction: the axis does not move
+            return 1.0
+        if not m.is_feasible(x0[1]):
+            return 1.0
+        try:
+            t = m.plan(x0, target).duration
+        except (ValueError, ArithmeticError):
+            return 1.0
+        return math.log(t) - math.log(t_sync)
+
+    lo = -1.0
+    while f(lo) < 0.0:
+        lo *= 2.0
+    return math.exp(brentq(f, lo, 0.0, xtol=1e-15, rtol=4 * EPS))
 
 
-@pytest.mark.parametrize("mode", ["callback", "batched"])
-def test_move_whose_short_axis_friction_keeps_from_slowing_waits_and_arrives_together(tmp_path, mode):
-    """(0,0,0) -> (0.1, 0.4, -0.05) on the frictional gantry: z cannot be slowed to T_sync by scaling its bounds
-    (its weak upward bound must beat the friction), so it waits at rest and then moves; every axis arrives within
-    2 ticks of T_sync (the slowest own T*, planned here from the summary's models)."""
-    out = tmp_path / "s.json"
-    assert cli.main(["move", "0.1", "0.4", "-0.05", "--no-rrd", "--mode", mode, "--summary", str(out)]) == 0
-    data = json.loads(out.read_text())
-    own = {}
-    for n, ax in data["axes"].items():
-        model = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], coulomb=ax["coulomb"],
-                          v_max=math.inf if ax["v_max"] is None else ax["v_max"])
-        own[n] = model.plan((0.0, 0.0), [0.1, 0.4, -0.05]["xyz".index(n)]).duration
-    t_sync = max(own.values())
-    assert own["z"] < 0.3 * t_sync
-    for n, ax in data["axes"].items():
-        mv = ax["moves"][0]
-        assert 0.0 <= mv["arrival_time"] - t_sync <= 2 * data["control_period"] + 1e-12, n
-        assert abs(mv["final_error"][0]) <= 1e-9 and mv["switches"] <= 2, n
+def end_state(axis, lam, x0, t1, t_end, up):
+    """x1' = x2, x2' = a x2 + b u by DOP853: the bang toward the target for t1, then the other bang."""
+    u_hi, u_lo = lam * axis.u_max, lam * axis.u_min
+    # the input that accelerates toward +x is the one with b*u > 0
+    u_plus, u_minus = (u_hi, u_lo) if axis.b > 0 else (u_lo, u_hi)
+    u1, u2 = (u_plus, u_minus) if up else (u_minus, u_plus)
+    y = np.array(x0, dtype=float)
+    for u, ta, tb in ((u1, 0.0, t1), (u2, t1, t_end)):
+        sol = solve_ivp(lambda _t, s, u=u: [s[1], axis.a * s[1] + axis.b * u], (ta, tb), y, method="DOP853",
+                        rtol=1e-13, atol=1e-15)
+        y = sol.y[:, -1]
+    return y
 
 
-def test_a_synchronized_moves_executed_plan_is_the_one_the_axes_ran():
-    """What the recording and the figures draw (switch point, switch time, curve) for a synchronized move is its
-    executed plan (scaled bounds, after any wait): its switch falls within a tick of the measured input's first sign
-    change, which the own full-bound plan's does not for a scaled axis."""
-    from tmc_mujoco.apps.move import move_scenario
-    from tmc_mujoco.sim.path_run import run
+# --- messages and argument checks ----------------------------------------------------------------------------------
+def test_syncplan_checks_each_length_and_the_index():
+    plan = AxisModel(0.0, 1.0, 1.0).plan((0.0, 0.0), 1.0)
+    msg = ("SyncPlan: own_times, scales and plans must have one entry per axis and slowest an index, got "
+           "1, 1, 1 entries and slowest = 1")
+    with pytest.raises(InvalidParameter, match=f"^{msg}$".replace("(", r"\(").replace(")", r"\)")):
+        SyncPlan(2.0, (2.0,), (1.0,), (plan,), 1)  # slowest == n: not an index
+    with pytest.raises(InvalidParameter, match="got 1, 2, 1 entries and slowest = 0"):
+        SyncPlan(2.0, (2.0,), (1.0, 1.0), (plan,), 0)  # lengths differ, the index is fine
 
-    for goal in ((0.3, -0.2, 0.15), (0.1, 0.4, -0.05)):
-        res = run(move_scenario((0.0, 0.0, 0.0), goal, 0.7))
-        h = res.control_period
-        scaled_or_delayed = 0
-        for name, trace in res.axes.items():
-            mv = trace.moves[0]
-            u = np.asarray(trace.control)
-            first = int(np.flatnonzero(u[1:] * u[:-1] < 0.0)[0]) + 1  # the tick the input changes sign
-            t_switch = mv.t_start + mv.delay + mv.executed.switch_time
-            assert abs(res.time[first] - t_switch) <= 1.5 * h, (goal, name)
-            if mv.sync_plan is not None or mv.delay:
-                scaled_or_delayed += 1
-                assert abs(res.time[first] - (mv.t_start + mv.plan.switch_time)) > 5 * h, (goal, name)
-        assert scaled_or_delayed >= 1
+
+def test_argument_messages():
+    x = AxisModel(0.0, 1.0, 1.0)
+    with pytest.raises(InvalidParameter, match=r"^x0s\[0\] must be finite, got \(0\.0, nan\)$"):
+        plan_synchronized([x], [(0.0, math.nan)], [1.0])  # one non-finite component is enough
+    with pytest.raises(InvalidParameter, match=r"^x0s\[0\] must be finite, got \(inf, 0\.0\)$"):
+        plan_synchronized([x], [(math.inf, 0.0)], [1.0])
+    with pytest.raises(InvalidParameter, match=r"^names must have one entry per axis \(2\), got 1$"):
+        plan_synchronized([x, x], [(0, 0), (0, 0)], [1, 2], names=["a"])
+    with pytest.raises(InvalidParameter, match=r"^targets\[1\] must be a number, got 'far'$"):
+        plan_synchronized([x, x], [(0, 0), (0, 0)], [1, "far"])
+    with pytest.raises(InvalidParameter, match=r"^axes\[1\] must be an AxisModel, got str$"):
+        plan_synchronized([x, "y"], [(0, 0), (0, 0)], [1, 2])
+
+
+def test_refusal_at_the_band_edge_names_a_times_t_sync():
+    paper = AxisModel(1.0, 2.0, 3.0)
+    with pytest.raises(SyncError) as exc:
+        plan_synchronized([AxisModel(0.0, 1.0, 1.0), paper], [(0.0, 0.0), (0.1, 3.0)], [900.0, 0.0])
+    assert str(exc.value).endswith("hovering at its feasibility edge for a*T_sync = 60)")
+    assert str(exc.value).startswith("axis 1: the closest bound scale ")
+
+
+def test_check_monotone_by_hand():
+    sync._check_monotone([(-2.0, 3.0), (-1.0, 1.0), (0.0, 1.0 * (1.0 + 1e-9))], "x")  # within the slack: fine
+    sync._check_monotone([(-1.0, math.inf), (0.0, 5.0)], "x")  # from an infeasible scale: fine
+    with pytest.raises(SyncError) as exc:  # only the neighbours (-1, 1) and (0, 2) rise
+        sync._check_monotone([(-2.0, 3.0), (0.0, 2.0), (-1.0, 1.0)], "'x'")
+    assert str(exc.value) == (f"axis 'x': T*(lambda) is not monotone: T*({math.exp(-1.0)!r}) = 1.0 s < "
+                              f"T*(1.0) = 2.0 s")
+    with pytest.raises(SyncError):  # a 50 % rise is not rounding
+        sync._check_monotone([(-1.0, 1.0), (0.0, 1.5)], "x")
+
+
+# --- _lambda_min: band edges and friction, solved by hand ----------------------------------------------------------
+def test_lambda_min_by_hand():
+    # friction only: the scaled bounds must exceed the friction force, lam > coulomb/min(u_max, -u_min)
+    f = AxisModel(0.0, 1.0, 2.0, -1.0, coulomb=0.5)
+    assert sync._lambda_min(f, 0.0) == 0.5 * (1.0 + 2.0**-20)
+    assert sync._lambda_min(f, 1.5) == 0.5 * (1.0 + 2.0**-20)  # a = 0: no band
+    assert sync._lambda_min(AxisModel(-1.0, 1.0, 2.0, -1.0), 1.0) == 0.0  # damped, frictionless
+    assert sync._lambda_min(AxisModel(0.5, 1.0, 2.0, -1.0), 0.0) == 0.0  # at rest: no band constraint
+    # unstable, frictionless: the band edge -lam*A/a reaches v, lam = -a*v/A with A the braking branch of v
+    u = AxisModel(0.5, 1.0, 2.0, -1.0)  # A_pos = 2, A_neg = -1
+    assert sync._lambda_min(u, 2.0) == 1.0  # v > 0 brakes with A_neg: 0.5*2/1
+    assert sync._lambda_min(u, 0.5) == 0.25
+    assert sync._lambda_min(u, -2.0) == 0.5  # v < 0 brakes with A_pos: 0.5*2/2
+    # unstable with friction F = |b|*coulomb = 0.2: a*v + lam*A_neg - F = 0 -> lam = (F - a*v)/A_neg
+    uf = AxisModel(0.5, 1.0, 2.0, -2.0, coulomb=0.2)
+    assert sync._lambda_min(uf, 2.0) == pytest.approx((0.2 - 1.0) / -2.0, rel=1e-15)  # 0.4
+    assert sync._lambda_min(uf, -2.0) == pytest.approx((1.0 - 0.2) / 2.0, rel=1e-15)  # 0.4
+    assert sync._lambda_min(uf, 0.1) == 0.1 * (1.0 + 2.0**-20)  # friction dominates: 0.2/2
+    assert sync._lambda_min(uf, -0.1) == 0.1 * (1.0 + 2.0**-20)
+
+
+def test_duration_on_the_scaled_model():
+    f = AxisModel(0.0, 1.0, 2.0, -2.0, coulomb=0.2)  # moves only for lam > 0.1
+    lam_min = sync._lambda_min(f, 0.0)
+    assert sync._duration(f, (0.0, 0.0), 0.7, lam_min) == math.inf  # exclusive
+    assert sync._duration(f, (0.0, 0.0), 0.7, 0.09) == math.inf
+    for lam in (0.3, 0.8):  # the planner on the scaled model, target not 0
+        assert sync._duration(f, (0.0, 0.0), 0.7, lam) == f.scaled(bound_scale=lam).plan((0.0, 0.0), 0.7).duration
+    uf = AxisModel(0.5, 1.0, 2.0, -2.0, coulomb=0.2)  # at v = 0 only the friction end (0.1) counts, not v = 1's 0.15
+    t = sync._duration(uf, (0.0, 0.0), 0.3, 0.12)
+    assert math.isfinite(t) and t == uf.scaled(bound_scale=0.12).plan((0.0, 0.0), 0.3).duration
+    # at the target at rest: T* = 0; a short move: T* < 1 s (both are durations, not infeasible)
+    assert sync._duration(f, (0.3, 0.0), 0.3, 0.5) == 0.0
+    # by hand: +0.8 m/s^2 (1 - 0.2) up to v_p, -1.2 (-1 - 0.2) down:
+    # 0.01 = v_p^2 (1/1.6 + 1/2.4), T = v_p (1/0.8 + 1/1.2)
+    v_p = math.sqrt(0.01 / (1 / 1.6 + 1 / 2.4))
+    assert sync._duration(f, (0.0, 0.0), 0.01, 0.5) == pytest.approx(v_p * (1 / 0.8 + 1 / 1.2), rel=1e-12)
+    # frictionless unstable: v outside the scaled band (|v| < 6*lam for the paper axis) is infeasible
+    paper = AxisModel(1.0, 2.0, 3.0)
+    assert sync._duration(paper, (0.0, 3.0), 0.0, 0.49) == math.inf
+    assert math.isfinite(sync._duration(paper, (0.0, 3.0), 0.0, 0.51))
+
+
+# --- _rest_scale / _rest_plan: the closed form from rest -----------------------------------------------------------
+REST_CASES = [
+    (AxisModel(0.0, 1.0, 2.0, -1.0), (0.5, 0.0), 0.8, 3.0),  # a = 0, up, asymmetric
+    (AxisModel(0.0, -2.0, 1.0, -3.0), (0.5, 0.0), 0.2, 2.5),  # a = 0, down (target > 0), b < 0
+    (AxisModel(-1.5, 1.0, 4.0, -2.0), (-0.3, 0.0), 0.4, 1.5),  # damped, t2 < 1 s
+    (AxisModel(0.9, 1.0, 3.0, -2.0), (2.0, 0.0), 1.4, 1.0),  # unstable, a*T = 0.9, down
+    (AxisModel(-0.5, 0.5, 2.0, -2.0), (10.0, 0.0), -300.0, 300.0),  # a long move: scale 300 m
+]
+
+
+@pytest.mark.parametrize("axis, x0, target, t_sync", REST_CASES)
+def test_rest_scale_against_brentq_and_the_equations(axis, x0, target, t_sync):
+    assert axis.plan(x0, target).duration < t_sync
+    lam, t2 = sync._rest_scale(axis, x0, target, t_sync)
+    ref = ref_scale(axis, x0, target, t_sync)
+    assert lam == pytest.approx(ref, rel=1e-12)
+    # the final arc of the scaled optimal plan (planner), and the end state by integration
+    assert t2 == pytest.approx(axis.scaled(bound_scale=ref).plan(x0, target).final_time, rel=1e-10)
+    end = end_state(axis, lam, x0, t_sync - t2, t_sync, target > x0[0])
+    scale = abs(target - x0[0])
+    assert abs(end[0] - target) <= 1e-9 * scale and abs(end[1]) <= 1e-9 * scale / t_sync
+    if axis.a == 0.0:  # by hand: t2 = A1*T/(A1 - A2), delta = lam*(A1*T^2 - (A1 - A2)*t2^2)/2
+        up = target > x0[0]
+        a1, a2 = (axis.acc_pos, axis.acc_neg) if up else (axis.acc_neg, axis.acc_pos)
+        t2_hand = a1 * t_sync / (a1 - a2)
+        assert t2 == pytest.approx(t2_hand, rel=1e-14)
+        lam_hand = 2 * (target - x0[0]) / (a1 * t_sync**2 - (a1 - a2) * t2_hand**2)
+        assert lam == pytest.approx(lam_hand, rel=1e-14)
+    # _rest_plan (a*T <= 1): the closed form passes its own check, gives the same scale and a plan ending at T
+    if axis.a * t_sync <= 1.0:
+        got = sync._rest_plan(axis, x0, target, t_sync)
+        assert got is not None
+        lam_p, plan = got
+        assert lam_p == lam and plan.axis == axis.scaled(bound_scale=lam)
+        assert plan.duration == pytest.approx(t_sync, rel=1e-15)
+        assert plan.final_time == t2
+
+
+def test_rest_scale_outside_0_1_is_none():
+    axis = AxisModel(0.0, 1.0, 2.0, -1.0)
+    own = axis.plan((0.0, 0.0), 1.0).duration
+    for t in (0.9 * own, 0.5 * own):  # faster than T*: lambda > 1
+        lam, t2 = sync._rest_scale(axis, (0.0, 0.0), 1.0, t)
+        assert lam is None and math.isnan(t2)
+    lam, t2 = sync._rest_scale(axis, (0.3, 0.0), 0.3, 2.0)  # no move: lambda = 0
+    assert lam is None and math.isnan(t2)
+
+
+def test_rest_plan_gates():
+    axis = AxisModel(0.5, 1.0, 2.0, -1.0)
+    assert sync._rest_plan(axis, (0.0, 0.0), 1.0, 4.0) is None  # a*T = 2 > 1
+    assert sync._rest_plan(axis, (0.0, 0.0), 1.0, 2.0) is not None  # a*T = 1: still the closed form
+    assert sync._rest_plan(axis, (0.0, 0.1), 1.0, 2.0) is None  # moving
+    capped = AxisModel(0.0, 1.0, 2.0, -1.0, v_max=0.3)
+    assert sync._rest_plan(capped, (0.0, 0.0), 1.0, 8.0) is None  # limited
+
+
+# --- _newton_scale: converges to the planner's root ----------------------------------------------------------------
+NEWTON_CASES = [
+    (AxisModel(0.0, 1.0, 2.0, -1.0), (0.0, 0.3), 1.0, 4.0),
+    (AxisModel(-1.0, 2.0, 1.0, -2.0), (0.2, -0.4), -0.5, 3.0),
+    (AxisModel(0.5, 1.0, 2.0, -1.0), (0.0, 1.0), 0.0, 5.0),  # unstable: lam > 0.5 (v = 1 in the band)
+    (AxisModel(0.5, 1.0, 2.0, -1.0), (0.0, 0.0), 1.0, 4.0),  # from rest, a*T = 2
+    (AxisModel(0.0, 1.0, 1.0), (0.0, 0.0), 2.0, 3.0),  # lam = (T*/T)^2 = 8/9 from the square law
+]
+
+
+@pytest.mark.parametrize("axis, x0, target, t_sync", NEWTON_CASES)
+def test_newton_scale_converges_to_brentq(axis, x0, target, t_sync):
+    own = axis.plan(x0, target).duration
+    ref = ref_scale(axis, x0, target, t_sync)
+    for lam0 in (None, ref * 0.9):
+        lam = sync._newton_scale(axis, x0, target, t_sync, own, "x", lam0)
+        assert lam is not None and lam == pytest.approx(ref, rel=1e-12)
+        assert axis.scaled(bound_scale=lam).plan(x0, target).duration == pytest.approx(t_sync, rel=1e-13)
+    if axis.b == 1.0 and axis.u_max == 1.0 and x0 == (0.0, 0.0):
+        assert ref == pytest.approx((own / t_sync) ** 2, rel=1e-14)
+
+
+def test_newton_scale_returns_none_where_it_cannot_reach_t_sync():
+    # a*T_sync = 60 from half the paper axis's band: within rounding of lambda_min, T* misses t_sync
+    paper = AxisModel(1.0, 2.0, 3.0)
+    own = paper.plan((0.1, 3.0), 0.0).duration
+    assert sync._newton_scale(paper, (0.1, 3.0), 0.0, 60.0, own, "p") is None
+
+
+# --- _scale_for on limited axes (the bracketed iteration) ----------------------------------------------------------
+LIMITED_CASES = [
+    (AxisModel(0.0, 1.0, 2.0, -1.0, v_max=0.4), (0.0, 0.0), 1.0, 6.0),  # the cap binds at lam = 1
+    (AxisModel(-0.5, 1.0, 2.0, -2.0, coulomb=0.3), (0.0, 0.2), 0.8, 5.0),
+    (AxisModel(0.0, -1.0, 1.0, -3.0, coulomb=0.2, v_max=0.5), (0.5, 0.0), -0.5, 4.0),
+    (AxisModel(0.4, 1.0, 2.0, -2.0, coulomb=0.1), (0.0, 0.5), 1.0, 6.0),  # unstable, friction: lam_min > 0
+    (AxisModel(0.0, 1.0, 2.0, -1.0, v_max=0.4), (0.0, 0.0), 1.0, 1e4),  # lam ~ 1e-7: a long outward search
+]
+
+
+@pytest.mark.parametrize("axis, x0, target, t_sync", LIMITED_CASES)
+def test_scale_for_limited_axes_against_brentq(axis, x0, target, t_sync):
+    own = axis.plan(x0, target).duration
+    assert own < t_sync
+    ref = ref_scale(axis, x0, target, t_sync)
+    lam = sync._scale_for(axis, x0, target, t_sync, own, "x")
+    assert lam == pytest.approx(ref, rel=1e-11)
+    sp = plan_synchronized([AxisModel(0.0, 1.0, 1.0), axis], [(0.0, 0.0), x0], [(t_sync / 2) ** 2, target])
+    assert sp.t_sync == pytest.approx(t_sync, rel=1e-14)
+    assert sp.scales[1] == pytest.approx(ref, rel=1e-11)
+    assert sp.plans[1].axis == axis.scaled(bound_scale=sp.scales[1])
+    assert sp.plans[1].duration == pytest.approx(sp.t_sync, rel=1e-10)
+
+
+def test_friction_bounds_the_slow_down():
+    # v = 1 m/s toward a target 1 m away, friction deceleration 0.5 m/s^2: it coasts there in 2 s at most
+    # (1 = v*t - F t^2/2 at t = 2), so T_sync = 10 s cannot be met by scaling the bounds down.
+    f = AxisModel(0.0, 1.0, 2.0, -2.0, coulomb=0.5)
+    slow = AxisModel(0.0, 1.0, 1.0)
+    with pytest.raises(SyncError) as exc:
+        plan_synchronized([slow, f], [(0.0, 0.0), (0.0, 1.0)], [25.0, 1.0], names=["s", "f"])
+    msg = str(exc.value)
+    assert msg.startswith("axis 'f': friction bounds the slow-down: at the lowest bound scale that still moves it (")
+    assert msg.endswith("short of T_sync = 10.0 s, and moving (1.0 m/s) it cannot wait; bound scaling cannot "
+                        "synchronize this move")
+    t_star = float(msg.split(" T* = ")[1].split(" s,")[0])
+    assert t_star <= 2.0 + 1e-9
+
+
+# --- plan_synchronized: the hold fraction is relative to T_sync ----------------------------------------------------
+def test_hold_fraction_is_relative():
+    slow = AxisModel(0.0, 1.0, 1e-6)  # 1 m in 2000 s
+    x = AxisModel(0.0, 1.0, 1.0)
+    sp = plan_synchronized([slow, x], [(0.0, 0.0), (0.0, 0.0)], [1.0, 1e-10])  # own T* = 2e-5 s = 1e-8 T_sync
+    assert sp.t_sync == pytest.approx(2000.0, rel=1e-14)
+    assert sp.own_times[1] == pytest.approx(2e-5, rel=1e-12)
+    assert sp.scales[1] == 1.0 and sp.plans[1] == x.plan((0.0, 0.0), 1e-10)
+    sp = plan_synchronized([slow, x], [(0.0, 0.0), (0.0, 0.0)], [1.0, 1e-4])  # own T* = 0.02 s = 1e-5 T_sync
+    assert sp.scales[1] < 1.0 and sp.plans[1].duration == pytest.approx(2000.0, rel=1e-10)
+    assert sp.scales[1] == pytest.approx((0.02 / 2000.0) ** 2, rel=1e-10)  # the square law
+
+
+def test_delays_default_to_zero():
+    plan = AxisModel(0.0, 1.0, 1.0).plan((0.0, 0.0), 1.0)
+    assert SyncPlan(2.0, (2.0,), (1.0,), (plan,), 0).delays == (0.0,)
+    sp = plan_synchronized([AxisModel(0.0, 1.0, 1.0), AxisModel(0.0, 1.0, 2.0)], [(0, 0), (0, 0)], [1.0, 0.5])
+    assert sp.delays == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("x0, target", [((0.5, 0.0), -0.5), ((1.0, 0.0), 0.0), ((-0.25, 0.0), 0.0)])
+def test_rest_plan_check_uses_the_move_length(x0, target):
+    # target = -x0 or 0: the move's length |target - x0| is not |target + x0| nor |target|
+    axis = AxisModel(-0.7, 1.3, 2.0, -1.5)
+    t_sync = 1.5 * axis.plan(x0, target).duration
+    got = sync._rest_plan(axis, x0, target, t_sync)
+    assert got is not None
+    assert got[0] == pytest.approx(ref_scale(axis, x0, target, t_sync), rel=1e-12)
+
+
+def test_newton_scale_below_one_second():
+    axis = AxisModel(0.0, 1.0, 50.0, -50.0)
+    x0, target, t_sync = (0.0, 0.3), 0.2, 0.5
+    own = axis.plan(x0, target).duration
+    lam = sync._newton_scale(axis, x0, target, t_sync, own, "x")
+    assert lam is not None and lam == pytest.approx(ref_scale(axis, x0, target, t_sync), rel=1e-12)

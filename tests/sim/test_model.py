@@ -1,4 +1,4 @@
-"""Tests of MJCF loading and axis identification (tmc_mujoco.model) and of the bundled models."""
+"""Tests of MJCF loading and axis identification (tmc_mujoco.sim.model) and of the bundled models."""
 
 from __future__ import annotations
 

@@ -289,7 +289,7 @@ class PathController:
         direction while the plan moves (from a tick before to two after), 0 at rest (the friction then holds)."""
         seg, h = self.segments[self.k], self.period
         moving = any(p[1] != 0.0 for p in seg.path_at(np.array([self.clock - h, self.clock, self.clock + 2.0 * h])))
-        return [math.copysign(tm.friction_offset, di) if moving and di != 0.0 else 0.0
+        return [math.copysign(1.0, di) * tm.friction_offset if moving and di != 0.0 else 0.0
                 for tm, di in zip(self.maps, seg.direction, strict=True)]
 
     @property

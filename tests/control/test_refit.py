@@ -1,0 +1,132 @@
+"""refit_tick_map: the fitted map and load against the plant the ticks were made from, and the acceptance of a fit at
+its boundary.
+
+The ticks are made here from a known plant, the exact hold of another axis (drift, gain, load and friction chosen), plus
+a residual orthogonal to the fit's regressors: least squares then recovers the plant exactly and leaves that residual,
+so its size relative to ``tol * max|delta*u|`` is known in advance, and a residual 0.1 % inside the tolerance is
+accepted while one 0.1 % outside is refused.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tmc_mujoco.control.refit import refit_tick_map
+from tmc_mujoco.core.discrete import TickMap
+
+H = 0.01
+TOL = 1e-3
+
+
+def _orthogonal(rows: np.ndarray, seed: int) -> np.ndarray:
+    """A vector orthogonal to the columns of ``rows``, scaled to max |w| = 1."""
+    w = np.random.default_rng(seed).standard_normal(rows.shape[0])
+    q, _ = np.linalg.qr(rows)
+    w -= q @ (q.T @ w)
+    return w / np.abs(w).max()
+
+
+def _ticks(plant: TickMap, load: float, size: float, friction: bool, seed: int = 1, coulomb: float | None = None):
+    """Twelve ticks (v, u, v+) of ``plant`` under ``load`` [units of u], with a residual of max size ``size`` times
+    the fit's tolerance, orthogonal to the regressors (v, u, 1) or, with friction, (v, u + load, -sgn v);
+    ``coulomb`` [units of u] overrides the plant's friction (a negative one: a fit that comes out below zero)."""
+    offset = plant.friction_offset if coulomb is None else coulomb * math.copysign(1.0, plant.delta)
+    v = np.linspace(0.05, 0.6, 12)  # one velocity sign, clear of zero
+    u = np.array([1.5, -0.5, 0.8, 1.5, -1.0, 0.3, 1.2, -0.7, 0.9, 1.4, -0.2, 0.6])
+    sigma = np.sign(v)
+    v_next = plant.beta * v + plant.delta * (u + load) - sigma * plant.delta * offset + plant.c2
+    third = -sigma if friction else np.ones_like(v)
+    rows = np.column_stack([v, u + load if friction else u, third])
+    v_next = v_next + size * TOL * float(np.abs(plant.delta * u).max()) * _orthogonal(rows, seed)
+    return list(zip(v.tolist(), u.tolist(), v_next.tolist(), strict=True))
+
+
+@pytest.mark.parametrize(("a_ratio", "b_ratio", "load"), [(1.0, 1.2, 0.3), (1.3, 0.8, -0.2), (0.7, 1.0, 0.0)])
+@pytest.mark.parametrize("a", [-2.0, 0.0, 1.5])
+def test_fit_recovers_the_plant_just_inside_the_tolerance(a, a_ratio, b_ratio, load):
+    model_map = TickMap.zero_order_hold(a, 2.0, H)
+    plant = TickMap.zero_order_hold(a * a_ratio, 2.0 * b_ratio, H)
+    got = refit_tick_map(model_map, _ticks(plant, load, 0.999, friction=False), 8, TOL)
+    assert got is not None
+    fitted, fitted_load = got
+    assert fitted.beta == pytest.approx(plant.beta, rel=1e-12)
+    assert fitted.delta == pytest.approx(plant.delta, rel=1e-10)
+    assert fitted_load == pytest.approx(load, abs=1e-9)
+    # alpha follows from beta (the hold's dx+/dv = h*phi1(a*h)); gamma scales with delta where the drift is kept
+    assert fitted.alpha == pytest.approx(plant.alpha, rel=1e-10)
+    if a_ratio == 1.0:
+        assert fitted.gamma == pytest.approx(plant.gamma, rel=1e-10)
+
+
+@pytest.mark.parametrize("a", [-2.0, 0.0, 1.5])
+def test_fit_is_refused_just_outside_the_tolerance(a):
+    model_map = TickMap.zero_order_hold(a, 2.0, H)
+    plant = TickMap.zero_order_hold(a, 2.4, H)
+    assert refit_tick_map(model_map, _ticks(plant, 0.3, 1.001, friction=False), 8, TOL) is None
+    assert refit_tick_map(model_map, _ticks(plant, 0.3, 0.999, friction=False), 8, TOL) is not None
+
+
+@pytest.mark.parametrize(("coulomb", "size", "accepted"), [(0.25, 0.999, True), (0.25, 1.001, False),
+                                                          (0.0, 0.999, True)])
+def test_friction_fit_boundary_and_values(coulomb, size, accepted):
+    """With dry friction and no load seen: (v, u, -sgn v) are the regressors, the friction a third unknown; the
+    plant's friction (0.25 or none, against the model's 0.4) is recovered in input units."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
+    plant = TickMap.zero_order_hold(-1.3, 2.4, H, coulomb=coulomb)
+    got = refit_tick_map(model_map, _ticks(plant, 0.0, size, friction=True), 8, TOL)
+    assert (got is not None) == accepted
+    if accepted:
+        fitted, load = got
+        assert (fitted.beta, fitted.delta) == pytest.approx((plant.beta, plant.delta), rel=1e-10)
+        assert fitted.coulomb == pytest.approx(coulomb, abs=1e-9) and load == 0.0
+
+
+@pytest.mark.parametrize("size", [0.999, 1.001])
+def test_friction_fit_under_a_known_load_keeps_the_frictions_deceleration(size):
+    """A load seen, one velocity sign: a load and a friction error look the same, so the model's friction
+    deceleration (delta0*c0) is kept and the constant is the load: by hand L - c_p + delta0*c0/delta_p for v > 0."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
+    plant = TickMap.zero_order_hold(-1.3, 2.4, H, coulomb=0.25)
+    got = refit_tick_map(model_map, _ticks(plant, 0.1, size, friction=True), 8, TOL, load=0.1)
+    assert (got is not None) == (size < 1.0)
+    if got is not None:
+        fitted, load = got
+        assert (fitted.beta, fitted.delta) == pytest.approx((plant.beta, plant.delta), rel=1e-10)
+        assert fitted.coulomb * fitted.delta == pytest.approx(0.4 * model_map.delta, rel=1e-12)
+        assert load == pytest.approx(0.1 - 0.25 + model_map.delta * 0.4 / plant.delta, abs=1e-9)
+
+
+@pytest.mark.parametrize(("k", "updated"), [(1.001, True), (0.999, False)])
+def test_the_known_load_is_kept_within_the_fits_resolution(k, updated):
+    """Frictionless, a load of 0.3 known: the plant's differs by k times the fit's resolution (tol*max|delta*u| in
+    velocity): beyond it the fitted load is returned, within it the known one."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
+    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
+    u_max = 1.5  # the largest |u| of the ticks
+    true_load = 0.3 + k * TOL * u_max
+    fitted, load = refit_tick_map(model_map, _ticks(plant, true_load, 0.0, friction=False), 8, TOL, load=0.3)
+    assert load == pytest.approx(true_load if updated else 0.3, abs=1e-12)
+
+
+@pytest.mark.parametrize(("k", "accepted"), [(0.999, True), (1.001, False)])
+def test_a_friction_fit_below_zero_is_clamped_within_the_tolerance(k, accepted):
+    """A fitted friction of -k*tol*max|u| (the plant pushed along its motion): within the tolerance it is rounding
+    and comes back as 0, beyond it the fit is refused."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
+    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
+    got = refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=True, coulomb=-k * TOL * 1.5), 8, TOL)
+    assert (got is not None) == accepted
+    if accepted:
+        assert got[0].coulomb == 0.0 and got[0].delta == pytest.approx(plant.delta, rel=1e-10)
+
+
+def test_too_few_ticks_or_one_input_determine_no_map():
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
+    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
+    seen = _ticks(plant, 0.0, 0.0, friction=False)
+    assert refit_tick_map(model_map, seen[:7], 8, TOL) is None and refit_tick_map(model_map, seen[:8], 8, TOL)
+    one_input = [(v, 1.0, plant.beta * v + plant.delta * 1.0) for v, _, _ in seen]
+    assert refit_tick_map(model_map, one_input, 8, TOL) is None  # a gain error and a load look the same

@@ -75,3 +75,21 @@ def test_the_last_sample_decides():
     result, trace, move = _result(_approach([TARGET + 5e-6] * 4 + [TARGET]))
     assert move_metrics(result, trace, move).arrival_time == pytest.approx(9 * PERIOD)
     assert not_arrived(run_metrics(result)) == []
+
+
+def test_one_ulp_beyond_the_tolerance_is_outside():
+    """The tolerance is an inclusive bound on |error| and |velocity|: the next float above 1e-6 is outside, for each
+    of the two, on either side of the target."""
+    above = math.nextafter(1e-6, math.inf)
+    assert _arrival(_approach([TARGET + above] * 5)) is None
+    assert _arrival(_approach([TARGET - above] * 5)) is None
+    pos = _approach([TARGET] * 5)
+    assert _arrival(pos, [0.0] * 5 + [above] * 5) is None
+    assert _arrival(pos, [0.0] * 5 + [-above] * 5) is None
+    assert _arrival(pos, [0.0] * 5 + [-1e-6] * 5) == pytest.approx(5 * PERIOD)
+
+
+def test_an_excursion_on_the_last_tick_but_one():
+    """Inside from tick 5, out by 1e-6 + 1 ulp on tick 8 only: the arrival is tick 9, the last sample."""
+    above = math.nextafter(1e-6, math.inf)
+    assert _arrival(_approach([TARGET, TARGET, TARGET, TARGET + above, TARGET])) == pytest.approx(9 * PERIOD)

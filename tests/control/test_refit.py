@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from soft_friction_ref import SLIDE, brute_step, soft_map
 
 from tmc_mujoco.control.refit import refit_tick_map
 from tmc_mujoco.core.discrete import TickMap
@@ -130,3 +131,33 @@ def test_too_few_ticks_or_one_input_determine_no_map():
     assert refit_tick_map(model_map, seen[:7], 8, TOL) is None and refit_tick_map(model_map, seen[:8], 8, TOL)
     one_input = [(v, 1.0, plant.beta * v + plant.delta * 1.0) for v, _, _ in seen]
     assert refit_tick_map(model_map, one_input, 8, TOL) is None  # a gain error and a load look the same
+
+
+@pytest.mark.parametrize("rk4", [True, False])
+def test_the_simulators_friction_law_is_carried_over_to_the_fitted_axis(rk4):
+    """A plant with 1.4 x the damping, 1.2 x the gear and 0.8 x the friction of the model, its sliding ticks stepped
+    on the friction law itself (tests/soft_friction_ref.py): the fitted map's law near standstill is the plant's.
+    Its drift comes out exact on RK4 and to first order in h*a on Euler (log(beta)/h of Euler's map is
+    -log(1 - h*a)/h), Euler's implicit damping factor m/(m + h*c) to second; its gain is the model's times the fitted
+    delta's ratio, the plant's only to first order in the drift's change times the period (delta also carries
+    phi1(a*h)), and the friction's size with it."""
+    h, n_sub = 1e-3, 2
+    model_map, _ = soft_map(h, n_sub, rk4)
+    mass, damp, gear, fric = SLIDE
+    plant = (mass, 1.4 * damp, 1.2 * gear, 0.8 * fric)
+    seen = []
+    for v, u in zip(np.linspace(0.2, 0.6, 12), [3.0, -1.0, 2.0, 3.0, -2.0, 1.0, 2.5, -1.5, 2.0, 3.0, -0.5, 1.5],
+                    strict=True):
+        x1, v1 = 0.0, v
+        for _ in range(n_sub):
+            x1, v1 = brute_step(x1, v1, u, h, rk4, 1.0 if rk4 else mass / (mass + h * plant[1]), plant)
+        seen.append((float(v), u, v1))
+    fitted, load = refit_tick_map(model_map, seen, 8, 1e-7)
+    soft, p_plant, q_plant = fitted.soft, -plant[1] / mass, plant[2] / mass
+    first_order = abs(p_plant - model_map.soft.p) * h * n_sub
+    assert load == 0.0 and fitted.coulomb == pytest.approx(plant[3] / plant[2], rel=1e-9)
+    assert soft.p == pytest.approx(p_plant, rel=1e-9 if rk4 else 2 * h * abs(p_plant))
+    assert soft.q == pytest.approx(q_plant, rel=first_order)
+    assert soft.friction == pytest.approx(plant[3] / mass, rel=first_order)
+    assert soft.k == (1.0 if rk4 else pytest.approx(mass / (mass + h * plant[1]), rel=(h * p_plant) ** 2))
+    assert (soft.ref, soft.step, soft.n_sub, soft.rk4) == (model_map.soft.ref, h, n_sub, rk4)

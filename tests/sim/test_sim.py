@@ -36,6 +36,29 @@ def check_exact(result, max_late_ticks=2.0):
             assert abs(mm.final_error[1]) <= 1e-9 * scale, (name, mm)
             assert mm.switches <= 2, (name, mm)
             assert mm.switches_after == 0, (name, mm)
+            check_peaks(result.axes[name], result.axes[name].moves[mm.index], mm, h)
+
+
+def check_peaks(trace, move, mm, h):
+    """The peaks the summary reports, from the plan the move tracks: a move that starts at its target at rest holds
+    (input 0, position the target); one from rest moves one way and stops, so its peak is its target; one that starts
+    moving overshoots as its continuous plan does (the largest position of the plan on a fine grid). The sampled law
+    leaves the continuous plan within a tick, so both hold to a tick's motion at the axis's largest acceleration,
+    ``(|b|*max|u| + |a|*max|v|)*h^2`` (measured: 42 nm on the bundled gantry's y, 1.4 um on a random z). And a
+    bang-bang law on its plant rides the bounds of its bang arcs."""
+    plan, m = move.plan, trace.model
+    if move.x0 == (move.target, 0.0):
+        assert mm.peak_control == 0.0 and mm.peak_output == move.target
+        return
+    tick = (abs(m.b) * max(m.u_max, -m.u_min) + abs(m.a) * float(np.abs(trace.velocity).max())) * h * h
+    if move.x0[1] == 0.0:
+        extreme = move.target
+    else:
+        xs = plan.state_at(np.linspace(0.0, plan.duration, 20001))[:, 0]
+        extreme = xs.max() if move.target >= move.x0[0] else xs.min()
+    assert mm.peak_output == pytest.approx(extreme, abs=tick), (trace.name, mm, tick)
+    bangs = {a.u for a in plan.arcs if a.kind in ("bang", "final")}
+    assert mm.peak_control == pytest.approx(max(abs(u) for u in bangs), rel=1e-9), (trace.name, mm)
 
 
 @pytest.mark.parametrize("name", ["gantry", "paper"])

@@ -161,3 +161,96 @@ def test_the_simulators_friction_law_is_carried_over_to_the_fitted_axis(rk4):
     assert soft.friction == pytest.approx(plant[3] / mass, rel=first_order)
     assert soft.k == (1.0 if rk4 else pytest.approx(mass / (mass + h * plant[1]), rel=(h * p_plant) ** 2))
     assert (soft.ref, soft.step, soft.n_sub, soft.rk4) == (model_map.soft.ref, h, n_sub, rk4)
+
+
+def _with_constants(tm: TickMap, c1: float, c2: float) -> TickMap:
+    """The same map with state-independent terms (a gravity hold's rounding, say)."""
+    return TickMap(tm.period, tm.alpha, tm.beta, tm.gamma, tm.delta, c1, c2, coulomb=tm.coulomb, soft=tm.soft)
+
+
+@pytest.mark.parametrize("coulomb", [0.0, 0.3])
+def test_the_maps_own_constants_are_kept_and_are_not_a_load(coulomb):
+    """The model map's c1, c2 (1e-4 m, 2e-4 m/s here) belong to the map: the plant that has them too shows no load,
+    and the fitted map carries them over unchanged; a frictionless fit has no friction."""
+    model_map = _with_constants(TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=coulomb), 1e-4, 2e-4)
+    plant = _with_constants(TickMap.zero_order_hold(-1.0, 2.4, H, coulomb=coulomb), 1e-4, 2e-4)
+    fitted, load = refit_tick_map(model_map, _ticks(plant, 0.0, 0.5, friction=coulomb != 0.0), 8, TOL)
+    assert load == pytest.approx(0.0, abs=1e-9) and (fitted.c1, fitted.c2) == (1e-4, 2e-4)
+    assert fitted.delta == pytest.approx(plant.delta, rel=1e-10) and fitted.coulomb == pytest.approx(coulomb, abs=1e-9)
+    # a load of 0.2 on top of them is the load, not the constants
+    fitted, load = refit_tick_map(model_map, _ticks(plant, 0.2, 0.5, friction=False), 8, TOL)
+    if coulomb == 0.0:
+        assert load == pytest.approx(0.2, abs=1e-9)
+
+
+def test_a_fit_whose_gain_has_the_wrong_sign_is_refused():
+    """Ticks of a plant whose input pushes the other way (delta < 0 against the model's > 0): no map of this axis,
+    with or without friction (the friction branch would read its friction as g/delta with delta's sign wrong)."""
+    for coulomb in (0.0, 0.3):
+        model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=coulomb)
+        plant = TickMap.zero_order_hold(-1.0, -2.0, H, coulomb=coulomb)
+        assert refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=coulomb != 0.0), 8, TOL) is None
+    # and one that grows faster than a tick can (beta < 0: v+ = -0.5*v + ...)
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
+    v = np.linspace(0.05, 0.6, 12)
+    u = np.array([1.5, -0.5, 0.8, 1.5, -1.0, 0.3, 1.2, -0.7, 0.9, 1.4, -0.2, 0.6])
+    seen = list(zip(v.tolist(), u.tolist(), (-0.5 * v + 0.02 * u).tolist(), strict=True))
+    assert refit_tick_map(model_map, seen, 8, TOL) is None
+
+
+def test_one_sign_of_input_is_enough_and_a_spread_below_resolution_is_not():
+    """Inputs 1.0 .. 1.5 (all one sign, spread 0.5 < max|u|) determine the map; inputs 1.5 and 1.5 - 1e-6 (spread
+    below 1e-6 of the largest) do not: a gain error and a load would look the same."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
+    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
+    v = np.linspace(0.05, 0.6, 12)
+    one_sign = np.array([1.0, 1.3, 1.1, 1.5, 1.2, 1.4, 1.05, 1.45, 1.25, 1.15, 1.35, 1.5])
+    for u, fits in ((one_sign, True), (np.array([1.5, 1.5 - 1e-6] * 6), False)):
+        seen = list(zip(v.tolist(), u.tolist(), (plant.beta * v + plant.delta * u).tolist(), strict=True))
+        got = refit_tick_map(model_map, seen, 8, TOL)
+        assert (got is not None) == fits
+        if fits:
+            assert got[0].delta == pytest.approx(plant.delta, rel=1e-9)
+
+
+def test_friction_fit_with_both_signs_and_a_known_load():
+    """Both velocity signs: the load (0.1, known) and the friction are told apart, the regressors (v, u + load,
+    -sgn v); the load is kept and the plant's friction recovered."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
+    plant = TickMap.zero_order_hold(-1.3, 2.4, H, coulomb=0.25)
+    v = np.array([0.05, -0.1, 0.2, -0.3, 0.4, -0.5, 0.15, -0.25, 0.35, -0.45, 0.55, -0.6])
+    u = np.array([1.5, -0.5, 0.8, 1.5, -1.0, 0.3, 1.2, -0.7, 0.9, 1.4, -0.2, 0.6])
+    v_next = plant.beta * v + plant.delta * (u + 0.1) - np.sign(v) * plant.delta * plant.friction_offset
+    seen = list(zip(v.tolist(), u.tolist(), v_next.tolist(), strict=True))
+    fitted, load = refit_tick_map(model_map, seen, 8, TOL, load=0.1)
+    assert load == 0.1 and fitted.coulomb == pytest.approx(0.25, abs=1e-9)
+    assert (fitted.beta, fitted.delta) == pytest.approx((plant.beta, plant.delta), rel=1e-10)
+
+
+@pytest.mark.parametrize("rk4", [True, False])
+def test_ticks_in_or_near_the_friction_band_are_left_out(rk4):
+    """On a map with the simulator's friction law: eight ticks sliding clear of the band (between 2.2 and 2.9 band
+    edges: the fit keeps ticks beyond twice the largest edge) plus a tick at rest, one that stops into the band and
+    one that starts from it, all stepped on the law itself. The fit uses the eight (exactly min_ticks) alone and
+    recovers the plant; with any of the other three it would not explain its ticks."""
+    h, n_sub = 1e-3, 2
+    model_map, _ = soft_map(h, n_sub, rk4)
+    mass, damp, gear, fric = SLIDE
+    plant = (mass, 1.3 * damp, 1.1 * gear, fric)
+    k = 1.0 if rk4 else mass / (mass + h * plant[1])
+
+    def tick(v, u):
+        x1, v1 = 0.0, v
+        for _ in range(n_sub):
+            x1, v1 = brute_step(x1, v1, u, h, rk4, k, plant)
+        return float(v), float(u), v1
+
+    us = [2.0, -1.0, 1.5, 2.0, -0.5, 1.0, 1.8, -1.2]
+    edge = max(abs(e) for w in (-2.0, 2.0) for e in model_map.soft.edges(w))
+    clear = [tick(v, u) for v, u in zip(np.linspace(2.2 * edge, 2.9 * edge, 8), us, strict=True)]
+    assert all(s[2] > 2.0 * edge for s in clear)
+    extra = [tick(0.0, 0.2), tick(0.3 * edge, -2.0), tick(0.0, 2.0)]
+    assert extra[0][2] == 0.0 and abs(extra[1][2]) < 2 * edge and abs(extra[2][2]) < 2 * edge  # in the band
+    fitted, _ = refit_tick_map(model_map, clear + extra, 8, 1e-7)
+    assert fitted.coulomb == pytest.approx(fric / plant[2], rel=1e-9)
+    assert fitted.delta == pytest.approx(model_map.delta * 1.1, rel=1e-3)

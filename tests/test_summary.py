@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -114,3 +115,35 @@ def test_switches_after_arrival_are_shown_after_a_plus():
     assert (mm.arrival_time, mm.switches, mm.switches_after) == (pytest.approx(0.02), 1, 2)
     assert table(r).split("\n")[2].split()[-1] == "1+2"
     assert math.isclose(summary(r)["axes"]["x"]["moves"][0]["peak_control"], 1.0)
+
+
+def test_the_tables_header_names_its_columns(run):
+    head = table(run).split("\n")[1]
+    assert head.split() == ["axis", "move", "t_start", "[s]", "target", "[m]", "planned", "[s]", "arrival", "[s]",
+                            "arr-plan", "[ticks]", "final", "error", "[m]", "switches"]
+    assert len(head) == len(table(run).split("\n")[2])  # the columns line up with the rows
+
+
+def test_own_time_is_the_axis_plan_alone():
+    """With a plan the move's own time is its T* (here 2 s: 1 s each way at 1 m/s^2), the planned time T_sync."""
+    model = AxisModel(0.0, 1.0, 1.0)
+    plan = model.plan((-1.0, 0.0), 0.0)
+    n = 3
+    tr = _trace("x", model, [-1.0, 0.0, 0.0], np.zeros(n), np.zeros(n),
+                (Move(0, 0.0, 2 * H, (-1.0, 0.0), 0.0, plan, planned_time=2.5),))
+    r = RunResult(scenario="s", model_path="m", controller="c", timestep=H, control_period=H, duration=2 * H,
+                  time=np.arange(n) * H, qpos=np.zeros((n, 1)), qvel=np.zeros((n, 1)), ctrl=np.zeros((n, 1)),
+                  axes={"x": tr})
+    mv = summary(r)["axes"]["x"]["moves"][0]
+    assert mv["own_time"] == pytest.approx(2.0, rel=1e-15) and mv["analytic_time"] == 2.5
+
+
+def test_a_path_runs_fields_join_the_summary(run):
+    """What a path run adds: the plan's duration as t_line, the deviation, its bound, the waypoints as lists, the
+    re-plans; every other field stays."""
+    plan = types.SimpleNamespace(duration=1.25, waypoints=((0.0, 0.0), (0.3, 0.1)))
+    trace = types.SimpleNamespace(plan=plan, max_deviation=3e-7, held_bound=5e-7, replans=2)
+    s = summary(dataclasses.replace(run, path=trace))
+    assert (s["t_line"], s["max_path_deviation"], s["held_deviation_bound"], s["waypoints"], s["replans"]) == (
+        1.25, 3e-7, 5e-7, [[0.0, 0.0], [0.3, 0.1]], 2)
+    assert s["status"] == "not_arrived" and set(summary(run)) < set(s)

@@ -147,3 +147,15 @@ def test_a_path_runs_fields_join_the_summary(run):
     assert (s["t_line"], s["max_path_deviation"], s["held_deviation_bound"], s["waypoints"], s["replans"]) == (
         1.25, 3e-7, 5e-7, [[0.0, 0.0], [0.3, 0.1]], 2)
     assert s["status"] == "not_arrived" and set(summary(run)) < set(s)
+
+
+def test_a_move_without_a_planned_time_is_infeasible_in_the_table():
+    """No T* (an infeasible start): 'infeasible' in the planned column, no lateness, the arrival as measured."""
+    n = 3
+    tr = _trace("x", AxisModel(1.0, 1.0, 1.0), [5.0, 0.0, 0.0], np.zeros(n), np.zeros(n),
+                (Move(0, 0.0, 2 * H, (5.0, 9.0), 0.0, None),))
+    r = RunResult(scenario="s", model_path="m", controller="c", timestep=H, control_period=H, duration=2 * H,
+                  time=np.arange(n) * H, qpos=np.zeros((n, 1)), qvel=np.zeros((n, 1)), ctrl=np.zeros((n, 1)),
+                  axes={"x": tr})
+    assert table(r).split("\n")[2].split() == ["x", "0", "0.000", "0.0000", "infeasible", "0.010000", "0.00e+00", "0"]
+    assert summary(r)["axes"]["x"]["moves"][0]["analytic_time"] is None

@@ -9,6 +9,8 @@ delta = 1) with Coulomb friction c in input units, a tick sliding with velocity 
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from soft_friction_ref import brute_step, soft_map
 
@@ -106,3 +108,37 @@ def test_landing_ticks_is_two_where_the_plain_pair_lands_and_two_where_none_does
     states = [(-0.5 * n * n, float(n)) for n in range(5)]
     assert landing_ticks(tm, states, 0.0, -2.0, -2.0, 2.0, 1.0) == 2
     assert landing_ticks(tm, states, 0.0, -0.1, -0.1, 0.1, 1.0) == 2
+
+
+# A damped map with a gain far from 1: the exact hold of a = -2, b = 3 at h = 0.1 with Coulomb friction 0.2
+def damped_map() -> TickMap:
+    return TickMap.zero_order_hold(-2.0, 3.0, 0.1, coulomb=0.2)
+
+
+def test_exact_pair_on_a_damped_map_is_the_hand_solved_2x2():
+    """From (0, 1) sliding forward to (0.3, 0.5): with beta = e^(-0.2), delta = 1.5*(1 - beta), gamma =
+    1.5*(0.1 - (1 - beta)/2) and alpha = (1 - beta)/2 (the hold's closed forms), the effective inputs solve
+    [[gamma + alpha*delta, gamma], [beta*delta, delta]] e = residual, and u = e + 0.2."""
+    beta = math.exp(-0.2)
+    alpha, delta = (1.0 - beta) / 2.0, 1.5 * (1.0 - beta)
+    gamma = 1.5 * (0.1 - (1.0 - beta) / 2.0)
+    rx = 0.3 - (0.0 + alpha * 1.0 + alpha * beta * 1.0)
+    rv = 0.5 - beta * beta * 1.0
+    m00, m01, m10, m11 = gamma + alpha * delta, gamma, beta * delta, delta
+    det = m00 * m11 - m01 * m10
+    e0, e1 = (rx * m11 - m01 * rv) / det, (m00 * rv - m10 * rx) / det
+    got, affine = exact_pair(damped_map(), 0.0, 1.0, (0.3, 0.5), -10.0, 10.0, sigma=1.0)
+    assert got == pytest.approx((e0 + 0.2, e1 + 0.2), rel=1e-9)
+    assert affine == pytest.approx((e0 + 0.2, e1 + 0.2), rel=1e-9)
+
+
+@pytest.mark.parametrize(("v_prev", "u"), [(0.5, -1.0), (0.2, 0.5), (-0.3, 0.5), (-0.2, -0.4)])
+def test_lost_input_on_a_damped_map_braking_and_slow(v_prev, u):
+    """Braking (the velocity falls toward 0, still sliding) and slow (|v| < 1 m/s) ticks, a load of 0.1 unknown:
+    the lost input 0.1 and the sliding input u - sgn(v)*0.2 (delta > 0), whatever the size of delta."""
+    tm = damped_map()
+    sigma = math.copysign(1.0, v_prev)
+    v = tm.beta * v_prev + tm.delta * (u - 0.1 - sigma * 0.2)
+    assert v * sigma > 0.0
+    lost, u_slide = lost_input(tm, v_prev, u, v)
+    assert lost == pytest.approx(0.1, abs=1e-9) and u_slide == pytest.approx(u - sigma * 0.2, abs=1e-15)

@@ -89,8 +89,8 @@ def test_friction_fit_boundary_and_values(coulomb, size, accepted):
 def test_friction_fit_under_a_known_load_keeps_the_frictions_deceleration(size):
     """A load seen, one velocity sign: a load and a friction error look the same, so the model's friction
     deceleration (delta0*c0) is kept and the constant is the load: by hand L - c_p + delta0*c0/delta_p for v > 0."""
-    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
-    plant = TickMap.zero_order_hold(-1.3, 2.4, H, coulomb=0.25)
+    model_map = _with_constants(TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4), 0.0, 2e-4)
+    plant = _with_constants(TickMap.zero_order_hold(-1.3, 2.4, H, coulomb=0.25), 0.0, 2e-4)
     got = refit_tick_map(model_map, _ticks(plant, 0.1, size, friction=True), 8, TOL, load=0.1)
     assert (got is not None) == (size < 1.0)
     if got is not None:
@@ -104,12 +104,13 @@ def test_friction_fit_under_a_known_load_keeps_the_frictions_deceleration(size):
 def test_the_known_load_is_kept_within_the_fits_resolution(k, updated):
     """Frictionless, a load of 0.3 known: the plant's differs by k times the fit's resolution (tol*max|delta*u| in
     velocity): beyond it the fitted load is returned, within it the known one."""
-    model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
-    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
-    u_max = 1.5  # the largest |u| of the ticks
-    true_load = 0.3 + k * TOL * u_max
-    fitted, load = refit_tick_map(model_map, _ticks(plant, true_load, 0.0, friction=False), 8, TOL, load=0.3)
-    assert load == pytest.approx(true_load if updated else 0.3, abs=1e-12)
+    for c2 in (0.0, 2e-4):  # the map's own constant is not part of the load
+        model_map = _with_constants(TickMap.zero_order_hold(-1.0, 2.0, H), 0.0, c2)
+        plant = _with_constants(TickMap.zero_order_hold(-1.0, 2.4, H), 0.0, c2)
+        u_max = 1.5  # the largest |u| of the ticks
+        true_load = 0.3 + k * TOL * u_max
+        fitted, load = refit_tick_map(model_map, _ticks(plant, true_load, 0.0, friction=False), 8, TOL, load=0.3)
+        assert load == pytest.approx(true_load if updated else 0.3, abs=1e-12)
 
 
 @pytest.mark.parametrize(("k", "accepted"), [(0.999, True), (1.001, False)])
@@ -186,10 +187,14 @@ def test_the_maps_own_constants_are_kept_and_are_not_a_load(coulomb):
 def test_a_fit_whose_gain_has_the_wrong_sign_is_refused():
     """Ticks of a plant whose input pushes the other way (delta < 0 against the model's > 0): no map of this axis,
     with or without friction (the friction branch would read its friction as g/delta with delta's sign wrong)."""
-    for coulomb in (0.0, 0.3):
-        model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=coulomb)
-        plant = TickMap.zero_order_hold(-1.0, -2.0, H, coulomb=coulomb)
-        assert refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=coulomb != 0.0), 8, TOL) is None
+    for model_c, plant_c in ((0.0, 0.0), (0.3, 0.3), (0.3, 0.0)):  # the last: a friction fit of about 0
+        model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=model_c)
+        plant = TickMap.zero_order_hold(-1.0, -2.0, H, coulomb=plant_c)
+        assert refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=model_c != 0.0), 8, TOL) is None
+    # under a known load, one velocity sign (the friction's deceleration kept)
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.3)
+    plant = TickMap.zero_order_hold(-1.0, -2.0, H, coulomb=0.3)
+    assert refit_tick_map(model_map, _ticks(plant, 0.1, 0.0, friction=True), 8, TOL, load=0.1) is None
     # and one that grows faster than a tick can (beta < 0: v+ = -0.5*v + ...)
     model_map = TickMap.zero_order_hold(-1.0, 2.0, H)
     v = np.linspace(0.05, 0.6, 12)

@@ -17,6 +17,7 @@ nav:
   - API reference: api.md
   - Known limits: limits.md
   - Development: development.md
+  - Mutation testing: mutation.md
 validation:
   links:
     anchors: warn

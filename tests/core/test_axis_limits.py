@@ -35,7 +35,7 @@ def test_limits_are_keyword_only_and_the_default_is_unchanged():
     plain = AxisModel(-0.5, 1.0, 2.0, -1.0)
     assert not plain.limited and plain.v_max == math.inf and plain.coulomb == 0.0
     p = plain.plan((0.0, 0.0), 1.0)
-    assert p.pieces == () and [q.kind for q in p.arcs] == ["bang", "final"]
+    assert p.pieces == p.arcs and [q.kind for q in p.pieces] == ["bang", "final"]
     assert p.arcs[1].start == p.switch_time and p.arcs[1].x0 == p.switch_state
     assert p.first_change == p.switch_time
     assert plain.scaled(bound_scale=0.5) == AxisModel(-0.5, 1.0, 1.0, -0.5)
@@ -182,3 +182,60 @@ def test_tick_map_hold_input_keeps_the_velocity():
     for v in (0.3, -0.7):
         x, w = tm.advance(0.0, v, tm.hold_input(v), 100)
         assert w == pytest.approx(v, rel=1e-13) and x == pytest.approx(100 * 2e-3 * v, rel=1e-12)
+
+
+# --- one plan type: every plan is its pieces ---------------------------------------------------------------------
+
+_PIECE_AXES = [
+    AxisModel(-0.5, 1.0, 2.0, -1.0),  # damped, asymmetric, two arcs
+    AxisModel(0.0, -1.5, 1.0, -2.0),  # undamped, b < 0
+    AxisModel(0.4, 2.0, 1.0),  # unstable
+    AxisModel(-0.5, 2.0, 1.5, v_max=0.6, coulomb=0.3),  # cap and friction
+    AxisModel(0.3, -1.0, 2.0, -1.5, coulomb=0.4),  # unstable with friction
+]
+
+
+@pytest.mark.parametrize("m", _PIECE_AXES)
+@pytest.mark.parametrize("x0, target", [((0.0, 0.0), 1.0), ((1.0, 0.5), -0.5), ((-0.3, -0.4), 0.8)])
+def test_every_plan_is_its_pieces_integrated_independently(m, x0, target):
+    """Each piece, integrated by scipy from its start state with its input, ends where the next begins, the last at
+    the target at rest; the pieces tile [0, T*], and controls/switch data are read from them."""
+    p = m.plan(x0, target)
+    pieces = p.pieces
+    assert pieces == p.arcs and pieces[0].start == 0.0 and pieces[0].x0 == p.x0
+    assert pieces[-1].kind == "final" and pieces[-1].x0 == p.switch_state and pieces[-1].start == p.switch_time
+    assert p.controls == (pieces[0].u, pieces[-1].u)
+    fric = abs(m.b) * m.coulomb
+    for k, q in enumerate(pieces):
+        assert q.start == (pieces[k - 1].end if k else 0.0)
+
+        def rhs(_t, y, q=q):
+            if q.kind == "cruise":
+                return [y[1], 0.0]
+            return [y[1], m.a * y[1] + m.b * q.u - fric * np.sign(q.x0[1] if q.x0[1] != 0.0 else q.acc)]
+
+        end = solve_ivp(rhs, (0.0, q.duration), list(q.x0), rtol=1e-12, atol=1e-13).y[:, -1]
+        want = pieces[k + 1].x0 if k + 1 < len(pieces) else (target, 0.0)
+        assert end == pytest.approx(want, abs=1e-8)
+    assert p.state_at(p.duration).tolist() == [target, 0.0]
+
+
+def test_plans_are_immutable_and_pickle_to_equal_plans():
+    import pickle
+
+    for m in _PIECE_AXES:
+        p = m.plan((0.2, -0.1), 1.0)
+        with pytest.raises(AttributeError):
+            p.switch_time = 0.0
+        with pytest.raises(AttributeError):
+            p.pieces[0].u = 0.0
+        q = pickle.loads(pickle.dumps(p))
+        assert q == p and hash(q) == hash(p) and q.pieces == p.pieces
+        assert p != m.plan((0.2, -0.1), 1.5)
+
+
+def test_plan_at_the_target_has_no_piece():
+    for m in _PIECE_AXES:
+        p = m.plan((1.0, 0.0), 1.0)
+        assert p.pieces == () and p.duration == 0.0 and p.controls == (0.0, 0.0) and p.switch_state == (1.0, 0.0)
+        assert p.state_at([0.0, 1.0]).tolist() == [[1.0, 0.0], [1.0, 0.0]] and p.first_change == 0.0

@@ -130,4 +130,4 @@ def test_shapes_nan_inf_rest_and_xi_lo():
 def test_axis_model_min_time_is_the_vectorized_form():
     m = AxisModel(-1.3245, 0.3311, 20.57, -79.43, coulomb=1.5)  # the gantry's z axis
     x1, x2 = np.linspace(-0.5, 0.5, 7)[:, None], np.linspace(-1.0, 1.0, 5)[None, :]
-    assert np.array_equal(m.min_time(x1, x2), limits_array.min_time(m._lim(), x1, x2))
+    assert np.array_equal(m.min_time(x1, x2), limits_array.min_time(m._lim_axis, x1, x2))

@@ -65,7 +65,7 @@ def _plan(args) -> int:
         "T_star": plan.duration, "switch_time": plan.switch_time,
         "switch_state": list(plan.switch_state), "controls": list(plan.controls),
     }
-    if plan.pieces:  # a cap or friction: more than the two arcs (a cruise, a split where friction changes sign)
+    if axis.limited:  # a cap or friction: more than the two arcs (a cruise, a split where friction changes sign)
         out["pieces"] = [{"kind": q.kind, "start": q.start, "duration": q.duration, "u": q.u, "x0": list(q.x0)}
                          for q in plan.pieces]
     if args.json:
@@ -75,7 +75,7 @@ def _plan(args) -> int:
         print(f"switch time  {plan.switch_time:.12g} s")
         print(f"switch state x1 = {plan.switch_state[0]:.12g} m, x2 = {plan.switch_state[1]:.12g} m/s")
         print(f"controls     u = {plan.controls[0]:.12g} then u = {plan.controls[1]:.12g}")
-        for q in plan.pieces:
+        for q in plan.pieces if axis.limited else ():
             print(f"piece        {q.kind:<7} from t = {q.start:.12g} s for {q.duration:.12g} s at u = {q.u:.12g}")
     if args.trajectory is not None:
         from ..atomic import atomic_path

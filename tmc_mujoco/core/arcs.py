@@ -129,6 +129,8 @@ def phi1_f(z: float) -> float:
 
 
 def phi2_f(z: float) -> float:
+    if z == 0.0:  # the series' value there, without its loop (a = 0 and at rest are common)
+        return 0.5
     if abs(z) < _SERIES_CUTOFF:
         return _horner_f(_PHI2_C, z)
     try:
@@ -138,6 +140,8 @@ def phi2_f(z: float) -> float:
 
 
 def psi_f(w: float) -> float:
+    if w == 0.0:  # as phi2_f
+        return 0.5
     if abs(w) < _SERIES_CUTOFF:
         return _horner_f(_PSI_C, w)
     if w <= -1.0:

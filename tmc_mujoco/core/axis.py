@@ -1,9 +1,9 @@
 """One prismatic axis ``x1' = x2, x2' = a*x2 + b*u - |b|*coulomb*sgn(x2)`` with ``u in [u_min, u_max]``,
 ``|x2| <= v_max``.
 
-Without a cap and friction (the defaults) the plans are the two-arc solutions of :mod:`.planner`, unchanged; with
-either, :mod:`.limits` gives the plan as its ordered pieces (accelerate, cruise, brake; a split where friction
-changes sign).
+Every plan is a :class:`.axis_plan.MinTimePlan`, its ordered pieces (accelerate, cruise, brake; a split where
+friction changes sign) from :mod:`.limits`. Without a cap and friction (the defaults) they are the two arcs of
+:mod:`.planner`, solved on plain floats and turned into pieces only when asked for.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, limits, planner
+from .axis_plan import MinTimePlan
 from .checks import _LOG_HUGE, _T_MAX, _T_MAX_SQ, _T_MIN, _TINY, _finite, _finite_array
 
 
@@ -76,6 +77,16 @@ class AxisModel:
         object.__setattr__(self, "u_min", u_min)
         object.__setattr__(self, "v_max", v_max)
         object.__setattr__(self, "coulomb", coulomb)
+        # What plan() needs on every call, derived once (the fields are frozen): the extreme accelerations, the
+        # friction-shifted braking ones, and the piece planner's view of the axis (None: the two-arc plan).
+        acc_pos, acc_neg = max(b * u_max, b * u_min), min(b * u_max, b * u_min)
+        fric = abs(b) * coulomb
+        lim = limits._Axis(a, acc_pos, acc_neg, self.u_pos, self.u_neg, fric, v_max)
+        derived = {"_acc_pos": acc_pos, "_acc_neg": acc_neg, "_acc_lo": min(acc_pos, -acc_neg),
+                   "_acc_hi": max(acc_pos, -acc_neg), "_brake": limits.braking_accelerations(acc_pos, acc_neg, fric),
+                   "_lim_axis": lim, "_pieces_axis": lim if coulomb != 0.0 or v_max != math.inf else None}
+        for name, value in derived.items():
+            object.__setattr__(self, name, value)
 
     @classmethod
     def from_physical(cls, mass: float, damping: float = 0.0, *, force_max: float, force_min: float | None = None,
@@ -141,25 +152,21 @@ class AxisModel:
         """The friction deceleration ``|b|*coulomb`` [m/s^2]."""
         return abs(self.b) * self.coulomb
 
-    def _lim(self) -> limits._Axis:
-        return limits._Axis(self.a, self.acc_pos, self.acc_neg, self.u_pos, self.u_neg, self.friction_acc,
-                            self.v_max)
-
     @property
     def braking_accelerations(self) -> tuple[float, float]:
         """The switching curve's braking accelerations ``(A_pos + F, A_neg - F)`` [m/s^2] (branches v < 0, v > 0)."""
-        return limits.braking_accelerations(self.acc_pos, self.acc_neg, self.friction_acc)
+        return self._brake
 
     # --- accelerations -------------------------------------------------------------------------------------
     @property
     def acc_pos(self) -> float:
         """The positive extreme acceleration ``max(b*u_max, b*u_min)`` [m/s^2]."""
-        return max(self.b * self.u_max, self.b * self.u_min)
+        return self._acc_pos
 
     @property
     def acc_neg(self) -> float:
         """The negative extreme acceleration ``min(b*u_max, b*u_min)`` [m/s^2]."""
-        return min(self.b * self.u_max, self.b * self.u_min)
+        return self._acc_neg
 
     @property
     def velocity_bounds(self) -> tuple[float, float]:
@@ -192,9 +199,7 @@ class AxisModel:
         ``A_pos + F`` (x2 < 0) and ``A_neg - F`` (x2 > 0), F = |b|*coulomb; the cap does not move the curve.
         """
         xi = np.asarray(x1, dtype=float) - np.asarray(target, dtype=float)
-        if self.limited:
-            return limits.switching_function(self._lim(), xi, x2)
-        return planner.switching_function(self.a, self.acc_pos, self.acc_neg, xi, x2)
+        return limits.switching_function(self._lim_axis, xi, x2)
 
     @property
     def u_pos(self) -> float:
@@ -217,13 +222,7 @@ class AxisModel:
         is on; 0 (the hold input) at the target. With a cap: the hold input at the cap while the bang would
         exceed it, braking beyond it (:func:`.limits.control`).
         """
-        if self.limited:
-            return limits.control(self._lim(), np.asarray(x1, dtype=float) - np.asarray(target, dtype=float), x2)
-        x2 = np.asarray(x2, dtype=float)
-        s = self.switching_function(x1, x2, target)
-        u_pos, u_neg = self.u_pos, self.u_neg
-        on = np.where(x2 > 0.0, u_neg, np.where(x2 < 0.0, u_pos, 0.0))
-        return np.where(s > 0.0, u_neg, np.where(s < 0.0, u_pos, on))
+        return limits.control(self._lim_axis, np.asarray(x1, dtype=float) - np.asarray(target, dtype=float), x2)
 
     # --- minimum time -----------------------------------------------------------------------------------------
     def min_time(self, x1, x2, target=0.0):
@@ -250,12 +249,8 @@ class AxisModel:
             xi_b, v_b = np.broadcast_arrays(xi, x2)
             overflow = ~np.isfinite(xi_b)  # finite x1 and target, their difference beyond DBL_MAX: too large
             low, high = self._duration_scale(np.abs(xi_b), np.abs(v_b))
-            if self.limited:
-                t = limits.min_time(self._lim(), xi, x2, xi_lo)
-                feasible = np.isfinite(t)
-            else:
-                sol = planner.solve(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
-                t, feasible = sol.duration, sol.feasible
+            t = limits.min_time(self._lim_axis, xi, x2, xi_lo)
+            feasible = np.isfinite(t)
             at_target = (xi_b == 0.0) & (v_b == 0.0)
             bad = overflow | feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
         if bad.any():
@@ -286,26 +281,31 @@ class AxisModel:
         x1 = _finite("x0[0]", x1)
         x2 = _finite("x0[1]", x2)
         target = _finite("target", target)
-        if not self.is_feasible(x2):
+        a = self.a
+        if a > 0.0 and not planner.in_band(a, *self._brake, x2):
             lo, hi = self.velocity_bounds
             raise InfeasibleStateError(
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
-                f"of an unstable axis (a = {self.a!r} > 0)"
+                f"of an unstable axis (a = {a!r} > 0)"
             )
         xi, xi_lo = arcs.two_sum(x1, -target)
-        axi, av = abs(xi), abs(x2)
-        p, n = self.acc_pos, -self.acc_neg
-        lo, hi = (p, n) if p <= n else (n, p)
+        axi, av, lo, hi = abs(xi), abs(x2), self._acc_lo, self._acc_hi
         # the sizes of _duration_scale, inline: plan() is on the per-tick path
         if not ((axi / hi >= _TINY or av / hi >= _T_MIN or (axi == 0.0 and av == 0.0))
-                and axi / lo <= _T_MAX_SQ and av / lo <= _T_MAX and abs(self.a) * axi / lo <= _T_MAX):
+                and axi / lo <= _T_MAX_SQ and av / lo <= _T_MAX and abs(a) * axi / lo <= _T_MAX):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", *self._duration_scale(axi, av))
-        if self.limited:
-            plan = _limited_plan(self, (x1, x2), target, xi, xi_lo)
-        else:
-            t1, t2, acc1, acc2 = planner.solve_one(self.a, self.acc_pos, self.acc_neg, xi, x2, xi_lo)
+        if self._pieces_axis is None:  # the two arcs: four numbers, the pieces built when first asked for
+            t1, t2, acc1, acc2 = planner.solve_one(a, self._acc_pos, self._acc_neg, xi, x2, xi_lo)
             plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
-        if not (plan.duration <= _T_MAX and all(map(math.isfinite, plan.switch_state))):
+            switch = arcs.arc_to_origin_f(a, acc2, t2)
+        else:
+            pieces = limits.build(self._pieces_axis, (x1, x2), target, xi, xi_lo)
+            if not pieces:  # at rest on the target
+                return MinTimePlan(self, (x1, x2), target, 0.0, 0.0, self._acc_pos, self._acc_neg)
+            first, final = pieces[0], pieces[-1]
+            plan = MinTimePlan(self, (x1, x2), target, final.start, final.duration, first.acc, final.acc, pieces)
+            switch = final.x0
+        if not (plan.duration <= _T_MAX and math.isfinite(switch[0]) and math.isfinite(switch[1])):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan
 
@@ -348,130 +348,3 @@ class AxisModel:
             f"{what}: {found} to plan in double precision (durations from {_T_MIN:.2g} s to {_T_MAX:.2g} s are "
             "representable: they enter the solver squared)"
         )
-
-
-def _limited_plan(axis: AxisModel, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> MinTimePlan:
-    """The plan of an axis with a cap or friction, from its pieces (:func:`.limits.build`)."""
-    pieces = limits.build(axis._lim(), x0, target, xi, xi_lo)
-    if not pieces:
-        return MinTimePlan(axis, x0, target, 0.0, 0.0, axis.acc_pos, axis.acc_neg)
-    final = pieces[-1]
-    return MinTimePlan(axis, x0, target, final.start, final.duration, pieces[0].acc, final.acc, pieces)
-
-
-@dataclass(frozen=True)
-class MinTimePlan:
-    """A time-optimal plan: ``controls[0]`` for ``switch_time`` seconds, then ``controls[1]`` until ``duration``.
-
-    With a velocity cap or friction the plan has more pieces (:attr:`arcs`: accelerate, cruise at the cap with the
-    hold input, brake; a piece boundary where the velocity passes through 0); ``switch_time`` is then the start of
-    the final arc (the braking arc along the switching curve), ``controls`` the first piece's input and the final
-    arc's, ``switch_state`` the state where the final arc begins.
-
-    Attributes:
-        axis: the axis model.
-        x0: initial state ([m], [m/s]).
-        target: target position [m].
-        switch_time: start of the final arc [s] (0 if x0 is on the switching curve); without a cap and friction the
-            duration of the first arc.
-        final_time: duration of the final arc along the curve [s].
-        acc1, acc2: accelerations of the first and the final arc [m/s^2] (friction included).
-        pieces: the ordered pieces of a plan with a cap or friction; empty for the two-arc plan (see :attr:`arcs`).
-    """
-
-    axis: AxisModel
-    x0: tuple[float, float]
-    target: float
-    switch_time: float
-    final_time: float
-    acc1: float
-    acc2: float
-    pieces: tuple[limits.Piece, ...] = ()
-
-    @property
-    def arcs(self) -> tuple[limits.Piece, ...]:
-        """The ordered pieces (start time, duration, input, start state, acceleration, kind) of the plan."""
-        if self.pieces or self.at_target:
-            return self.pieces
-        u1, u2 = self.controls
-        final = limits.Piece(self.switch_time, self.final_time, u2, self.switch_state, self.acc2, "final")
-        if self.switch_time == 0.0:
-            return (final,)
-        return (limits.Piece(0.0, self.switch_time, u1, self.x0, self.acc1, "bang"), final)
-
-    @property
-    def first_change(self) -> float:
-        """Time [s] of the first change of the input (the end of the first run of equal inputs); the switch time of
-        a two-arc plan that has a first arc."""
-        if not self.pieces:
-            return self.switch_time
-        for p in self.pieces[1:]:
-            if p.u != self.pieces[0].u:
-                return p.start
-        return self.duration
-
-    @property
-    def duration(self) -> float:
-        """T* [s]."""
-        return self.switch_time + self.final_time
-
-    @property
-    def at_target(self) -> bool:
-        return self.duration == 0.0
-
-    @property
-    def controls(self) -> tuple[float, float]:
-        """(u before the switch, u after); (0, 0) if already at the target."""
-        if self.at_target:
-            return (0.0, 0.0)
-        if self.pieces:
-            return (self.pieces[0].u, self.pieces[-1].u)
-        return (self.axis.bang(self.acc1), self.axis.bang(self.acc2))
-
-    @property
-    def switch_state(self) -> tuple[float, float]:
-        """State at the switch ([m], [m/s]): on the switching curve, ``final_time`` from the target."""
-        if self.pieces:
-            return self.pieces[-1].x0
-        xi, v = arcs.arc_to_origin_f(self.axis.a, self.acc2, self.final_time)
-        return (xi + self.target, v)
-
-    def state_at(self, t):
-        """State at time(s) ``t`` [s] from the plan's start; shape ``t.shape + (2,)``; the target after ``duration``."""
-        t = np.asarray(t, dtype=float)
-        if self.pieces:
-            return limits.state_at(self.axis.a, self.pieces, self.target, t)
-        a = self.axis.a
-        x1_0, x2_0 = self.x0
-        x_a, v_a = arcs.arc(a, self.acc1, x1_0 - self.target, x2_0, np.minimum(t, self.switch_time))
-        # The final arc is evaluated backward from the target, so state_at(duration) is the target exactly.
-        tau = np.clip(self.duration - t, 0.0, self.final_time)
-        x_b, v_b = arcs.arc_to_origin(a, self.acc2, tau)
-        first = t < self.switch_time
-        x = np.where(first, x_a, x_b) + self.target
-        v = np.where(first, v_a, v_b)
-        return np.stack([x, v], axis=-1)
-
-    def acceleration_at(self, t):
-        """Acceleration [m/s^2] at time(s) ``t`` [s] from the plan's start, ``a*x2 + b*u - |b|*coulomb*sgn(x2)``
-        on the arc that runs then (0 on a cruise and from ``duration`` on); shape ``t.shape``. At a switch it is the
-        next arc's."""
-        t = np.asarray(t, dtype=float)
-        v = self.state_at(t)[..., 1]
-        if self.pieces:
-            acc = np.zeros(t.shape)
-            for p in self.pieces:
-                sel = (t >= p.start) & (t < p.end)
-                if p.kind != "cruise":
-                    acc = np.where(sel, self.axis.a * v + p.acc, acc)
-            return acc
-        acc = np.where(t < self.switch_time, self.acc1, self.acc2)
-        return np.where(t < self.duration, self.axis.a * v + acc, 0.0)
-
-    def control_at(self, t):
-        """Input at time(s) ``t`` [s]; the hold input 0 from ``duration`` on."""
-        t = np.asarray(t, dtype=float)
-        if self.pieces:
-            return limits.control_at(self.pieces, t)
-        u1, u2 = self.controls
-        return np.where(t < self.switch_time, u1, np.where(t < self.duration, u2, 0.0))

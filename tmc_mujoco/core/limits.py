@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,8 +47,7 @@ from .planner import NEAR_REL, ON_CURVE_REL, on_curve_time, refined_s
 _CAP_SLACK = 1e-12
 
 
-@dataclass(frozen=True)
-class Piece:
+class Piece(NamedTuple):
     """One constant-input piece of a plan.
 
     Attributes:
@@ -224,17 +224,23 @@ def build(ax: _Axis, x0: tuple[float, float], target: float, xi: float, xi_lo: f
     return tuple(out)
 
 
+def spans(arcs: tuple[Piece, ...], t):
+    """``(mask, piece)`` for each piece: the times of ``t`` it covers, ``[start, end)``; the first piece also
+    covers the times before the plan's start (its arc run backward)."""
+    for k, p in enumerate(arcs):
+        yield ((t < p.end) if k == 0 else (t >= p.start) & (t < p.end)), p
+
+
 def state_at(a: float, arcs: tuple[Piece, ...], target: float, t):
     """State at time(s) ``t`` [s] along ``arcs``, shape ``t.shape + (2,)``; the target from their end on.
 
-    Each piece is its closed-form arc from its start state, the final one backward from the target (so the end
-    is the target exactly); a cruise is ``x0 + v*t``.
+    Each piece is its closed-form arc from its start state (relative to the target), the final one backward from
+    the target (so the end is the target exactly); a cruise is ``x0 + v*t``.
     """
     t = np.asarray(t, dtype=float)
     x = np.full(t.shape, float(target))
     v = np.zeros(t.shape)
-    for p in arcs:
-        sel = (t >= p.start) & (t < p.end)
+    for sel, p in spans(arcs, t):
         if not sel.any():
             continue
         if p.kind == "final":
@@ -243,7 +249,8 @@ def state_at(a: float, arcs: tuple[Piece, ...], target: float, t):
         elif p.kind == "cruise":
             x[sel], v[sel] = p.x0[0] + p.x0[1] * (t[sel] - p.start), p.x0[1]
         else:
-            x[sel], v[sel] = planner.arcs.arc(a, p.acc, p.x0[0], p.x0[1], t[sel] - p.start)
+            xs, vs = planner.arcs.arc(a, p.acc, p.x0[0] - target, p.x0[1], t[sel] - p.start)
+            x[sel], v[sel] = xs + target, vs
     return np.stack([x, v], axis=-1)
 
 
@@ -251,8 +258,8 @@ def control_at(arcs: tuple[Piece, ...], t):
     """Input at time(s) ``t`` [s] along ``arcs``; the hold input 0 from their end on."""
     t = np.asarray(t, dtype=float)
     u = np.zeros(t.shape)
-    for p in arcs:
-        u = np.where((t >= p.start) & (t < p.end), p.u, u)
+    for sel, p in spans(arcs, t):
+        u = np.where(sel, p.u, u)
     return u
 
 
@@ -296,5 +303,5 @@ def control(ax: _Axis, xi, v):
     return u
 
 
-__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "state_at", "control_at",
-           "duration", "min_time", "switching_function", "control", "feasible"]
+__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "spans", "state_at",
+           "control_at", "duration", "min_time", "switching_function", "control", "feasible"]

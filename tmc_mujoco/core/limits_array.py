@@ -42,6 +42,8 @@ def min_time(ax, xi, v, xi_lo=None) -> np.ndarray:
     shape = xi.shape
     lo = np.zeros(shape) if xi_lo is None else np.broadcast_to(np.asarray(xi_lo, dtype=float), shape)
     xi, v, lo = np.ravel(xi), np.ravel(v), np.ravel(lo)
+    if ax.fric == 0.0 and ax.v_max == math.inf:  # the two-arc plans
+        return planner.solve(ax.a, ax.acc_pos, ax.acc_neg, xi, v, lo).duration.reshape(shape)
     bp, bn = ax.acc_pos + ax.fric, ax.acc_neg - ax.fric
     with np.errstate(all="ignore"):
         ok = np.isfinite(xi) & np.isfinite(v) & planner.in_band(ax.a, bp, bn, v)

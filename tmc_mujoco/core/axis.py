@@ -20,6 +20,19 @@ from .axis_plan import MinTimePlan
 from .checks import _LOG_HUGE, _T_MAX, _T_MAX_SQ, _T_MIN, _TINY, _finite, _finite_array
 
 
+def _derived(a: float, b: float, u_max: float, u_min: float, v_max: float, coulomb: float) -> dict:
+    """What plan() needs on every call, derived once per axis (its fields are frozen): the extreme accelerations,
+    the friction-shifted braking ones, the sizes of the representable-range test, and the piece planner's view of
+    the axis (``_pieces_axis`` None: the two-arc plan)."""
+    acc_pos, acc_neg = max(b * u_max, b * u_min), min(b * u_max, b * u_min)
+    fric = abs(b) * coulomb
+    u_pos, u_neg = (u_max, u_min) if b > 0 else (u_min, u_max)
+    lim = limits._Axis(a, acc_pos, acc_neg, u_pos, u_neg, fric, v_max)
+    return {"_acc_pos": acc_pos, "_acc_neg": acc_neg, "_acc_lo": min(acc_pos, -acc_neg),
+            "_acc_hi": max(acc_pos, -acc_neg), "_brake": limits.braking_accelerations(acc_pos, acc_neg, fric),
+            "_lim_axis": lim, "_pieces_axis": lim if coulomb != 0.0 or v_max != math.inf else None}
+
+
 @dataclass(frozen=True)
 class AxisModel:
     """Parameters of one axis.
@@ -71,22 +84,10 @@ class AxisModel:
                 f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(_TINY) * 0.999999:.6g} 1/s"
             )
         v_max, coulomb = self._limits(u_max, u_min)
-        object.__setattr__(self, "a", a)
-        object.__setattr__(self, "b", b)
-        object.__setattr__(self, "u_max", u_max)
-        object.__setattr__(self, "u_min", u_min)
-        object.__setattr__(self, "v_max", v_max)
-        object.__setattr__(self, "coulomb", coulomb)
-        # What plan() needs on every call, derived once (the fields are frozen): the extreme accelerations, the
-        # friction-shifted braking ones, and the piece planner's view of the axis (None: the two-arc plan).
-        acc_pos, acc_neg = max(b * u_max, b * u_min), min(b * u_max, b * u_min)
-        fric = abs(b) * coulomb
-        lim = limits._Axis(a, acc_pos, acc_neg, self.u_pos, self.u_neg, fric, v_max)
-        derived = {"_acc_pos": acc_pos, "_acc_neg": acc_neg, "_acc_lo": min(acc_pos, -acc_neg),
-                   "_acc_hi": max(acc_pos, -acc_neg), "_brake": limits.braking_accelerations(acc_pos, acc_neg, fric),
-                   "_lim_axis": lim, "_pieces_axis": lim if coulomb != 0.0 or v_max != math.inf else None}
-        for name, value in derived.items():
-            object.__setattr__(self, name, value)
+        # The frozen fields' checked values and the derived ones in one update of the instance's dict (what
+        # object.__setattr__ does for each, at a fraction of the cost: scaled models are made in loops).
+        self.__dict__.update(a=a, b=b, u_max=u_max, u_min=u_min, v_max=v_max, coulomb=coulomb)
+        self.__dict__.update(_derived(a, b, u_max, u_min, v_max, coulomb))
 
     @classmethod
     def from_physical(cls, mass: float, damping: float = 0.0, *, force_max: float, force_min: float | None = None,
@@ -184,6 +185,16 @@ class AxisModel:
     def scaled(self, a_scale: float = 1.0, b_scale: float = 1.0, bound_scale: float = 1.0) -> AxisModel:
         """A copy with ``a``, ``b`` and both bounds multiplied by the given factors (the cap and the friction kept:
         the friction is a force, in units of u)."""
+        if a_scale == 1.0 and b_scale == 1.0 and self._pieces_axis is None and 0.0 < bound_scale <= 1.0:
+            # Shrinking the bounds of a valid axis without friction keeps it valid unless its accelerations or
+            # length scale underflow (then the constructor below says so): a copy, without the checks again.
+            u_max, u_min = self.u_max * bound_scale, self.u_min * bound_scale
+            acc = min(abs(self.b * u_max), abs(self.b * u_min))
+            if acc >= _TINY and (self.a == 0.0 or acc / abs(self.a) / abs(self.a) >= _TINY):
+                new = object.__new__(AxisModel)
+                new.__dict__.update(self.__dict__, u_max=u_max, u_min=u_min)
+                new.__dict__.update(_derived(self.a, self.b, u_max, u_min, self.v_max, self.coulomb))
+                return new
         extra = {"v_max": self.v_max, "coulomb": self.coulomb} if self.limited else {}
         return AxisModel(self.a * a_scale, self.b * b_scale, self.u_max * bound_scale, self.u_min * bound_scale,
                          **extra)

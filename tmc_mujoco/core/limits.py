@@ -34,7 +34,6 @@ closed form; the switching function is refined in double-double next to the curv
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -95,8 +94,7 @@ def _velocity_time(a: float, acc: float, v0: float, v1: float) -> float:
     return d / den * log1p_ratio_f(a * d / den)
 
 
-@dataclass(frozen=True)
-class _Axis:
+class _Axis(NamedTuple):
     """What the piece planner needs of an axis (plain floats)."""
 
     a: float

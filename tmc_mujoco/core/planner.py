@@ -441,6 +441,30 @@ def solve_one(
     a: float, a_pos: float, a_neg: float, xi: float, v: float, xi_lo: float = 0.0
 ) -> tuple[float, float, float, float]:
     """``(t1, t2, acc1, acc2)`` for one feasible, finite state; see :func:`solve`. The caller checks feasibility."""
+    if a == 0.0:
+        found = _double_integrator_one(a, a_pos, a_neg, xi, v)
+        if found is not None:
+            return found
+    return _solve_one(a, a_pos, a_neg, xi, v, xi_lo)
+
+
+def _double_integrator_one(a, a_pos, a_neg, xi, v):
+    """:func:`_solve_one` at a = 0 away from the curve, with its formulas written out: psi and phi are 1/2 and
+    K(t2) is quadratic, so ``t2 = sqrt(-2G/(r(1+r)))`` directly (the same operations in the same order, so the
+    same bits; tested). None next to the curve, where :func:`_solve_one` refines s."""
+    acc_b = a_pos if v < 0.0 else a_neg
+    gamma = v * v / acc_b * 0.5
+    s = xi - gamma
+    if abs(s) <= NEAR_REL * max(abs(xi), abs(gamma)) * 2.0:
+        return None
+    acc1, acc2 = (a_neg, a_pos) if s > 0.0 else (a_pos, a_neg)
+    r = -acc2 / acc1
+    t2 = math.sqrt(2.0 * max(-(xi / acc1 - (v / acc1) ** 2 * 0.5), 0.0) / (r * (1.0 + r)))
+    return max((a * xi - v - acc2 * t2) / acc1, 0.0), t2, acc1, acc2
+
+
+def _solve_one(a, a_pos, a_neg, xi, v, xi_lo):
+    """:func:`solve_one`, every case."""
     ops = SCALAR_OPS
     acc_b = a_pos if v < 0.0 else a_neg
     w_b = a * v / acc_b

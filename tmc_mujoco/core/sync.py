@@ -231,6 +231,57 @@ def _rest_plan(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float
     return lam, plan
 
 
+def _undamped_plan(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float, MinTimePlan] | None:
+    """``(lambda, plan)`` in closed form for an undamped axis (a = 0) without cap or friction, from any state; None
+    where no candidate passes the checks (the iteration then takes over).
+
+    With accelerations ``lambda*A1`` for t1 and ``lambda*A2`` for ``t2 = T - t1``, the velocity
+    ``v + lambda*(A1*t1 + A2*t2) = 0`` and the position ``xi + v*T + lambda*(A1*t1^2/2 + A1*t1*t2 + A2*t2^2/2) = 0``
+    are linear in lambda; eliminating it leaves ``(v/2)*t1^2 + xi*t1 + k*T*(xi + v*T/2) = 0``, ``k = A2/(A1 - A2)``.
+    For each order of the inputs, a root in [0, T] with lambda in (0, 1) is the plan if the scaled model's
+    switching function at x0 picks that order (or t1 is 0) and the first arc meets the final arc's start.
+    """
+    if axis.a != 0.0 or axis.limited:
+        return None
+    xi, v, big_t = x0[0] - target, x0[1], t_sync
+    for a1, a2 in ((axis.acc_pos, axis.acc_neg), (axis.acc_neg, axis.acc_pos)):
+        k = a2 / (a1 - a2)
+        qa, qb, qc = 0.5 * v, xi, k * big_t * (xi + 0.5 * v * big_t)
+        disc = qb * qb - 4.0 * qa * qc
+        if not disc >= 0.0:
+            continue
+        q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))  # the root pair without cancellation
+        for t1 in (q / qa if qa else math.nan, qc / q if q else math.nan):
+            if not 0.0 <= t1 <= big_t:
+                continue
+            found = _undamped_candidate(axis, x0, target, big_t, t1, a1, a2)
+            if found is not None:
+                return found
+    return None
+
+
+def _undamped_candidate(axis: AxisModel, x0, target: float, big_t: float, t1: float, a1: float, a2: float):
+    """The plan of :func:`_undamped_plan` for one root t1 and input order, checked; None if it fails a check."""
+    xi, v = x0[0] - target, x0[1]
+    t2 = big_t - t1
+    den_v = a1 * t1 + a2 * t2  # lambda from the velocity or the position, whichever is better conditioned
+    den_x = a1 * t1 * (0.5 * t1 + t2) + 0.5 * a2 * t2 * t2
+    lam = -v / den_v if abs(den_v) * big_t >= abs(den_x) else -(xi + v * big_t) / den_x
+    if not 0.0 < lam < 1.0:
+        return None
+    m = axis.scaled(bound_scale=lam)
+    acc1, acc2 = (m.acc_pos, m.acc_neg) if a1 > 0.0 else (m.acc_neg, m.acc_pos)
+    s = planner.switching_function_f(0.0, m.acc_pos, m.acc_neg, xi, v)
+    if t1 > 0.0 and (s > 0.0) != (acc1 < 0.0):  # the other order is the scaled model's optimum
+        return None
+    xs, vs = arcs.arc_to_origin_f(0.0, acc2, t2)  # the final arc's start, relative to the target
+    xf, vf = arcs.arc_f(0.0, acc1, xi, v, t1)
+    scale = max(abs(xi), abs(v) * big_t)
+    if not (abs(xf - xs) <= _REST_CHECK * scale and abs(vf - vs) <= _REST_CHECK * max(abs(vs), scale / big_t)):
+        return None
+    return lam, MinTimePlan(m, (x0[0], v), target, t1, t2, acc1, acc2)
+
+
 def _rest_scale(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float | None, float]:
     """The bound scale and the final arc's duration t2 [s] in closed form for a move from rest (no cap, no
     friction); ``(None, nan)`` where the scale is not in (0, 1).
@@ -385,7 +436,7 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
             scales.append(1.0)
             plans.append(own_plans[i])
             continue
-        closed = _rest_plan(axis, x0, t, t_sync)
+        closed = _rest_plan(axis, x0, t, t_sync) or _undamped_plan(axis, x0, t, t_sync)
         if closed is not None:
             lam, plan = closed
         else:

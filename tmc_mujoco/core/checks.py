@@ -1,4 +1,5 @@
-"""Input checks shared by the planners: finite numbers, and the representable ranges of durations and lengths."""
+"""Input checks shared by the planners: finite numbers, the representable ranges of durations and lengths, and the
+feasible velocity band of an unstable axis."""
 
 from __future__ import annotations
 
@@ -39,3 +40,24 @@ def _finite_array(name: str, value) -> np.ndarray:
         where = f"[{', '.join(map(str, np.argwhere(bad)[0]))}]" if x.ndim else ""
         raise InvalidParameter(f"{name}{where} must be a finite number, got {float(x[bad][0])!r}")
     return x
+
+
+def in_band(a: float, a_pos: float, a_neg: float, v):
+    """Feasibility of velocity ``v`` as the arcs see it: ``1 + a*v/A > 0`` for both extreme inputs.
+
+    The same test as the one the arc formulas need, so a velocity an ulp inside :func:`velocity_band` (where
+    ``-A/a`` and ``1 + a*v/A`` round differently) is judged consistently.
+    """
+    if a <= 0.0:
+        return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
+    if not isinstance(v, np.ndarray):  # one state (plan()): numpy's errstate context costs more than the test
+        return 1.0 + a * v / a_pos > 0.0 and 1.0 + a * v / a_neg > 0.0
+    with np.errstate(invalid="ignore"):
+        return (1.0 + a * v / a_pos > 0.0) & (1.0 + a * v / a_neg > 0.0)
+
+
+def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
+    """Open velocity interval from which the target is reachable: ``(-A_pos/a, -A_neg/a)`` for a > 0."""
+    if a > 0.0:
+        return (-a_pos / a, -a_neg / a)
+    return (-np.inf, np.inf)

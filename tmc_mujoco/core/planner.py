@@ -40,6 +40,7 @@ import numpy as np
 
 from . import arcs, roots
 from .arcs import ARRAY_OPS, SCALAR_OPS
+from .checks import in_band, velocity_band  # noqa: F401 - velocity_band: planner.velocity_band, as before
 
 # Next to the curve T* moves like sqrt(|s|) on the side that must overshoot, so a float s (error ~ eps*scale, and
 # ~ eps*scale/(1 + w) near the band edge of an unstable axis, w = a*v/A of the branch) is recomputed in double-double
@@ -378,33 +379,9 @@ def _case2_final_time(a, rr, xi, acc1, w1, symmetric):
     if symmetric:
         # r = 1: e^(-a*t2) = 1 + sqrt(1 + e^c2), written with logaddexp so large c2 does not overflow.
         return np.logaddexp(0.0, 0.5 * np.logaddexp(0.0, c2)) / -a
-    else:
-        xc, guess = _beyond_start(ARRAY_OPS, rr, c2)
-        x = roots.newton(
-            _beyond_residual_array(rr, c2), guess, xc, np.full_like(guess, np.inf), final_small_step=True
-        )
-        return x / -a
-
-
-def in_band(a: float, a_pos: float, a_neg: float, v):
-    """Feasibility of velocity ``v`` as the arcs see it: ``1 + a*v/A > 0`` for both extreme inputs.
-
-    The same test as the one the arc formulas need, so a velocity an ulp inside :func:`velocity_band` (where
-    ``-A/a`` and ``1 + a*v/A`` round differently) is judged consistently.
-    """
-    if a <= 0.0:
-        return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
-    if not isinstance(v, np.ndarray):  # one state (plan()): numpy's errstate context costs more than the test
-        return 1.0 + a * v / a_pos > 0.0 and 1.0 + a * v / a_neg > 0.0
-    with np.errstate(invalid="ignore"):
-        return (1.0 + a * v / a_pos > 0.0) & (1.0 + a * v / a_neg > 0.0)
-
-
-def velocity_band(a: float, a_pos: float, a_neg: float) -> tuple[float, float]:
-    """Open velocity interval from which the target is reachable: ``(-A_pos/a, -A_neg/a)`` for a > 0."""
-    if a > 0.0:
-        return (-a_pos / a, -a_neg / a)
-    return (-np.inf, np.inf)
+    xc, guess = _beyond_start(ARRAY_OPS, rr, c2)
+    x = roots.newton(_beyond_residual_array(rr, c2), guess, xc, np.full_like(guess, np.inf), final_small_step=True)
+    return x / -a
 
 
 # --- scalar path ---------------------------------------------------------------------------------------------------
@@ -449,9 +426,8 @@ def solve_one(
 
 
 def _double_integrator_one(a, a_pos, a_neg, xi, v):
-    """:func:`_solve_one` at a = 0 away from the curve, with its formulas written out: psi and phi are 1/2 and
-    K(t2) is quadratic, so ``t2 = sqrt(-2G/(r(1+r)))`` directly (the same operations in the same order, so the
-    same bits; tested). None next to the curve, where :func:`_solve_one` refines s."""
+    """:func:`_solve_one` at a = 0 away from the curve (None next to it) with psi = 1/2 written out: the same
+    operations in the same order, so the same bits (tested), without the calls."""
     acc_b = a_pos if v < 0.0 else a_neg
     gamma = v * v / acc_b * 0.5
     s = xi - gamma
@@ -464,7 +440,6 @@ def _double_integrator_one(a, a_pos, a_neg, xi, v):
 
 
 def _solve_one(a, a_pos, a_neg, xi, v, xi_lo):
-    """:func:`solve_one`, every case."""
     ops = SCALAR_OPS
     acc_b = a_pos if v < 0.0 else a_neg
     w_b = a * v / acc_b

@@ -5,8 +5,9 @@ Rows (each with its ratio and, where the project has one, its goal; ratios are m
 the same run, their spread that of the per-round ratios):
 
 * ``plan()`` median latency of one scalar call, over >= 10^4 random feasible states of the paper axis (timed in
-  batches of 100 calls; median and spread over the batches) [µs]; goal <= 4 µs. The three gantry axes (velocity
-  caps where the model has them) as a second row.
+  batches of 100 calls; median and spread over the batches) [µs]; goal <= 4 µs. The three gantry axes without
+  friction and caps, with their dry friction (goal: <= 1.3x the plain axes, timed interleaved on the same states),
+  and with friction and caps as further rows.
 * vectorized ``min_time`` on 10^6 random feasible states of the paper axis: states/s, and its time over
   ``np.log1p`` on an array of the same size, interleaved; goal <= 60x. The gantry z axis (asymmetric bounds, a < 0)
   as a second row, goal <= 200x.
@@ -20,7 +21,8 @@ the same run, their spread that of the per-round ratios):
   identification). See :mod:`.simulation`.
 * optional, with ruckig: its second-order ``calculate()`` against ``plan()`` on random undamped axes (1 DoF) and
   against ``plan_synchronized()`` (3 DoFs, time-synchronized): the worst relative duration difference (must be
-  <= 1e-12 off the switching curve) and our latency over theirs. See :mod:`.peers`.
+  <= 1e-12 off the switching curve) and our latency over theirs (goals <= 3x for ``plan()``, <= 10x for
+  ``plan_synchronized()``). See :mod:`.peers`.
 * optional, with casadi: a free-final-time OCP (time-scaled, RK4 multiple shooting, N = 200, IPOPT) on >= 20 random
   feasible cases: its T against ours (``ours <= theirs + 1e-6``; the worst gap ``min(theirs - ours)`` is reported)
   and the speed ratio (their total solve time over our total ``plan()`` time).
@@ -44,7 +46,7 @@ import numpy as np
 
 from .line import run_line_bench
 from .peers import bench_casadi, bench_ruckig
-from .planning import PAPER_AXIS, axes_of, bench_controllers, bench_min_time, bench_plan, gantry
+from .planning import PAPER_AXIS, axes_of, bench_controllers, bench_min_time, bench_plan, bench_plan_pair, gantry
 from .rows import Row, finite_json, machine, table
 from .simulation import bench_scaling, bench_sim
 from .timing import Spread
@@ -53,7 +55,9 @@ __all__ = ["PAPER_AXIS", "Row", "Spread", "bench", "machine", "run_bench", "tabl
 
 #: Goals of the rows that have one (issue "Performance you can trust").
 GOALS = {"plan": "<= 4µs", "min_time": "<= 60x", "min_time_asym": "<= 200x", "callback": "<= 1.8x",
-         "batched": "<= 1.15x", "ruckig_agree": "<= 1e-12", "casadi": ">= -1e-6", "scaling": ">= 1.8x"}
+         "batched": "<= 1.15x", "ruckig_agree": "<= 1e-12", "casadi": ">= -1e-6", "scaling": ">= 1.8x",
+         # issue "Performance, second step"
+         "ruckig_1dof": "<= 3x", "ruckig_3dof": "<= 10x", "friction": "<= 1.3x"}
 
 
 def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: bool | None = None,
@@ -61,8 +65,11 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     """Run every benchmark; ``(figures, rows)``.
 
     ``figures`` (JSON-ready after :func:`~.rows.finite_json`; a spread is ``{median, min, max, n}``):
-    ``plan_latency_us`` (paper axis, median, float), ``plan_latency``, ``plan_latency_gantry`` (its dry friction),
-    ``plan_latency_gantry_plain`` (without it) and ``plan_latency_gantry_capped`` (friction and caps) (spreads);
+    ``plan_latency_us`` (paper axis, median, float), ``plan_latency``, ``plan_latency_gantry`` (its dry friction,
+    no caps), ``plan_latency_gantry_plain`` (neither) and ``plan_latency_gantry_capped`` (friction and caps)
+    (spreads); ``plan_friction_ratio`` and ``plan_friction_capped_ratio`` (the last two over the plain one, timed
+    interleaved on the same states; spreads); ``plan_vs_ruckig_ratio`` and ``sync_vs_ruckig_ratio`` (the Ruckig
+    ratios, spreads, or None); ``goals`` ({row: {goal, met}} for every row with a goal);
     ``min_time_states_per_s``, ``min_time_vs_log1p`` (medians) and ``min_time`` ({paper, gantry_z (without its
     friction), gantry_z_friction}:
     {states_per_s, vs_log1p} spreads);
@@ -87,20 +94,21 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     log("plan() latency")
     axes = axes_of(ids)
     plain = [(label, dataclasses.replace(m, coulomb=0.0, v_max=math.inf), ps, vs) for label, m, ps, vs in axes[1:]]
+    frictional = [(label, dataclasses.replace(m, v_max=math.inf), ps, vs) for label, m, ps, vs in axes[1:]]
     capped = [(label, dataclasses.replace(m, v_max=cap), ps, vs)
               for (label, m, ps, vs), cap in zip(axes[1:], (0.25, 0.3, 0.4), strict=True)]
     plan = bench_plan(axes[:1], n_plan, rng)
-    plan_plain = bench_plan(plain, n_plan, rng)
-    plan_gantry = bench_plan(axes[1:], n_plan, rng)
-    plan_capped = bench_plan(capped, n_plan, rng)
+    # with and without friction on the same states, interleaved (the friction goal is their ratio)
+    plan_plain, plan_gantry, friction_ratio = bench_plan_pair(plain, frictional, n_plan, rng, repeats)
+    _, plan_capped, capped_ratio = bench_plan_pair(plain, capped, n_plan, rng, repeats)
     rows.append(Row.timed(f"plan() latency, paper axis, {n_plan} calls in batches of 100", plan, "µs",
                           plan.median / 4.0, "goal 4 µs", GOALS["plan"]))
     rows.append(Row.timed(f"plan() latency, gantry axes without friction, {n_plan} calls", plan_plain, "µs",
                           plan_plain.median / plan.median, "paper axis"))
     rows.append(Row.timed(f"plan() latency, gantry axes with dry friction, {n_plan} calls", plan_gantry, "µs",
-                          plan_gantry.median / plan_plain.median, "without friction"))
+                          friction_ratio, "without friction, interleaved", GOALS["friction"]))
     rows.append(Row.timed(f"plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, {n_plan} calls",
-                          plan_capped, "µs", plan_capped.median / plan_plain.median, "without friction"))
+                          plan_capped, "µs", capped_ratio, "without friction, interleaved"))
 
     log("min_time")
     # the asymmetric row is the closed form's (the gantry's z without its friction); with the friction it is the
@@ -148,6 +156,9 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
 
     figures = _figures(plan, (plan_plain, plan_gantry, plan_capped), mt, ctl, sim, rk, cas, line, sc, repeats, quick,
                        mach)
+    figures["plan_friction_ratio"] = friction_ratio
+    figures["plan_friction_capped_ratio"] = capped_ratio
+    figures["goals"] = {r.figure: {"goal": r.goal, "met": r.met() == "yes"} for r in rows if r.met()}
     return figures, rows
 
 
@@ -173,6 +184,8 @@ def _figures(plan, gantry_plans, mt, ctl, sim, rk, cas, line, sc, repeats, quick
         "sim_overhead_by_mode": {mode: ratios[name].median for mode, name in modes.items()},
         "sim_per_step_us": sim["per_step_us"],
         "ruckig": rk,
+        "plan_vs_ruckig_ratio": None if rk is None else rk["ratio_1dof"],
+        "sync_vs_ruckig_ratio": None if rk is None else rk["ratio_3dof"],
         "casadi": cas,
         "line": line,
         "sweep_scaling_2v1": None if sc is None else sc["ratio"],
@@ -216,9 +229,11 @@ def _ruckig_rows(rk: dict | None) -> list[Row]:
         Row(f"Ruckig 3-DoF time-synchronized vs plan_synchronized(), {n3} cases: worst relative T difference",
             rk["worst_rel_3dof"], "", None, "", GOALS["ruckig_agree"]),
         Row.timed("Ruckig 1-DoF calculate()", rk["ruckig_1dof_us"], "µs"),
-        Row.timed("plan() on the same cases", rk["plan_us"], "µs", rk["ratio_1dof"], "Ruckig 1-DoF"),
+        Row.timed("plan() on the same cases", rk["plan_us"], "µs", rk["ratio_1dof"], "Ruckig 1-DoF",
+                  GOALS["ruckig_1dof"]),
         Row.timed("Ruckig 3-DoF calculate()", rk["ruckig_3dof_us"], "µs"),
-        Row.timed("plan_synchronized() on the same cases", rk["sync_us"], "µs", rk["ratio_3dof"], "Ruckig 3-DoF"),
+        Row.timed("plan_synchronized() on the same cases", rk["sync_us"], "µs", rk["ratio_3dof"], "Ruckig 3-DoF",
+                  GOALS["ruckig_3dof"]),
     ]
 
 

@@ -9,7 +9,8 @@ import numpy as np
 from ...core.axis import AxisModel
 from .timing import Spread, interleaved, ratio
 
-__all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "gantry", "random_states"]
+__all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "bench_plan_pair", "gantry",
+           "random_states"]
 
 PAPER_AXIS = AxisModel(1.0, 2.0, 3.0)
 
@@ -57,6 +58,35 @@ def bench_plan(axes, n_calls: int, rng, batch: int = 100) -> Spread:
                 plan(s)
             per_call.append((time.perf_counter() - t0) / len(chunk))
     return Spread.of(per_call).scaled(1e6)
+
+
+def bench_plan_pair(plain, limited, n_calls: int, rng, repeats: int) -> tuple[Spread, Spread, Spread]:
+    """µs per scalar ``plan()`` call on two versions of the same axes (``plain`` and ``limited``: the same list of
+    (label, model, position scale, velocity scale) with and without friction), on the same random states,
+    interleaved: each round times every state once on each version.
+
+    Returns:
+        ``(plain µs, limited µs, limited over plain)``, :class:`Spread` over the rounds.
+    """
+    per_axis = max(1, n_calls // len(plain))
+    calls = {"plain": [], "limited": []}
+    for (_, m0, ps, vs), (_, m1, _, _) in zip(plain, limited, strict=True):
+        x1, x2 = random_states(m1, per_axis, rng, ps, vs)  # feasible on both (friction only widens the band)
+        states = list(zip(x1.tolist(), x2.tolist(), strict=True))
+        calls["plain"] += [(m0.plan, s) for s in states]
+        calls["limited"] += [(m1.plan, s) for s in states]
+
+    def per_call(cs):
+        def once():
+            t0 = time.perf_counter()
+            for plan, s in cs:
+                plan(s)
+            return (time.perf_counter() - t0) / len(cs)
+        return once
+
+    t = interleaved({name: per_call(cs) for name, cs in calls.items()}, repeats)
+    return (Spread.of(t["plain"]).scaled(1e6), Spread.of(t["limited"]).scaled(1e6),
+            ratio(t["limited"], t["plain"]))
 
 
 def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float, vel_scale: float):

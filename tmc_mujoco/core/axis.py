@@ -289,9 +289,10 @@ class AxisModel:
             x1, x2 = x0
         except (TypeError, ValueError):
             raise InvalidParameter(f"x0 must be a pair (x1, x2), got {x0!r}") from None
-        x1 = _finite("x0[0]", x1)
-        x2 = _finite("x0[1]", x2)
-        target = _finite("target", target)
+        # finite Python floats as they are (x - x is nan for inf and nan); anything else through the checks
+        if not (type(x1) is float and type(x2) is float and type(target) is float
+                and x1 - x1 == 0.0 and x2 - x2 == 0.0 and target - target == 0.0):
+            x1, x2, target = _finite("x0[0]", x1), _finite("x0[1]", x2), _finite("target", target)
         a = self.a
         if a > 0.0 and not planner.in_band(a, *self._brake, x2):
             lo, hi = self.velocity_bounds
@@ -299,7 +300,8 @@ class AxisModel:
                 f"x0[1] = {x2!r} m/s is outside the feasible velocity band ({lo!r}, {hi!r}) "
                 f"of an unstable axis (a = {a!r} > 0)"
             )
-        xi, xi_lo = arcs.two_sum(x1, -target)
+        # x1 - 0 is x1 with no rounding error (two_sum's result, but for the sign of a zero x1)
+        xi, xi_lo = arcs.two_sum(x1, -target) if target != 0.0 or x1 == 0.0 else (x1, 0.0)
         axi, av, lo, hi = abs(xi), abs(x2), self._acc_lo, self._acc_hi
         # the sizes of _duration_scale, inline: plan() is on the per-tick path
         if not ((axi / hi >= _TINY or av / hi >= _T_MIN or (axi == 0.0 and av == 0.0))

@@ -115,8 +115,7 @@ def feasible(ax: _Axis, v: float) -> bool:
 def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, float, bool]:
     """``(s, acc_b, on_curve)``: the switching function (double-double next to the curve), the braking
     acceleration of v's branch, and whether the state is on the curve to the evaluation's accuracy."""
-    bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
-    acc_b = bp if v < 0.0 else bn
+    acc_b = ax.acc_pos + ax.fric if v < 0.0 else ax.acc_neg - ax.fric  # braking_accelerations, inline
     w_b = ax.a * v / acc_b
     gamma = v * v / acc_b * psi_f(w_b)
     s = xi - gamma

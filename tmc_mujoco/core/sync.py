@@ -269,9 +269,10 @@ def _undamped_candidate(axis: AxisModel, x0, target: float, big_t: float, t1: fl
     lam = -v / den_v if abs(den_v) * big_t >= abs(den_x) else -(xi + v * big_t) / den_x
     if not 0.0 < lam < 1.0:
         return None
-    m = axis.scaled(bound_scale=lam)
-    acc1, acc2 = (m.acc_pos, m.acc_neg) if a1 > 0.0 else (m.acc_neg, m.acc_pos)
-    s = planner.switching_function_f(0.0, m.acc_pos, m.acc_neg, xi, v)
+    hi, lo = axis.b * (axis.u_max * lam), axis.b * (axis.u_min * lam)  # the scaled model's, as scaled() rounds them
+    p_acc, n_acc = max(hi, lo), min(hi, lo)
+    acc1, acc2 = (p_acc, n_acc) if a1 > 0.0 else (n_acc, p_acc)
+    s = planner.switching_function_f(0.0, p_acc, n_acc, xi, v)
     if t1 > 0.0 and (s > 0.0) != (acc1 < 0.0):  # the other order is the scaled model's optimum
         return None
     xs, vs = arcs.arc_to_origin_f(0.0, acc2, t2)  # the final arc's start, relative to the target
@@ -279,7 +280,7 @@ def _undamped_candidate(axis: AxisModel, x0, target: float, big_t: float, t1: fl
     scale = max(abs(xi), abs(v) * big_t)
     if not (abs(xf - xs) <= _REST_CHECK * scale and abs(vf - vs) <= _REST_CHECK * max(abs(vs), scale / big_t)):
         return None
-    return lam, MinTimePlan(m, (x0[0], v), target, t1, t2, acc1, acc2)
+    return lam, MinTimePlan(axis.scaled(bound_scale=lam), (x0[0], v), target, t1, t2, acc1, acc2)
 
 
 def _rest_scale(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float | None, float]:

@@ -125,6 +125,25 @@ def test_json_schema_and_the_casadi_check(quick):
     assert data["quick"] is True and data["machine"]["nproc"] >= 1 and data["machine"]["ruckig"]
 
 
+def test_json_has_the_second_step_ratios_and_goals(quick):
+    """Issue "Performance, second step": the ratios of plan() and plan_synchronized() to Ruckig and of plan() with
+    friction to plan() without, each a spread of per-round ratios, and every row with a goal in ``goals``."""
+    _, rows, data, _ = quick
+    for key in ("plan_vs_ruckig_ratio", "sync_vs_ruckig_ratio", "plan_friction_ratio", "plan_friction_capped_ratio"):
+        assert _is_spread(data[key]), key
+    assert data["plan_vs_ruckig_ratio"] == data["ruckig"]["ratio_1dof"]
+    assert data["sync_vs_ruckig_ratio"] == data["ruckig"]["ratio_3dof"]
+    with_goal = {r.figure: r for r in rows if r.goal and r.value is not None}
+    assert set(data["goals"]) == set(with_goal)
+    for figure, row in with_goal.items():
+        assert data["goals"][figure] == {"goal": row.goal, "met": row.met() == "yes"}
+    by_name = {r.figure: r for r in rows}
+    assert by_name["plan() on the same cases"].goal == "<= 3x"
+    assert by_name["plan_synchronized() on the same cases"].goal == "<= 10x"
+    friction = by_name["plan() latency, gantry axes with dry friction, 1000 calls"]
+    assert friction.goal == "<= 1.3x" and friction.ratio == data["plan_friction_ratio"]["median"]
+
+
 def test_without_ruckig_the_row_says_so(monkeypatch):
     from tmc_mujoco.apps.bench import peers
 

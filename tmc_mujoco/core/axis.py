@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, limits, planner
-from .axis_plan import MinTimePlan
+from .axis_plan import MinTimePlan, from_raw_pieces
 from .checks import _LOG_HUGE, _T_MAX, _T_MAX_SQ, _T_MIN, _TINY, _finite, _finite_array
 
 
@@ -312,12 +312,11 @@ class AxisModel:
             plan = MinTimePlan(self, (x1, x2), target, t1, t2, acc1, acc2)
             switch = arcs.arc_to_origin_f(a, acc2, t2)
         else:
-            pieces = limits.build(self._pieces_axis, (x1, x2), target, xi, xi_lo)
-            if not pieces:  # at rest on the target
+            raw = limits.pieces(self._pieces_axis, xi, x2, xi_lo)
+            if not raw:  # at rest on the target
                 return MinTimePlan(self, (x1, x2), target, 0.0, 0.0, self._acc_pos, self._acc_neg)
-            first, final = pieces[0], pieces[-1]
-            plan = MinTimePlan(self, (x1, x2), target, final.start, final.duration, first.acc, final.acc, pieces)
-            switch = final.x0
+            plan = from_raw_pieces(self, (x1, x2), target, raw)
+            switch = (raw[-1][3] + target, raw[-1][4]) if len(raw) > 1 else (x1, x2)  # as limits.place puts it
         if not (plan.duration <= _T_MAX and math.isfinite(switch[0]) and math.isfinite(switch[1])):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan

@@ -2,8 +2,9 @@
 
 Every plan is a sequence of :class:`.limits.Piece` (accelerate, cruise at a cap, brake along the switching curve; a
 split where friction changes sign). The frictionless plan without a cap is two arcs, known from four numbers (the
-arc durations and accelerations): :meth:`.AxisModel.plan` returns it without building its pieces, which are built
-on first use. Every method reads the pieces, so the two-arc plan is one case of the same type, not a second one.
+arc durations and accelerations); a plan with a cap or friction is known from the piece planner's output.
+:meth:`.AxisModel.plan` returns either without building its pieces, which are built on first use. Every method reads
+the pieces, so the two-arc plan is one case of the same type, not a second one.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ class MinTimePlan:
         pieces: the ordered pieces; empty: the two arcs these numbers give (none at the target).
     """
 
-    __slots__ = ("_axis", "_x0", "_target", "_t1", "_t2", "_acc1", "_acc2", "_pieces")
+    __slots__ = ("_axis", "_x0", "_target", "_t1", "_t2", "_acc1", "_acc2", "_pieces", "_raw")
 
     def __init__(self, axis, x0: tuple[float, float], target: float, switch_time: float, final_time: float,
                  acc1: float, acc2: float, pieces: tuple[Piece, ...] = ()):
@@ -47,7 +48,8 @@ class MinTimePlan:
         self._t2 = final_time
         self._acc1 = acc1
         self._acc2 = acc2
-        self._pieces = pieces or None  # None: the two arcs, built on first use
+        self._pieces = pieces or None  # None: built on first use, from the two arcs or from _raw
+        self._raw = None  # the piece planner's output, for a plan with a cap or friction (from_raw_pieces)
 
     axis = property(attrgetter("_axis"), doc="The axis model.")
     x0 = property(attrgetter("_x0"), doc="Initial state ([m], [m/s]).")
@@ -61,7 +63,7 @@ class MinTimePlan:
     def pieces(self) -> tuple[Piece, ...]:
         """The ordered pieces (start time, duration, input, start state, acceleration, kind); empty at the target."""
         if self._pieces is None:
-            self._pieces = self._two_arcs()
+            self._pieces = self._two_arcs() if self._raw is None else limits.place(self._raw, self._x0, self._target)
         return self._pieces
 
     def _two_arcs(self) -> tuple[Piece, ...]:
@@ -147,3 +149,13 @@ class MinTimePlan:
         return (f"MinTimePlan(axis={self._axis!r}, x0={self._x0!r}, target={self._target!r}, "
                 f"switch_time={self._t1!r}, final_time={self._t2!r}, acc1={self._acc1!r}, acc2={self._acc2!r}, "
                 f"pieces={self.pieces!r})")
+
+
+def from_raw_pieces(axis, x0: tuple[float, float], target: float, raw) -> MinTimePlan:
+    """The plan of :func:`.limits.pieces`' output ``raw`` (not empty), its pieces placed on first use."""
+    t = 0.0
+    for p in raw[:-1]:  # the final arc's start, added up in order as limits.place does
+        t += p[0]
+    plan = MinTimePlan(axis, x0, target, t, raw[-1][0], raw[0][2], raw[-1][2])
+    plan._raw = raw
+    return plan

@@ -213,10 +213,15 @@ def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: flo
 
 def build(ax: _Axis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
     """The plan's pieces with start times and absolute start states (the first from ``x0`` exactly)."""
+    return place(pieces(ax, xi, x0[1], xi_lo), x0, target)
+
+
+def place(raw, x0: tuple[float, float], target: float) -> tuple[Piece, ...]:
+    """:func:`pieces`' output as :class:`Piece` objects: start times in order, absolute start states (the first
+    ``x0`` exactly)."""
     out, t = [], 0.0
-    for k, (dur, u, acc, x, v, kind) in enumerate(pieces(ax, xi, x0[1], xi_lo)):
-        start = x0 if k == 0 else (x + target, v)
-        out.append(Piece(t, dur, u, start, acc, kind))
+    for k, (dur, u, acc, x, v, kind) in enumerate(raw):
+        out.append(Piece(t, dur, u, x0 if k == 0 else (x + target, v), acc, kind))
         t += dur
     return tuple(out)
 
@@ -300,5 +305,5 @@ def control(ax: _Axis, xi, v):
     return u
 
 
-__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "spans", "state_at",
+__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "place", "spans", "state_at",
            "control_at", "duration", "min_time", "switching_function", "control", "feasible"]

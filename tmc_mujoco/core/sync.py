@@ -11,10 +11,14 @@ stay in the same proportion. Enlarging the bounds enlarges the set of admissible
 non-increasing; it is continuous, tends to infinity as ``lambda -> 0`` (no input, no stop at the target) and, for
 an unstable axis (a > 0), as lambda approaches the value ``lambda_min`` at which the shrinking feasible velocity band
 ``(-lambda*A_pos/a, -lambda*A_neg/a)`` reaches the initial velocity. So for every ``T >= T*(1)`` there is exactly
-one ``lambda`` with ``T*(lambda) = T``: a well-posed 1-D root. It is solved on ``log(T*)`` as a function of
-``log(lambda)`` (a straight line of slope -1/2 for the double integrator, so nearly linear in general) by a
-bracketed Illinois (modified regula falsi) iteration with bisection steps where the bracket holds an infeasible
-end or does not shrink, to full double precision; every evaluated pair is checked to be monotone.
+one ``lambda`` with ``T*(lambda) = T``: a well-posed 1-D root. Without a cap and friction it is taken in closed form
+where one exists (from rest while ``a*T <= 1``; on an undamped axis from any state, where both end conditions are
+linear in lambda and t1 is the root of a quadratic), each checked, and otherwise by a safeguarded Newton iteration
+on ``log(lambda)`` with the plan's own sensitivity as the slope, on the planner's scalar solver. With a cap or
+friction, and where those fail, it is solved on ``log(T*)`` as a function of ``log(lambda)`` (a straight line of
+slope -1/2 for the double integrator, so nearly linear in general) by a bracketed Illinois (modified regula falsi)
+iteration over ``plan()`` calls, with bisection steps where the bracket holds an infeasible end or does not shrink,
+to full double precision; every evaluated pair is checked to be monotone.
 
 A velocity cap and Coulomb friction (:class:`AxisModel` ``v_max``, ``coulomb``) are kept as they are under the
 scaling: the cap is the drive's, the friction a force. Enlarging the bounds still enlarges the admissible inputs

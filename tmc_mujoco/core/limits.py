@@ -34,7 +34,7 @@ closed form; the switching function is refined in double-double next to the curv
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,8 +46,7 @@ from .planner import NEAR_REL, ON_CURVE_REL, on_curve_time, refined_s
 _CAP_SLACK = 1e-12
 
 
-@dataclass(frozen=True)
-class Piece:
+class Piece(NamedTuple):
     """One constant-input piece of a plan.
 
     Attributes:
@@ -95,8 +94,7 @@ def _velocity_time(a: float, acc: float, v0: float, v1: float) -> float:
     return d / den * log1p_ratio_f(a * d / den)
 
 
-@dataclass(frozen=True)
-class _Axis:
+class _Axis(NamedTuple):
     """What the piece planner needs of an axis (plain floats)."""
 
     a: float
@@ -117,8 +115,7 @@ def feasible(ax: _Axis, v: float) -> bool:
 def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, float, bool]:
     """``(s, acc_b, on_curve)``: the switching function (double-double next to the curve), the braking
     acceleration of v's branch, and whether the state is on the curve to the evaluation's accuracy."""
-    bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
-    acc_b = bp if v < 0.0 else bn
+    acc_b = ax.acc_pos + ax.fric if v < 0.0 else ax.acc_neg - ax.fric  # braking_accelerations, inline
     w_b = ax.a * v / acc_b
     gamma = v * v / acc_b * psi_f(w_b)
     s = xi - gamma
@@ -216,25 +213,36 @@ def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: flo
 
 def build(ax: _Axis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
     """The plan's pieces with start times and absolute start states (the first from ``x0`` exactly)."""
+    return place(pieces(ax, xi, x0[1], xi_lo), x0, target)
+
+
+def place(raw, x0: tuple[float, float], target: float) -> tuple[Piece, ...]:
+    """:func:`pieces`' output as :class:`Piece` objects: start times in order, absolute start states (the first
+    ``x0`` exactly)."""
     out, t = [], 0.0
-    for k, (dur, u, acc, x, v, kind) in enumerate(pieces(ax, xi, x0[1], xi_lo)):
-        start = x0 if k == 0 else (x + target, v)
-        out.append(Piece(t, dur, u, start, acc, kind))
+    for k, (dur, u, acc, x, v, kind) in enumerate(raw):
+        out.append(Piece(t, dur, u, x0 if k == 0 else (x + target, v), acc, kind))
         t += dur
     return tuple(out)
+
+
+def spans(arcs: tuple[Piece, ...], t):
+    """``(mask, piece)`` for each piece: the times of ``t`` it covers, ``[start, end)``; the first piece also
+    covers the times before the plan's start (its arc run backward)."""
+    for k, p in enumerate(arcs):
+        yield ((t < p.end) if k == 0 else (t >= p.start) & (t < p.end)), p
 
 
 def state_at(a: float, arcs: tuple[Piece, ...], target: float, t):
     """State at time(s) ``t`` [s] along ``arcs``, shape ``t.shape + (2,)``; the target from their end on.
 
-    Each piece is its closed-form arc from its start state, the final one backward from the target (so the end
-    is the target exactly); a cruise is ``x0 + v*t``.
+    Each piece is its closed-form arc from its start state (relative to the target), the final one backward from
+    the target (so the end is the target exactly); a cruise is ``x0 + v*t``.
     """
     t = np.asarray(t, dtype=float)
     x = np.full(t.shape, float(target))
     v = np.zeros(t.shape)
-    for p in arcs:
-        sel = (t >= p.start) & (t < p.end)
+    for sel, p in spans(arcs, t):
         if not sel.any():
             continue
         if p.kind == "final":
@@ -243,7 +251,8 @@ def state_at(a: float, arcs: tuple[Piece, ...], target: float, t):
         elif p.kind == "cruise":
             x[sel], v[sel] = p.x0[0] + p.x0[1] * (t[sel] - p.start), p.x0[1]
         else:
-            x[sel], v[sel] = planner.arcs.arc(a, p.acc, p.x0[0], p.x0[1], t[sel] - p.start)
+            xs, vs = planner.arcs.arc(a, p.acc, p.x0[0] - target, p.x0[1], t[sel] - p.start)
+            x[sel], v[sel] = xs + target, vs
     return np.stack([x, v], axis=-1)
 
 
@@ -251,8 +260,8 @@ def control_at(arcs: tuple[Piece, ...], t):
     """Input at time(s) ``t`` [s] along ``arcs``; the hold input 0 from their end on."""
     t = np.asarray(t, dtype=float)
     u = np.zeros(t.shape)
-    for p in arcs:
-        u = np.where((t >= p.start) & (t < p.end), p.u, u)
+    for sel, p in spans(arcs, t):
+        u = np.where(sel, p.u, u)
     return u
 
 
@@ -296,5 +305,5 @@ def control(ax: _Axis, xi, v):
     return u
 
 
-__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "state_at", "control_at",
-           "duration", "min_time", "switching_function", "control", "feasible"]
+__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "place", "spans", "state_at",
+           "control_at", "duration", "min_time", "switching_function", "control", "feasible"]

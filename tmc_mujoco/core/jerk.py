@@ -209,7 +209,8 @@ def _build(model, x0, u0, target, rate, cap, sign: float, sol: Solution) -> Rate
             anchors.append((t, own, sign * seg.j))
         else:
             anchors.append((t + seg.t, tuple(sign * s for s in end), sign * seg.j))
-        phases.append(Phase(t, seg.t, _input(model, own[2], sign, seg), sign * seg.j / model.b, seg.kind,
+        rate_u = math.copysign(rate, sign * seg.j * model.b) if seg.j else 0.0  # exactly +-R, not |b|*R/b
+        phases.append(Phase(t, seg.t, _input(model, own[2], sign, seg), rate_u, seg.kind,
                             (own[0] + target, own[1])))
         t += seg.t
     return RateLimitedPlan(model, x0, u0, target, rate, cap, tuple(phases), tuple(anchors))

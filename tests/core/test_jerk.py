@@ -108,25 +108,30 @@ def test_ruckig_jerk_limited_durations_sweep():
 
 
 def _check_through_plant(plan, model, x0, target, u0, rate, cap):
+    """The plan's phases (rates and durations only) run through the plant from the start, and each phase from its
+    own start state. An unstable axis run forward amplifies a rounding of the input by ``e^(a*T)`` (a cruise's
+    ``u = -a*v/b`` holds the velocity only to an ulp), so the run from the start gets that much more room."""
     durations = [p.duration for p in plan.phases]
     rates = [p.rate for p in plan.phases]
     times = np.linspace(0.0, plan.duration, 61)
     ends, at = integrate(model.a, model.b, x0, u0, rates, durations, list(times))
     scale = 1.0 + abs(x0[0] - target)
-    assert abs(ends[-1][0] - target) <= 1e-9 * scale and abs(ends[-1][1]) <= 1e-9 * scale
-    assert abs(ends[-1][2]) <= 1e-9
+    tol = 1e-9 * scale + 1e-15 * scale * math.exp(max(model.a, 0.0) * plan.duration)
+    assert abs(ends[-1][0] - target) <= tol and abs(ends[-1][1]) <= tol and abs(ends[-1][2]) <= 1e-9
     assert all(abs(r) in (0.0, rate) for r in rates)
-    # the input is continuous, within its bounds, and the phase starts are what the plant reaches
-    starts = np.vstack([[x0[0], x0[1], u0], ends[:-1]])
-    for p, st in zip(plan.phases, starts, strict=True):
-        assert p.u == pytest.approx(st[2], abs=1e-9)
-        assert p.x0 == pytest.approx((st[0], st[1]), abs=1e-9 * scale)
-    assert np.all(starts[:, 2] <= model.u_max + 1e-12) and np.all(starts[:, 2] >= model.u_min - 1e-12)
-    assert np.max(np.abs(at[:, 1])) <= cap * (1 + 1e-9)
-    np.testing.assert_allclose(plan.state_at(times), at[:, :2], atol=1e-9 * scale)
+    # each phase from its own start reaches the next one's start (the target at rest after the last)
+    nexts = [(p.x0[0], p.x0[1], p.u) for p in plan.phases[1:]] + [(target, 0.0, 0.0)]
+    for p, nxt in zip(plan.phases, nexts, strict=True):
+        end, _ = integrate(model.a, model.b, p.x0, p.u, [p.rate], [p.duration])
+        np.testing.assert_allclose(end[0], nxt, atol=1e-9 * scale)
+    assert plan.phases[0].x0 == x0 and plan.phases[0].u == u0
+    us = np.array([p.u for p in plan.phases])
+    assert np.all(us <= model.u_max) and np.all(us >= model.u_min)
+    assert np.max(np.abs(at[:, 1])) <= cap * (1 + 1e-9) + tol
+    np.testing.assert_allclose(plan.state_at(times), at[:, :2], atol=tol)
     np.testing.assert_allclose(plan.control_at(times[:-1]), at[:-1, 2], atol=1e-9)
     np.testing.assert_allclose(plan.acceleration_at(times[:-1]), model.a * at[:-1, 1] + model.b * at[:-1, 2],
-                               atol=1e-8 * scale)
+                               atol=10 * tol)
     assert tuple(plan.state_at(plan.duration)) == (target, 0.0)
 
 

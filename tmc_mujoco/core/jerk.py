@@ -210,14 +210,20 @@ def _build(model, x0, u0, target, rate, cap, sign: float, sol: Solution) -> Rate
         else:
             anchors.append((t + seg.t, tuple(sign * s for s in end), sign * seg.j))
         rate_u = math.copysign(rate, sign * seg.j * model.b) if seg.j else 0.0  # exactly +-R, not |b|*R/b
-        phases.append(Phase(t, seg.t, _input(model, own[2], sign, seg), rate_u, seg.kind,
-                            (own[0] + target, own[1])))
+        if phases:
+            phases.append(Phase(t, seg.t, _input(model, own[2], sign, seg, phases[-1]), rate_u, seg.kind,
+                                (own[0] + target, own[1])))
+        else:
+            phases.append(Phase(0.0, seg.t, u0, rate_u, seg.kind, x0))
         t += seg.t
     return RateLimitedPlan(model, x0, u0, target, rate, cap, tuple(phases), tuple(anchors))
 
 
-def _input(model: AxisModel, c: float, sign: float, seg: Segment) -> float:
-    """The input at a phase's start: exactly the bound on a hold at a bound, ``c/b`` otherwise."""
+def _input(model: AxisModel, c: float, sign: float, seg: Segment, before: Phase) -> float:
+    """The input at a phase's start: exactly the bound on a hold at a bound, the input of the hold or cruise before a
+    ramp that follows one, ``c/b`` (within the bounds) otherwise."""
     if seg.kind == jerk_solve.HOLD:
         return model.bang(sign * seg.level)
-    return c / model.b
+    if before.rate == 0.0:
+        return before.u
+    return min(max(c / model.b, model.u_min), model.u_max)

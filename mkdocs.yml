@@ -12,6 +12,7 @@ nav:
   - Scenarios and models: scenarios.md
   - Runs and recordings: recordings.md
   - Straight lines and waypoints: paths.md
+  - Third-order moves: third-order.md
   - Robustness: robustness.md
   - Benchmarks: benchmarks.md
   - API reference: api.md

@@ -157,6 +157,34 @@ def test_plan_through_the_plant_sweep():
             _check_through_plant(plan, *case)
 
 
+# --- the second-order planner as the limit R -> inf ----------------------------------------------------------------
+
+
+def _second_order_limit(rng, n):
+    """T*(R) of the rate-limited plan decreases with R towards the second-order T* of AxisModel.plan (its own code,
+    core/planner.py and core/limits.py), like 1/R, and never below it (a rate limit only removes inputs)."""
+    for _ in range(n):
+        a = float(rng.choice([-1.0, 0.0, 1.0])) * float(rng.uniform(0.05, 4.0))
+        b = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 3.0))
+        u_max, u_min = float(rng.uniform(0.5, 2.0)), -float(rng.uniform(0.5, 2.0))
+        cap = math.inf if rng.random() < 0.5 else float(rng.uniform(0.2, 1.5))
+        x0 = (float(rng.uniform(-3.0, 3.0)), 0.0 if a > 0 else float(rng.uniform(-1.0, 1.0)) * min(cap, 1.0))
+        t2 = AxisModel(a, b, u_max, u_min, v_max=cap).plan(x0).duration
+        t3 = [plan_rate_limited(AxisModel(a, b, u_max, u_min), x0, 0.0, r, v_max=None if math.isinf(cap) else cap)
+              .duration for r in (1.0, 10.0, 1e3, 1e4)]
+        assert t2 * (1 - 1e-12) <= t3[-1] and all(x >= y * (1 - 1e-12) for x, y in zip(t3, t3[1:], strict=False))
+        assert t3[-1] - t2 <= 0.15 * (t3[-2] - t2) + 1e-9 * t2, (a, b, u_max, u_min, cap, x0, t2, t3)
+
+
+def test_second_order_is_the_limit_of_a_fast_rate():
+    _second_order_limit(np.random.default_rng(21), 25)
+
+
+@pytest.mark.slow
+def test_second_order_is_the_limit_of_a_fast_rate_sweep():
+    _second_order_limit(np.random.default_rng(22), 400)
+
+
 # --- the linear program on a grid -------------------------------------------------------------------------------
 
 

@@ -98,7 +98,12 @@ class RateLimitedPlan:
                 flat[k] = (0.0, 0.0, 0.0)
                 continue
             anchor_t, anchor, j = self._anchors[ik]
-            flat[k] = propagate(a, anchor, j, max(float(tk), 0.0) - anchor_t)
+            dt = max(float(tk), 0.0) - anchor_t
+            if self.phases[ik].kind == jerk_solve.CRUISE:
+                # the cruise holds x2 exactly; its input -a*x2 rounded would let an unstable axis drift off
+                flat[k] = (anchor[0] + anchor[1] * dt, anchor[1], anchor[2])
+            else:
+                flat[k] = propagate(a, anchor, j, dt)
         out[..., 0] += self.target
         return out
 

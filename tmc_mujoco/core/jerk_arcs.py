@@ -51,19 +51,21 @@ def propagate(a: float, state: tuple[float, float, float], j: float, t: float) -
     return x, v, c + j * t
 
 
-def peak_speed(a: float, state: tuple[float, float, float], j: float, t: float) -> float:
-    """Largest ``|x2|`` over the phase of duration ``t`` >= 0 from ``state``.
+def peak_speed(a: float, start, end, j: float, t: float, from_end: bool = False) -> float:
+    """Largest ``|x2|`` over the phase of duration ``t`` >= 0 with rate ``j`` from ``start`` to ``end``.
 
     The velocity is extremal at the ends or where the acceleration ``s = a*x2 + c`` vanishes; ``s' = a*s + j``, so
     on a ramp s has at most one zero, at ``-(s0/j)*log1p(a*s0/j)/(a*s0/j)``, and on a hold none (``s = s0*e^(a t)``).
+    ``from_end``: the interior point is reached backward from ``end`` (a phase of an unstable axis known from its end,
+    which a forward run would amplify by ``e^(a t)``).
     """
-    end = propagate(a, state, j, t)
-    best = max(abs(state[1]), abs(end[1]))
-    s0 = a * state[1] + state[2]
+    best = max(abs(start[1]), abs(end[1]))
+    s0 = a * start[1] + start[2]
     if j != 0.0 and s0 != 0.0:
         w = a * s0 / j
         if w > -1.0:
             tau = -(s0 / j) * log1p_ratio_f(w)
             if 0.0 < tau < t:
-                best = max(best, abs(propagate(a, state, j, tau)[1]))
+                inner = propagate(a, end, j, tau - t) if from_end else propagate(a, start, j, tau)
+                best = max(best, abs(inner[1]))
     return best

@@ -258,11 +258,17 @@ def solutions(pr: Problem) -> list[Solution]:
 
 
 def keeps_cap(pr: Problem, sol: Solution) -> bool:
-    """Whether ``|v| <= cap`` on every phase (to a relative 1e-12, the rounding of the cruise's own velocity)."""
+    """Whether ``|v| <= cap`` on every phase (to a relative 1e-12, the rounding of the cruise's own velocity).
+
+    Each half is checked in the direction it was solved in: the head forward, the tail from its ends backward.
+    """
     if not math.isfinite(pr.cap):
         return True
-    heads, _ = run_forward(pr.a, pr.start, sol.head)
+    heads, meet = run_forward(pr.a, pr.start, sol.head)
     tails = run_backward(pr.a, sol.tail)
-    pairs = zip(heads + tails, sol.head + sol.tail, strict=True)
-    top = max((peak_speed(pr.a, st, s.j, s.t) for st, s in pairs), default=0.0)
+    top = 0.0
+    for st, end, s in zip(heads, heads[1:] + [meet], sol.head, strict=True):
+        top = max(top, abs(st[1]) if s.kind == CRUISE else peak_speed(pr.a, st, end, s.j, s.t))
+    for st, end, s in zip(tails, tails[1:] + [(0.0, 0.0, 0.0)], sol.tail, strict=True):
+        top = max(top, peak_speed(pr.a, st, end, s.j, s.t, from_end=True))
     return top <= pr.cap * (1.0 + 1e-12)

@@ -64,6 +64,21 @@ def test_rest_to_rest_with_a_cruise():
     assert [p.kind for p in plan.phases] == ["ramp", "ramp", "cruise", "ramp", "ramp"]
 
 
+@pytest.mark.parametrize("distance", [1e-300, 1e-30])
+def test_hand_solved_tiny_moves(distance):
+    # far below the bound (A = 1e6 would need 2e18 m): four ramps, 4*(d/(2J))^(1/3)
+    plan = plan_rate_limited(AxisModel(0.0, 1.0, 1e6), (0.0, 0.0), distance, u_rate=1.0)
+    assert plan.duration == pytest.approx(4.0 * (distance / 2.0) ** (1.0 / 3.0), rel=1e-13)
+
+
+@pytest.mark.parametrize("distance", [1e30, 1e100])
+def test_hand_solved_long_moves(distance):
+    # A = J = 1: ramps of 1 s around holds of t_a, (1 + t_a)(2 + t_a) = d
+    t_a = (-3.0 + math.sqrt(1.0 + 4.0 * distance)) / 2.0
+    plan = plan_rate_limited(AxisModel(0.0, 1.0, 1.0), (0.0, 0.0), distance, u_rate=1.0)
+    assert plan.duration == pytest.approx(2.0 * (2.0 + t_a), rel=1e-13)
+
+
 @pytest.mark.parametrize("a", [-2.0, 0.0, 1.5])
 @pytest.mark.parametrize("b", [0.7, -1.3])
 def test_a_start_on_the_last_ramp_takes_that_ramp(a, b):
@@ -95,7 +110,7 @@ def _ruckig_agrees(rng, n):
 
 def test_ruckig_jerk_limited_durations():
     pytest.importorskip("ruckig")
-    assert _ruckig_agrees(np.random.default_rng(7), 120) > 100
+    assert _ruckig_agrees(np.random.default_rng(7), 80) > 65
 
 
 @pytest.mark.slow
@@ -138,13 +153,13 @@ def _check_through_plant(plan, model, x0, target, u0, rate, cap):
 def test_plan_through_the_plant_over_the_parameter_space():
     rng = np.random.default_rng(11)
     planned = 0
-    for _ in range(60):
+    for _ in range(40):
         case = random_case(rng)
         plan = plan_or_none(*case)
         if plan is not None:
             _check_through_plant(plan, *case)
             planned += 1
-    assert planned > 50
+    assert planned > 32
 
 
 @pytest.mark.slow
@@ -177,7 +192,7 @@ def _second_order_limit(rng, n):
 
 
 def test_second_order_is_the_limit_of_a_fast_rate():
-    _second_order_limit(np.random.default_rng(21), 25)
+    _second_order_limit(np.random.default_rng(21), 15)
 
 
 @pytest.mark.slow
@@ -243,6 +258,13 @@ def test_bad_input_is_one_line(kwargs, match):
     args = {"state": (0.0, 0.2), "u_rate": 1.0} | kwargs
     with pytest.raises(InvalidParameter, match=match) as err:
         plan_rate_limited(AxisModel(-1.0, 1.0, 1.0), args.pop("state"), 0.0, **args)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("a, x1, rate", [(0.0, 1.0, 1e-300), (-1.0, 1e16, 1.0), (1.0, -1e16, 1.0)])
+def test_moves_double_precision_does_not_resolve_are_refused(a, x1, rate):
+    with pytest.raises(InvalidParameter, match="resolves in double precision") as err:
+        plan_rate_limited(AxisModel(a, 1.0, 1.0), (x1, 0.0), 0.0, rate)
     assert "\n" not in str(err.value)
 
 

@@ -22,6 +22,9 @@ from .checks import _T_MAX, _finite
 from .jerk_arcs import propagate
 from .jerk_solve import Problem, Segment, Solution
 
+_SCALE_MIN, _SCALE_MAX = 1e-100, 1e100
+_FAR_MAX = 2.0**45
+
 
 @dataclass(frozen=True)
 class Phase:
@@ -181,6 +184,7 @@ def plan_rate_limited(model: AxisModel, state, target: float = 0.0, u_rate: floa
         return RateLimitedPlan(model, (x1, x2), u0, target, rate, cap, ())
     start = (xi, x2, model.b * u0)
     jerk = abs(model.b) * rate
+    _check_range(Problem(model.a, jerk, model.acc_neg, model.acc_pos, start, cap))
     best = None
     for sign in (1.0, -1.0):
         lo, hi = (model.acc_neg, model.acc_pos) if sign > 0 else (-model.acc_pos, -model.acc_neg)
@@ -196,6 +200,20 @@ def plan_rate_limited(model: AxisModel, state, target: float = 0.0, u_rate: floa
     if not best[1].duration <= _T_MAX:
         raise InvalidParameter(f"T* = {best[1].duration:.3g} s is too large to plan in double precision")
     return _build(model, (x1, x2), u0, target, rate, cap, *best)
+
+
+def _check_range(pr: Problem) -> None:
+    """Refuse a move that double precision does not resolve: its longest time scale (T* is a modest multiple of it)
+    between 1e-100 s and 1e100 s, so that squares and cubes of durations stay normal floats, and a cruise at the
+    terminal velocity of at most 2^45 time constants (beyond it the brake's seconds vanish in the rounding of the
+    cruise's length, and the position residual is noise)."""
+    longest = max(pr.time_scales)
+    far = abs(pr.a) * abs(pr.start[0]) / min(pr.hi, -pr.lo)
+    if not (_SCALE_MIN <= longest <= _SCALE_MAX and far <= _FAR_MAX):
+        raise InvalidParameter(
+            f"the move's longest time scale {longest:.3g} s and |a|*|x1 - target|/|b*u| = {far:.3g} leave what a "
+            f"rate-limited plan resolves in double precision (time scales in [{_SCALE_MIN:g} s, {_SCALE_MAX:g} s], "
+            f"|a|*|x1 - target|/|b*u| <= {_FAR_MAX:.3g})")
 
 
 def _build(model, x0, u0, target, rate, cap, sign: float, sol: Solution) -> RateLimitedPlan:

@@ -28,7 +28,9 @@ from . import roots
 from .jerk_arcs import peak_speed, propagate
 
 RAMP, HOLD, CRUISE = "ramp", "hold", "cruise"
-_SCAN = tuple(2.0**k for k in range(-45, 9))  # the pulse scan, in units of the problem's time scale
+# The scan of a duration runs in factors of 2 from 2^-20 of the shortest of the problem's time scales to 2^8 of the
+# longest: every phase duration lies between (a phase much shorter than every scale does not change the move).
+_BELOW, _ABOVE = 20, 8
 _ITER = 200
 
 
@@ -44,13 +46,22 @@ class Problem:
     cap: float
 
     @property
-    def scale(self) -> float:
-        """A duration [s] of the move's size: every phase duration is a modest multiple of it."""
+    def time_scales(self) -> list[float]:
+        """The problem's nonzero time scales [s]: ramp times, the time to cover the distance or to stop from the
+        speed at either bound or the rate, the cruise at a terminal velocity ``|a|*|xi|/A``."""
         xi, v, c = (abs(s) for s in self.start)
         acc = min(self.hi, -self.lo)
         j = self.jerk
-        return max(self.hi / j, -self.lo / j, c / j, math.sqrt(v / j), math.cbrt(xi / j), math.sqrt(xi / acc),
-                   v / acc, abs(self.a) * xi / acc)
+        return [s for s in (self.hi / j, -self.lo / j, c / j, math.sqrt(v / j), math.cbrt(xi / j),
+                            math.sqrt(xi / acc), v / acc, abs(self.a) * xi / acc) if s > 0.0]
+
+    @property
+    def scan(self) -> tuple[float, ...]:
+        """Durations [s] in factors of 2 over the time scales."""
+        scales = self.time_scales
+        lo = math.floor(math.log2(min(scales))) - _BELOW
+        hi = math.ceil(math.log2(max(scales))) + _ABOVE
+        return tuple(2.0**k for k in range(lo, hi + 1))
 
 
 @dataclass(frozen=True)
@@ -130,59 +141,113 @@ def _tail(pr: Problem, t6: float, t7: float):
     return (Segment(0.0, t6, HOLD, pr.lo), Segment(pr.jerk, t7, RAMP))
 
 
-def _peak_candidate(pr: Problem, p: float):
-    """``(residual, solution)`` of the peak family for pulse p, or None where no brake meets the area condition.
+def _pulse_for_area(pr: Problem, area: float, rising: bool):
+    """``(t1, t2, c_peak)`` of a drive pulse whose part of ``integral(c)`` (``(2*c_peak^2 - c0^2)/(2J) + hi*t2``) is
+    ``area``, or None. That part falls while c_peak < 0, so a start with c0 < 0 has a second, ``rising=False``, pulse
+    that peaks below 0."""
+    c0 = pr.start[2]
+    sq = (2.0 * pr.jerk * area + c0 * c0) / 2.0
+    if sq < 0.0:
+        return None
+    c_peak = math.sqrt(sq) if rising else -math.sqrt(sq)
+    if c_peak < c0:
+        return None
+    if c_peak <= pr.hi:
+        return (c_peak - c0) / pr.jerk, 0.0, c_peak
+    return (pr.hi - c0) / pr.jerk, (area - (2.0 * pr.hi * pr.hi - c0 * c0) / (2.0 * pr.jerk)) / pr.hi, pr.hi
+
+
+def _peak_candidate(pr: Problem, pulse, brake):
+    """``(residual, solution)`` of the peak family for a pulse ``(t1, t2, c_peak)`` and a brake ``(t6, t7, c_low)``,
+    or None where either is missing or the down ramp between them would be negative.
 
     The residual is the gap in position where the head (run forward) meets the tail (run backward from the
     target): the two halves are each run in the direction their own end is known.
     """
-    xi0, v0, c0 = pr.start
-    t1, t2, c_peak = _pulse(pr, p)
-    head_area = (2.0 * c_peak * c_peak - c0 * c0) / (2.0 * pr.jerk) + pr.hi * t2
-    brake_area = (pr.a * xi0 - v0) - head_area
-    if not brake_area <= 0.0:
+    if pulse is None or brake is None:
         return None
-    t6, t7, c_low = _brake(pr, _brake_for_area(pr, brake_area))
+    (t1, t2, c_peak), (t6, t7, c_low) = pulse, brake
     t3 = (c_peak - c_low) / pr.jerk
     if t3 < 0.0:
         return None
     sol = Solution(_head(pr, t1, t2, t3), _tail(pr, t6, t7))
     _, meet = run_forward(pr.a, pr.start, sol.head)
     back = run_backward(pr.a, sol.tail)[0]
-    return meet[0] - back[0], sol
+    gap = meet[0] - back[0]
+    # a candidate far from the root can overflow (a long brake run backward on a damped axis): not defined there
+    return (gap, sol) if math.isfinite(gap) else None
+
+
+def _areas(pr: Problem):
+    """The area condition ``head + brake = a*xi0 - v0`` and the two parts as functions of their durations."""
+    xi0, v0, c0 = pr.start
+    total = pr.a * xi0 - v0
+
+    def head(pulse):
+        return (2.0 * pulse[2] * pulse[2] - c0 * c0) / (2.0 * pr.jerk) + pr.hi * pulse[1]
+
+    def brake(b):
+        return -b[2] * b[2] / pr.jerk + pr.lo * b[0]
+
+    return total, head, brake
 
 
 def _peak_family(pr: Problem) -> list[Solution]:
-    """Every peak-family solution the scan of p isolates.
-
-    The residual exists only where a brake meets the area condition (and the down ramp is not negative); where the
-    scan crosses the edge of that set, the edge itself (found by bisection) joins the scan: a root often lies just
-    inside it (a start that needs almost no brake).
+    """Every peak-family solution the scans isolate: of the pulse p (the brake from the area condition), and of the
+    brake q (the pulse from it, both branches). Each scan is well conditioned where the other is not: a far target
+    on a damped axis has a pulse of ~|a|*xi/A seconds and a brake of a few 1/|a|, whose window of existence is far
+    narrower than a step of the p scan; an unstable axis near its band edge has it the other way round.
     """
-    scale = pr.scale
-    t_up = (pr.hi - pr.start[2]) / pr.jerk
+    total, head_area, brake_area = _areas(pr)
 
-    def res(p):
-        got = _peak_candidate(pr, p)
+    def by_pulse(p):
+        pulse = _pulse(pr, p)
+        rest = total - head_area(pulse)
+        return _peak_candidate(pr, pulse, _brake(pr, _brake_for_area(pr, rest)) if rest <= 0.0 else None)
+
+    def by_brake(rising):
+        def cand(q):
+            brake = _brake(pr, q)
+            return _peak_candidate(pr, _pulse_for_area(pr, total - brake_area(brake), rising), brake)
+        return cand
+
+    grids = (sorted({0.0, (pr.hi - pr.start[2]) / pr.jerk, *pr.scan}), sorted({0.0, -pr.lo / pr.jerk, *pr.scan}))
+    out = []
+    for cand, grid in ((by_pulse, grids[0]), (by_brake(True), grids[1]), (by_brake(False), grids[1])):
+        res = _residual(cand)
+        for x in _scan_roots(res, grid):
+            got = cand(x)
+            if got is not None:
+                out.append(got[1])
+    return out
+
+
+def _residual(cand):
+    """The residual of a candidate function, nan where it has none."""
+    def res(x):
+        got = cand(x)
         return math.nan if got is None else got[0]
+    return res
 
-    grid = sorted({0.0, t_up, *(scale * k for k in _SCAN)})
-    values = [res(p) for p in grid]
+
+def _scan_roots(res, grid) -> list[float]:
+    """The roots of ``res`` (nan where undefined) isolated by its sign changes on ``grid``, each solved by a bracketed
+    root to adjacent floats. Where the grid crosses the edge of the set where res is defined, the edge itself
+    (found by bisection) joins the scan: a root often lies just inside it (a start that needs almost no brake)."""
+    values = [res(x) for x in grid]
     scan = []
-    for k, (p, f) in enumerate(zip(grid, values, strict=True)):
+    for k, (x, f) in enumerate(zip(grid, values, strict=True)):
         if k and math.isnan(f) != math.isnan(values[k - 1]):
-            scan.append(_edge(res, grid[k - 1], p))
-        scan.append((p, f))
-    found = []
-    for (p0, f0), (p1, f1) in zip(scan, scan[1:], strict=False):
+            scan.append(_edge(res, grid[k - 1], x))
+        scan.append((x, f))
+    found = [x for x, f in scan[:1] if f == 0.0]
+    for (x0, f0), (x1, f1) in zip(scan, scan[1:], strict=False):
         if f1 == 0.0:
-            found.append(p1)
+            found.append(x1)
         elif math.isfinite(f0) and math.isfinite(f1) and (f0 > 0.0) != (f1 > 0.0) and f0 != 0.0:
-            (xp, fp), (xn, fn) = ((p1, f1), (p0, f0)) if f1 > 0.0 else ((p0, f0), (p1, f1))
+            (xp, fp), (xn, fn) = ((x1, f1), (x0, f0)) if f1 > 0.0 else ((x0, f0), (x1, f1))
             found.append(roots.illinois_f(res, xp, fp, xn, fn, max_iter=_ITER)[0])
-    if scan and scan[0][1] == 0.0:
-        found.append(scan[0][0])
-    return [got[1] for got in map(lambda p: _peak_candidate(pr, p), found) if got is not None]
+    return found
 
 
 def _edge(res, x0: float, x1: float):
@@ -199,17 +264,17 @@ def _edge(res, x0: float, x1: float):
             inside = mid
 
 
-def _monotone_root(fun, lo: float, scale: float):
+def _monotone_root(fun, lo: float, scan):
     """Least ``x >= lo`` with ``fun(x) = 0`` for an increasing ``fun`` (None if ``fun(lo) > 0`` or no sign change
-    up to ``lo + 2^8*scale``)."""
+    up to ``lo`` plus the longest of the durations ``scan``)."""
     f_lo = fun(lo)
     if f_lo > 0.0:
         return None
     if f_lo == 0.0:
         return lo
     prev = (lo, f_lo)
-    for k in _SCAN:
-        x = lo + scale * k
+    for k in scan:
+        x = lo + k
         f = fun(x)
         if f >= 0.0:
             return roots.illinois_f(fun, x, f, prev[0], prev[1], max_iter=_ITER)[0] if f > 0.0 else x
@@ -233,10 +298,10 @@ def _cruise_family(pr: Problem) -> list[Solution]:
         t6, t7, c_low = _brake(pr, q)
         return (Segment(-pr.jerk, max((level - c_low) / pr.jerk, 0.0), RAMP),) + _tail(pr, t6, t7)
 
-    scale = pr.scale
+    scan = pr.scan
     p = _monotone_root(lambda p: run_forward(pr.a, pr.start, head(p))[1][1] - cap,
-                       max((level - c0) / pr.jerk, 0.0), scale)
-    q = _monotone_root(lambda q: run_backward(pr.a, tail(q))[0][1] - cap, max(-level / pr.jerk, 0.0), scale)
+                       max((level - c0) / pr.jerk, 0.0), scan)
+    q = _monotone_root(lambda q: run_backward(pr.a, tail(q))[0][1] - cap, max(-level / pr.jerk, 0.0), scan)
     if p is None or q is None:
         return []
     h, t = head(p), tail(q)

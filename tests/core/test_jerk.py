@@ -148,6 +148,8 @@ def _check_through_plant(plan, model, x0, target, u0, rate, cap):
     np.testing.assert_allclose(plan.acceleration_at(times[:-1]), model.a * at[:-1, 1] + model.b * at[:-1, 2],
                                atol=10 * tol)
     assert tuple(plan.state_at(plan.duration)) == (target, 0.0)
+    mids = np.array([p.start + 0.5 * p.duration for p in plan.phases])
+    np.testing.assert_array_equal(plan.rate_at(mids), rates)
 
 
 def test_plan_through_the_plant_over_the_parameter_space():
@@ -170,6 +172,21 @@ def test_plan_through_the_plant_sweep():
         plan = plan_or_none(*case)
         if plan is not None:
             _check_through_plant(plan, *case)
+
+
+def test_mirrored_moves_take_the_same_time():
+    # x -> -x, u -> -u with the bounds swapped is the same problem; so is b -> -b with u -> -u
+    rng = np.random.default_rng(31)
+    for _ in range(20):
+        model, x0, target, u0, rate, cap = random_case(rng)
+        plan = plan_or_none(model, x0, target, u0, rate, cap)
+        mirrored = AxisModel(model.a, model.b, -model.u_min, -model.u_max)
+        flipped = AxisModel(model.a, -model.b, -model.u_min, -model.u_max)
+        for other, start, goal in ((mirrored, (-x0[0], -x0[1]), -target), (flipped, x0, target)):
+            twin = plan_or_none(other, start, goal, -u0, rate, cap)
+            assert (plan is None) == (twin is None)
+            if plan is not None:
+                assert twin.duration == pytest.approx(plan.duration, rel=1e-12)
 
 
 # --- the second-order planner as the limit R -> inf ----------------------------------------------------------------

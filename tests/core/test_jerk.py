@@ -130,7 +130,8 @@ def _check_through_plant(plan, model, x0, target, u0, rate, cap):
     rates = [p.rate for p in plan.phases]
     times = np.linspace(0.0, plan.duration, 61)
     ends, at = integrate(model.a, model.b, x0, u0, rates, durations, list(times))
-    scale = 1.0 + abs(x0[0] - target)
+    # the excursion sets the size of the rounding (a slow rate from a fast start can overshoot by km)
+    scale = 1.0 + max(abs(p.x0[0] - target) + abs(p.x0[1]) * p.duration for p in plan.phases)
     tol = 1e-9 * scale + 1e-15 * scale * math.exp(max(model.a, 0.0) * plan.duration)
     assert abs(ends[-1][0] - target) <= tol and abs(ends[-1][1]) <= tol and abs(ends[-1][2]) <= 1e-9
     assert all(abs(r) in (0.0, rate) for r in rates)

@@ -41,6 +41,8 @@ def propagate(a: float, state: tuple[float, float, float], j: float, t: float) -
     """State ``(x1, x2, c)`` after ``t`` seconds (negative: before) of the phase with input rate ``j``."""
     x1, x2, c = state
     z = a * t
+    if z == 0.0:  # the double integrator (or t = 0): the polynomial itself
+        return x1 + t * (x2 + t * (0.5 * c + t * j / 6.0)), x2 + t * (c + 0.5 * j * t), c + j * t
     p1, p2 = phi1_f(z), phi2_f(z)
     try:
         grow = math.exp(z)

@@ -238,7 +238,7 @@ def _scan_roots(res, grid) -> list[float]:
     scan = []
     for k, (x, f) in enumerate(zip(grid, values, strict=True)):
         if k and math.isnan(f) != math.isnan(values[k - 1]):
-            scan.append(_edge(res, grid[k - 1], x))
+            scan.append(_edge(res, grid[k - 1], x, roots.EPS * grid[1]))
         scan.append((x, f))
     found = [x for x, f in scan[:1] if f == 0.0]
     for (x0, f0), (x1, f1) in zip(scan, scan[1:], strict=False):
@@ -250,18 +250,17 @@ def _scan_roots(res, grid) -> list[float]:
     return found
 
 
-def _edge(res, x0: float, x1: float):
+def _edge(res, x0: float, x1: float, floor: float):
     """``(x, res(x))`` at the edge of the set where ``res`` is defined (not nan), between x0 and x1 (one in it, one
-    not), on its defined side, by bisection to adjacent floats."""
+    not), on its defined side, by bisection to a few ulps (or to ``floor`` [s], next to 0)."""
     inside, outside = (x0, x1) if not math.isnan(res(x0)) else (x1, x0)
-    while True:
+    while abs(outside - inside) > max(4.0 * roots.EPS * max(abs(inside), abs(outside)), floor):
         mid = 0.5 * (inside + outside)
-        if mid in (inside, outside):
-            return inside, res(inside)
         if math.isnan(res(mid)):
             outside = mid
         else:
             inside = mid
+    return inside, res(inside)
 
 
 def _monotone_root(fun, lo: float, scan):

@@ -56,7 +56,7 @@ class RateLimitedPlan:
     """A time-optimal plan with a limited input rate (from :func:`plan_rate_limited`).
 
     Attributes:
-        axis: the axis model (its ``v_max`` is not used; the plan's own cap is ``v_max``).
+        axis: the axis model (its friction is 0; the cap is :attr:`v_max`, the model's unless one was given).
         x0: initial state ([m], [m/s]).
         u0: initial input [units of u].
         target: target position [m].
@@ -72,8 +72,9 @@ class RateLimitedPlan:
     u_rate: float
     v_max: float
     phases: tuple[Phase, ...]
-    # per phase: the state (xi, x2, b*u) the phase is evaluated from and the time of that anchor (its start, or for
-    # the phases after the cruise or the velocity peak, its end: those are run backward from the target at rest)
+    # per phase: the state (xi, x2, b*u) it is evaluated from, the time of that anchor and the rate b*du/dt; the anchor
+    # is the phase's start, or for the tail (the phases after the head meets it) its end: the tail was solved backward
+    # from the target at rest
     _anchors: tuple[tuple[float, tuple[float, float, float], float], ...] = ()
 
     @property
@@ -116,8 +117,8 @@ class RateLimitedPlan:
         return self._evaluate(t)[..., :2]
 
     def control_at(self, t):
-        """Input u at time(s) ``t`` [s]: linear on each phase, the hold input 0 from ``duration`` on."""
-        t = np.asarray(t, dtype=float)
+        """Input u at time(s) ``t`` [s]: linear on each phase, u0 before 0, the hold input 0 from ``duration`` on."""
+        t = np.maximum(np.asarray(t, dtype=float), 0.0)
         if not self.phases:
             return np.zeros(t.shape)
         idx = self._index(t)

@@ -13,10 +13,11 @@ The minimum principle for ``x' = A x + B w`` (``w = dc/dt``) gives the rate's co
 
 The unknowns are two durations, ``p = t1 + t2`` (the drive pulse) and ``q = t6 + t7`` (the brake), never velocities.
 ``a*xi - v`` changes at the rate ``-c``, so the area ``integral(c) = a*xi0 - v0`` is one condition, exact and
-algebraic in the phase durations: it gives q from p in closed form (a square root on the ramp, linear on the hold).
-The remaining condition, the position, is a scalar residual in p, solved by a bracketed root (Illinois) on a
-geometric scan of p. With a cap each half is a monotone scalar root of its own (reach V with ``c = -a*V``, and stop
-from there) and the cruise takes the rest of the distance.
+algebraic in the phase durations: it gives q from p, and p from q, in closed form (a square root on a ramp, linear
+on a hold). The remaining condition, the position, is a scalar residual, solved by a bracketed root (Illinois) on
+geometric scans of p and of q (each well conditioned where the other is not). With a cap each half is a monotone
+scalar root of its own (reach V with ``c = -a*V``, and stop from there) and the cruise takes the rest of the
+distance.
 """
 
 from __future__ import annotations

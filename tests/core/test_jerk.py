@@ -31,10 +31,14 @@ def random_case(rng, a_choice=(-1.0, 0.0, 1.0)):
     return model, (float(rng.uniform(-2.5, 2.5)), v), target, u0, float(rng.uniform(0.3, 5.0)), cap
 
 
+def plan_case(model, x0, target, u0, rate, cap):
+    return plan_rate_limited(model, x0, target, rate, u0=u0, v_max=None if math.isinf(cap) else cap)
+
+
 def plan_or_none(model, x0, target, u0, rate, cap):
-    """The plan, or None where an unstable axis's start is refused (checked against the LP in its own test)."""
+    """The plan, or None where the start is refused (checked against the LP and Ruckig in their own tests)."""
     try:
-        return plan_rate_limited(model, x0, target, rate, u0=u0, v_max=None if math.isinf(cap) else cap)
+        return plan_case(model, x0, target, u0, rate, cap)
     except InfeasibleStateError:
         return None
 
@@ -101,8 +105,11 @@ def _ruckig_agrees(rng, n):
         traj = ruckig_trajectory(x0[0] - target, x0[1], model.b * u0, model.acc_pos, model.acc_neg,
                                  abs(model.b) * rate, cap)
         if math.isfinite(cap) and ruckig_peak_speed(traj, 401) > cap * (1 + 1e-9):
-            continue  # Ruckig brakes through the cap first (no admissible plan): not a reference then
-        ours = plan_rate_limited(model, x0, target, rate, u0=u0, v_max=None if math.isinf(cap) else cap).duration
+            # Ruckig's best crosses the cap (it brakes back into it): no admissible plan, the planner refuses
+            with pytest.raises(InfeasibleStateError, match="keeps"):
+                plan_case(model, x0, target, u0, rate, cap)
+            continue
+        ours = plan_case(model, x0, target, u0, rate, cap).duration
         assert abs(ours - traj.duration) <= 1e-9 * traj.duration, (model, x0, target, u0, rate, cap)
         checked += 1
     return checked
@@ -222,8 +229,8 @@ def test_second_order_is_the_limit_of_a_fast_rate_sweep():
 
 
 def _lp_brackets(model, x0, target, u0, rate, cap, steps=400):
-    plan = plan_rate_limited(model, x0, target, rate, u0=u0, v_max=None if math.isinf(cap) else cap)
-    h = plan.duration / steps
+    t_star = plan_case(model, x0, target, u0, rate, cap).duration
+    h = t_star / steps
     args = (model.a, model.b, model.u_min, model.u_max, rate, x0, u0, target, h)
     assert not lp_feasible(*args, steps - 1, cap)  # one step less than T*: nothing is that fast
     n = lp_min_steps(*args, steps, steps + 3, cap)

@@ -141,7 +141,7 @@ class RateLimitedPlan:
         return self.axis.a * s[..., 1] + s[..., 2]
 
 
-def plan_rate_limited(model: AxisModel, state, target: float = 0.0, u_rate: float = 1.0, u0: float = 0.0,
+def plan_rate_limited(model: AxisModel, state, target: float, u_rate: float, u0: float = 0.0,
                       v_max: float | None = None) -> RateLimitedPlan:
     """The exact minimum-time plan from ``state = (x1, x2)`` with input ``u0`` to rest at ``target`` with u = 0.
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = ["getting-started", "python-api", "controller", "method", "scenarios", "recordings", "paths", "robustness",
-         "benchmarks", "api", "limits", "development"]
+         "benchmarks", "api", "limits", "development", "third-order", "mutation"]
 
 
 def test_docs_site_builds_strict(tmp_path):

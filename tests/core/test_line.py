@@ -5,7 +5,6 @@ ODEs (scipy)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -121,32 +120,17 @@ def test_random_lines_against_event_driven_integration():
         assert plan.duration == pytest.approx(reference_time(axes, start, goal), rel=1e-8)
 
 
-@dataclass(frozen=True)
-class _Capped:
-    """An axis with a velocity cap, as AxisModel will have (duck-typed: plan_line reads ``v_max`` if present)."""
-
-    a: float
-    b: float
-    u_max: float
-    u_min: float
-    v_max: float
-
-    @property
-    def acc_pos(self):
-        return max(self.b * self.u_max, self.b * self.u_min)
-
-    @property
-    def acc_neg(self):
-        return min(self.b * self.u_max, self.b * self.u_min)
+def _capped(a, b, u_max, u_min, v_max):
+    return AxisModel(a, b, u_max, u_min, v_max=v_max)
 
 
 def test_velocity_cap_cruise():
-    ax = _Capped(0.0, 1.0, 2.0, -1.0, 0.5)
+    ax = _capped(0.0, 1.0, 2.0, -1.0, 0.5)
     plan = plan_line([ax], [0.0], [3.0])
     want = 3.0 / 0.5 + 0.5 / 2 * (1 / 2.0 + 1 / 1.0)  # L/v + v/2 (1/A + 1/B)
     assert plan.duration == pytest.approx(want, rel=1e-14)
     assert plan.v_peak == 0.5 and [a.kind for a in plan.arcs] == ["accelerate", "cruise", "brake"]
-    damped = [_Capped(-1.0, 1.0, 2.0, -1.0, 0.8), _Capped(-0.3, 2.0, 1.0, -1.0, 2.0)]
+    damped = [_capped(-1.0, 1.0, 2.0, -1.0, 0.8), _capped(-0.3, 2.0, 1.0, -1.0, 2.0)]
     plan = plan_line(damped, [0.0, 0.0], [2.0, 1.0])
     d = np.array([2.0, 1.0]) / math.sqrt(5.0)
     assert plan.duration == pytest.approx(reference_time(damped, [0, 0], [2, 1], min(0.8 / d[0], 2.0 / d[1])),

@@ -154,11 +154,11 @@ def test_terminal_and_brake_speeds_by_hand():
 def test_arc_time_and_speed_down_by_hand():
     from scipy.integrate import solve_ivp
 
-    from tmc_mujoco.core.line_arcs import _arc_time, _speed_down
+    from tmc_mujoco.core.line_arcs import arc_time, speed_down
 
-    assert _arc_time(-1.0, 2.0, 2.0, 2.0) == 0.0  # at an equilibrium speed, staying there: no time
-    assert _arc_time(-1.0, 2.0, 2.0, 3.0) == math.inf  # from it to elsewhere: never
-    assert _arc_time(0.0, 1.0, 0.5, 2.0) == pytest.approx(1.5, rel=1e-15)  # v' = 1
+    assert arc_time(-1.0, 2.0, 2.0, 2.0) == 0.0  # at an equilibrium speed, staying there: no time
+    assert arc_time(-1.0, 2.0, 2.0, 3.0) == math.inf  # from it to elsewhere: never
+    assert arc_time(0.0, 1.0, 0.5, 2.0) == pytest.approx(1.5, rel=1e-15)  # v' = 1
     # the speed 0.3 s before a braking arc v' = -v - 2 ends at 0.5 m/s, by integrating backward
     sol = solve_ivp(lambda _t, v: [-v[0] - 2.0], (0.3, 0.0), [0.5], rtol=1e-12, atol=1e-14)
-    assert _speed_down(-1.0, -2.0, 0.5, 0.3) == pytest.approx(sol.y[0, -1], rel=1e-10)
+    assert speed_down(-1.0, -2.0, 0.5, 0.3) == pytest.approx(sol.y[0, -1], rel=1e-10)

@@ -40,11 +40,11 @@ from .line_arcs import (
     ACCELERATE,
     BRAKE,
     CRUISE,
-    _arc_time,
-    _dist_down,
-    _dist_up,
-    _switch_on_accel,
-    _switch_on_brake,
+    arc_time,
+    dist_down,
+    dist_up,
+    switch_on_accel,
+    switch_on_brake,
 )
 
 _EPS = roots.EPS
@@ -185,7 +185,7 @@ class LinePlan:
         d = np.asarray(self.direction)
         a = np.array([ax.a for ax in self.axes])
         b = np.array([ax.b for ax in self.axes])
-        fric = np.array([getattr(ax, "friction_acc", 0.0) for ax in self.axes]) * np.sign(d)
+        fric = np.array([ax.friction_acc for ax in self.axes]) * np.sign(d)
         u = (d * (dv - a * v) + np.where((v > 0.0) | (dv != 0.0), fric, 0.0)) / b
         lo = np.array([ax.u_min for ax in self.axes])
         hi = np.array([ax.u_max for ax in self.axes])
@@ -203,14 +203,14 @@ def path_lines(axes: Sequence, direction: Sequence[float]):
         if di == 0.0:
             continue
         # moving along d, the axis's velocity has the sign of d_i, so friction is the constant -F_i*sgn(d_i)
-        fric = getattr(ax, "friction_acc", 0.0) / abs(di)
+        fric = ax.friction_acc / abs(di)
         e1, e2 = ax.acc_neg / di, ax.acc_pos / di
         lo, hi = min(e1, e2) - fric, max(e1, e2) - fric
         if not hi > 0.0:
             raise InfeasibleStateError(f"axis {i}: its friction {fric * abs(di)!r} m/s^2 is not below its push "
                                        f"{(hi + fric) * abs(di)!r} m/s^2 along the line: it cannot start")
         out.append((ax.a, lo, hi, i))
-        cap = min(cap, getattr(ax, "v_max", math.inf) / abs(di))
+        cap = min(cap, ax.v_max / abs(di))
     return out, cap
 
 
@@ -232,8 +232,8 @@ def plan_line(axes: Sequence, start: Sequence[float], goal: Sequence[float], v0:
     """The exact time-optimal straight-line move from ``start`` to ``goal`` (at rest at the goal).
 
     Args:
-        axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate (a velocity cap is read from ``v_max``
-            [m/s] and dry friction from ``friction_acc`` [m/s^2] where the model has them).
+        axes: one :class:`~tmc_mujoco.core.axis.AxisModel` per coordinate (with its velocity cap ``v_max`` [m/s]
+            and dry friction ``friction_acc`` [m/s^2]).
         start, goal: points [m], one coordinate per axis.
         v0: path speed at the start [m/s], >= 0 (0: rest to rest; a re-plan from a moving state).
 
@@ -324,24 +324,16 @@ def _cumulative(pieces, v0: float, v_top: float, up: bool):
         hi = min(w1, v_top)
         if hi <= lo or math.isinf(hi):
             break
-        t = _arc_time(a, c, lo, hi) if up else _arc_time(a, c, hi, lo)
+        t = arc_time(a, c, lo, hi) if up else arc_time(a, c, hi, lo)
         if math.isinf(t):  # the envelope's root: the distance there is infinite
             out.append((hi, math.inf, math.inf))
             break
-        dist += _dist_up(a, c, lo, t) if up else _dist_down(a, c, lo, t)
+        dist += dist_up(a, c, lo, t) if up else dist_down(a, c, lo, t)
         time += t
         out.append((hi, dist, time))
         if hi >= v_top:
             break
     return out
-
-
-def _value(cum, w: float) -> tuple[float, float]:
-    """(distance, time) of a cumulative table at one of its breakpoints ``w``, or (0, 0) at its start."""
-    for hi, dist, time in cum:
-        if hi == w:
-            return dist, time
-    return 0.0, 0.0
 
 
 def _solve(up, down, v0, v_top, cap, length):
@@ -375,9 +367,9 @@ def _solve(up, down, v0, v_top, cap, length):
     base_up = _accel_from(up, cum_up, v0, w0)
     base_dn = _brake_from(down, cum_dn, w0)
     if w1 == v_top and v_top == v_brake_of(down) and v_top < v_term_of(up):
-        v_peak, last = _switch_on_brake(pu, pd, w0, w1, base_up, base_dn, length)
+        v_peak, last = switch_on_brake(pu, pd, w0, w1, base_up, base_dn, length)
     else:
-        v_peak, last = _switch_on_accel(pu, pd, w0, w1, base_up, base_dn, length)
+        v_peak, last = switch_on_accel(pu, pd, w0, w1, base_up, base_dn, length)
     return _assemble(up, down, cum_up, cum_dn, v0, v_peak, 0.0, last, length)
 
 
@@ -399,7 +391,7 @@ def _accel_from(up, cum_up, v0, w) -> float:
             best, lo = dist, hi
     if w > lo:
         _, _, a, c, _ = _piece_at(up, lo)
-        best += _dist_up(a, c, lo, _arc_time(a, c, lo, w))
+        best += dist_up(a, c, lo, arc_time(a, c, lo, w))
     return best
 
 
@@ -411,7 +403,7 @@ def _brake_from(down, cum_dn, w) -> float:
             best, lo = dist, hi
     if w > lo:
         _, _, a, c, _ = _piece_at(down, lo)
-        best += _dist_down(a, c, lo, _arc_time(a, c, w, lo))
+        best += dist_down(a, c, lo, arc_time(a, c, w, lo))
     return best
 
 
@@ -427,10 +419,10 @@ def _assemble(up, down, cum_up, cum_dn, v0, v_peak, cruise, last, length) -> tup
         if hi <= lo:
             continue
         if last is not None and last[0] == ACCELERATE and w0 <= last[1] < w1:
-            dt = _arc_time(a, c, lo, last[1]) + last[2]
+            dt = arc_time(a, c, lo, last[1]) + last[2]
         else:
-            dt = _arc_time(a, c, lo, hi)
-        ds = _dist_up(a, c, lo, dt)
+            dt = arc_time(a, c, lo, hi)
+        ds = dist_up(a, c, lo, dt)
         arcs_.append(LineArc(ACCELERATE, i, a, c, t, dt, s, lo, s + ds, hi))
         t, s = t + dt, s + ds
     if cruise > 0.0:
@@ -443,10 +435,10 @@ def _assemble(up, down, cum_up, cum_dn, v0, v_peak, cruise, last, length) -> tup
         if hi <= lo:
             break
         if last is not None and last[0] == BRAKE and w0 <= last[1] < w1:
-            dt = _arc_time(a, c, last[1], lo) + last[2]
+            dt = arc_time(a, c, last[1], lo) + last[2]
         else:
-            dt = _arc_time(a, c, hi, lo)
-        dr = _dist_down(a, c, lo, dt)
+            dt = arc_time(a, c, hi, lo)
+        dr = dist_down(a, c, lo, dt)
         brake.append((i, a, c, dt, r + dr, hi, r, lo))
         r += dr
     for i, a, c, dt, r_start, hi, r_end, lo in reversed(brake):

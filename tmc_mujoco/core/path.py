@@ -2,7 +2,8 @@
 
 A sharp corner needs zero path speed (the direction changes discontinuously and no axis can change its velocity
 instantly), so the minimum time through a polyline that stops at its corners is the sum of the segments' rest-to-rest
-line times, and each segment is a :class:`~tmc_mujoco.core.line.LinePlan`.
+line times, and each segment is a :class:`~tmc_mujoco.core.line.LinePlan` (a line is a path of one segment).
+:func:`project_polyline` measures points against the polyline.
 """
 
 from __future__ import annotations
@@ -101,3 +102,32 @@ def plan_path(axes: Sequence, waypoints) -> PathPlan:
         starts.append(t)
         t += seg.duration
     return PathPlan(pts, tuple(segments), tuple(starts))
+
+
+def project_polyline(points, waypoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each point's nearest point on the polyline through ``waypoints``.
+
+    Args:
+        points: shape (M, n) [m].
+        waypoints: shape (K, n) [m], K >= 2, consecutive points distinct.
+
+    Returns:
+        ``(distance, segment, s)``, each shape (M,): the distance [m] from the polyline; the index of the segment
+        the point is on, at a corner (where two segments are equally near) the later one once the point has left the
+        corner along it; and the arc length [m] of the nearest point on that segment from the polyline's start.
+    """
+    pts = np.asarray(points, dtype=float)
+    w = np.asarray(waypoints, dtype=float)
+    dist = np.empty((len(w) - 1, len(pts)))
+    along = np.empty_like(dist)  # from each segment's start
+    offsets = [0.0]
+    for k, (p, q) in enumerate(zip(w, w[1:], strict=False)):
+        seg = q - p
+        length = math.hypot(*seg)  # not seg @ seg: a segment shorter than ~1e-154 m has a squared length of 0
+        along[k] = np.clip((pts - p) @ (seg / length), 0.0, length)
+        dist[k] = np.linalg.norm(pts - p - along[k][:, None] * (seg / length), axis=1)
+        offsets.append(offsets[-1] + length)
+    # at a corner both segments are at distance 0: the later one once the point has left the corner on it
+    k = np.argmin(dist - 1e-12 * (along > 0.0), axis=0)
+    cols = np.arange(len(pts))
+    return dist.min(axis=0), k, np.asarray(offsets)[k] + along[k, cols]

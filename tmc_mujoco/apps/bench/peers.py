@@ -177,13 +177,13 @@ def bench_casadi(n_cases: int, rng, n: int = 200, tol: float = 1e-6) -> dict | N
     except ImportError:
         return None
     _, _, ids = gantry()
-    axes = [ax for ax in axes_of(ids) if getattr(ax[1], "coulomb", 0.0) == 0.0]
+    axes = [ax for ax in axes_of(ids) if ax[1].coulomb == 0.0]
     solver, n_g = _ocp_solver(n)
     gaps, t_theirs, t_ours, failed = [], 0.0, 0.0, 0
     for i in range(n_cases):
         _, axis, ps, vs = axes[i % len(axes)]
         x1, x2 = random_states(axis, 1, rng, ps, vs)
-        v_cap = getattr(axis, "v_max", math.inf)
+        v_cap = axis.v_max
         v_lo, v_hi = max(axis.velocity_bounds[0], -v_cap), min(axis.velocity_bounds[1], v_cap)
         x1, x2 = float(x1[0]), float(min(max(x2[0], 0.75 * v_lo), 0.75 * v_hi))
         reps = 200

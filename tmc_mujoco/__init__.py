@@ -45,7 +45,7 @@ _LAZY = {
     "CONTROLLERS": "control", "make_controller": "control",
     "identify_axes": "sim.identify",
     "run_metrics": "metrics", "RunResult": "result", "Scenario": "scenario",
-    "run": "sim.path_run",  # the ordinary run, or a path run for a scenario with [path]
+    "run": "sim.run",
     "write_rrd": "viz.recording",
 }
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core.axis import AxisModel, MinTimePlan
+from .core.path import PathPlan
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,36 @@ class AxisTrace:
 
 
 @dataclass(frozen=True)
+class PathTrace:
+    """What a path run (a scenario with ``[path]``) adds to its :class:`RunResult`.
+
+    Attributes:
+        plan: the plan on the plant's own models, their dry friction taken off their bounds along each segment
+            (``t_line = plan.duration``).
+        controller_plan: the plan the path law tracked (:attr:`~tmc_mujoco.control.path.PathController.plan`), on
+            the continuous twins of its one-tick maps (positions ``x - L*v``, velocities ``kappa*v``).
+        t_start: start of the move [s].
+        step_time: time of every physics step [s], shape (M,); step_pos: the tool (axis positions) there [m],
+            shape (M, n_axes).
+        deviation: the tool's distance from the polyline at every physics step [m], shape (M,).
+        max_deviation: its maximum [m]; held_bound: the bound under a held input [m]
+            (:func:`~tmc_mujoco.control.path.held_deviation_bound`).
+        replans: how often the law re-planned from the projected state (a bound was exceeded, or an axis showed
+            less damping than its model).
+    """
+
+    plan: PathPlan
+    controller_plan: PathPlan
+    t_start: float
+    step_time: np.ndarray
+    step_pos: np.ndarray
+    deviation: np.ndarray
+    max_deviation: float
+    held_bound: float
+    replans: int
+
+
+@dataclass(frozen=True)
 class GeomInfo:
     """A box-like visual of a body, in the body frame: MuJoCo geom type name, half sizes [m], pose, rgba."""
 
@@ -112,5 +143,5 @@ class RunResult:
     body_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
     body_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
     geoms: tuple[GeomInfo, ...] = ()
-    #: A path run's plan, tool path and deviation (:class:`~tmc_mujoco.sim.path_run.PathTrace`); None otherwise.
-    path: object | None = None
+    #: A path run's plan, tool path and deviation; None for a run without ``[path]``.
+    path: PathTrace | None = None

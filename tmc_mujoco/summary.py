@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .metrics import not_arrived, run_metrics
-from .result import RunResult
+from .result import PathTrace, RunResult
 
 
 def _f(x):
@@ -58,8 +58,8 @@ def summary(result: RunResult, metrics=None) -> dict:
     return out
 
 
-def path_fields(trace) -> dict:
-    """What a path run's :class:`~tmc_mujoco.sim.path_run.PathTrace` adds to its summary: ``t_line`` (the exact
+def path_fields(trace: PathTrace) -> dict:
+    """What a path run's :class:`~tmc_mujoco.result.PathTrace` adds to its summary: ``t_line`` (the exact
     minimum time along the path [s]), ``max_path_deviation`` (the tool's largest distance from the polyline over every
     physics step [m]), its bound under a held input ``held_deviation_bound`` [m], the ``waypoints`` [m] and the
     controller's ``replans``."""

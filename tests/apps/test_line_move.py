@@ -37,6 +37,32 @@ def test_line_summary(line_summary):
         assert mv["arrival_time"] - s["t_line"] <= 3e-3  # within 3 ticks (measured 1.39)
 
 
+def test_simulate_on_the_same_path_writes_the_same_path_fields(line_summary, tmp_path):
+    # the bundled gantry machine as a [path] scenario of the line move's length: one run, so the same numbers
+    toml = tmp_path / "line.toml"
+    toml.write_text(f"""name = "move"
+model = "cartesian3"
+duration = {line_summary["duration"]!r}
+control_period = 0.001
+[axes.x]
+joint = "x"
+v_max = 0.25
+[axes.y]
+joint = "y"
+v_max = 0.3
+[axes.z]
+joint = "z"
+[path]
+waypoints = [[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]
+""")
+    out = tmp_path / "s.json"
+    assert main(["simulate", str(toml), "--no-rrd", "--summary", str(out)]) == 0
+    s = json.loads(out.read_text())
+    keys = ("t_line", "max_path_deviation", "held_deviation_bound", "waypoints", "replans")
+    assert {k: s[k] for k in keys} == {k: line_summary[k] for k in keys}
+    assert s["axes"] == line_summary["axes"]
+
+
 def test_via_points(tmp_path):
     out = tmp_path / "s.json"
     assert main(["move", "0.3", "0.2", "0.1", "--via", "0.1", "0", "0", "--via", "0.3", "0.1", "0", "--no-rrd",

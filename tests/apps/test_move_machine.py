@@ -205,12 +205,13 @@ def test_no_such_scenario(capsys):
 
 
 def test_a_line_move_loads_identifies_and_plans_once(monkeypatch, capsys):
+    import tmc_mujoco.control.path as path_law
     import tmc_mujoco.sim.model as model_mod
-    import tmc_mujoco.sim.path_run as path_run
+    import tmc_mujoco.sim.prepare as prepare_mod
     import tmc_mujoco.sim.run as run_mod
     from tmc_mujoco.apps.line_move import line_move
 
-    calls = {"load": 0, "identify": 0, "plan": 0}
+    calls = {"load": 0, "identify": 0, "plan": 0, "law plan": 0, "tick map": 0}
 
     def counted(key, f):
         def g(*args, **kwargs):
@@ -218,19 +219,14 @@ def test_a_line_move_loads_identifies_and_plans_once(monkeypatch, capsys):
             return f(*args, **kwargs)
         return g
 
-    for mod in (model_mod, run_mod):
+    for mod in (model_mod, prepare_mod):  # the module's own names, and the run's
         monkeypatch.setattr(mod, "load_model", counted("load", mod.load_model))
         monkeypatch.setattr(mod, "identify_axes", counted("identify", mod.identify_axes))
-    sliding = path_run.sliding_path
-
-    def true_plans(models, waypoints, plan=None):  # the controller's tick-aligned plan passes its own planner
-        if plan is None:
-            calls["plan"] += 1
-            return sliding(models, waypoints)
-        return sliding(models, waypoints, plan)
-
-    monkeypatch.setattr(path_run, "sliding_path", true_plans)
+    monkeypatch.setattr(run_mod, "sliding_path", counted("plan", run_mod.sliding_path))  # the plant's t_line
+    monkeypatch.setattr(path_law, "sliding_path", counted("law plan", path_law.sliding_path))  # the law's own
+    monkeypatch.setattr(run_mod, "identify_tick_map", counted("tick map", run_mod.identify_tick_map))
     out = line_move([(0.0, 0.0, 0.0), (0.1, 0.05, 0.0)], rrd=None, summary=None)
-    assert calls == {"load": 1, "identify": 1, "plan": 1}
+    # once each, and one tick map per axis (the law's is the plant's: no model error)
+    assert calls == {"load": 1, "identify": 1, "plan": 1, "law plan": 1, "tick map": 3}
     # the run lasts the plan it followed plus the margin, in whole ticks
     assert out.result.duration == pytest.approx(math.ceil((out.result.path.plan.duration + 0.5) / 1e-3) * 1e-3)

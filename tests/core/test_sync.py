@@ -15,6 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError, cli
+from tmc_mujoco.apps import gantry
 from tmc_mujoco.apps import move as move_app
 from tmc_mujoco.core import sync
 from tmc_mujoco.core.sync import REL_TOL, SyncError, plan_synchronized
@@ -188,7 +189,7 @@ def test_invalid_input():
 # --- MuJoCo: the synchronized controller mode --------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def gantry_ids():
-    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in move_app.GANTRY_AXES})
+    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in gantry.GANTRY_AXES})
 
 
 @pytest.mark.parametrize(
@@ -201,16 +202,16 @@ def gantry_ids():
     ],
 )
 def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
-    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
+    models = [gantry_ids[n].model for n in gantry.GANTRY_AXES]
     sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
-    assert move_app.GANTRY_AXES[sp.slowest] == slowest
+    assert gantry.GANTRY_AXES[sp.slowest] == slowest
     # T_sync independently of plan_synchronized: the max of the axes' own T*, each planned alone
     t_sync = max(m.plan((s, 0.0), t).duration for m, s, t in zip(models, start, targets, strict=True))
     assert sp.t_sync == t_sync
     result = run(move_app.move_scenario(start, targets, sp.t_sync))
     metrics = run_metrics(result)
     h = result.control_period
-    for i, name in enumerate(move_app.GANTRY_AXES):
+    for i, name in enumerate(gantry.GANTRY_AXES):
         mm = metrics[name][0]
         trace = result.axes[name]
         u = trace.control[:-1]
@@ -261,13 +262,13 @@ def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
     data = json.loads(summ.read_text())
     # move drives the bundled gantry scenario's machine: the identified axes with its drives' caps
     caps = {n: a.v_max for n, a in move_app.machine().axes.items()}
-    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in move_app.GANTRY_AXES]
+    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in gantry.GANTRY_AXES]
     sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
     assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
     assert f"T_sync = {sp.t_sync:.9f} s" in out
     assert {"scenario", "model", "controller", "timestep", "control_period", "duration", "axes"} <= set(data)
     assert data["duration"] == pytest.approx(sp.t_sync + move_app.MARGIN, abs=1e-3)
-    for i, name in enumerate(move_app.GANTRY_AXES):
+    for i, name in enumerate(gantry.GANTRY_AXES):
         mv = data["axes"][name]["moves"][0]
         assert mv["analytic_time"] == sp.t_sync and mv["own_time"] == sp.own_times[i]
         assert mv["scale"] == sp.scales[i]
@@ -370,9 +371,9 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
     axes = data["axes"]
     n_moves = len(axes["x"]["moves"])
     for k in range(n_moves):
-        moves = [axes[n]["moves"][k] for n in move_app.GANTRY_AXES]
+        moves = [axes[n]["moves"][k] for n in gantry.GANTRY_AXES]
         # each axis's own T* planned here from the summary's model and move, not read from the summary
-        for n, mv in zip(move_app.GANTRY_AXES, moves, strict=True):
+        for n, mv in zip(gantry.GANTRY_AXES, moves, strict=True):
             ax = axes[n]
             limits = {"v_max": ax["v_max"] if ax["v_max"] is not None else math.inf, "coulomb": ax["coulomb"]}
             own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], **limits).plan(
@@ -414,7 +415,7 @@ def test_a_synchronized_moves_executed_plan_is_the_one_the_axes_ran():
     executed plan (scaled bounds, after any wait): its switch falls within a tick of the measured input's first sign
     change, which the own full-bound plan's does not for a scaled axis."""
     from tmc_mujoco.apps.move import move_scenario
-    from tmc_mujoco.sim.path_run import run
+    from tmc_mujoco.sim.run import run
 
     for goal in ((0.3, -0.2, 0.15), (0.1, 0.4, -0.05)):
         res = run(move_scenario((0.0, 0.0, 0.0), goal, 0.7))

@@ -13,7 +13,7 @@ import pytest
 
 from tmc_mujoco import scenario as scen
 from tmc_mujoco.errors import ModelError
-from tmc_mujoco.sim import stepping
+from tmc_mujoco.sim import bare
 from tmc_mujoco.sim.model import identify_axes, load_model
 from tmc_mujoco.sim.run import run
 
@@ -118,7 +118,7 @@ def test_bare_stepping_holds_the_axis_input_at_its_address():
     ids = identify_axes(m, ["x"])
     hold = ids["x"].hold
     assert hold == pytest.approx(MASS * 9.81 / GEAR)
-    assert list(stepping.fresh_data(m, ids).ctrl) == [0.0, 0.0, hold]
+    assert list(bare.fresh_data(m, ids).ctrl) == [0.0, 0.0, hold]
 
     from tmc_mujoco.control import make_controller
 
@@ -129,8 +129,8 @@ def test_bare_stepping_holds_the_axis_input_at_its_address():
     try:
         ctl = make_controller("exact", ids["x"].model, 0.001)
         ctl.set_target(0.1)
-        assert stepping.time_loop_control(m, ids, [ctl], n_ticks=5, n_sub=1) > 0.0
-        assert stepping.time_bare_steps(m, ids, 5) > 0.0
+        assert bare.time_loop_control(m, ids, [ctl], n_ticks=5, n_sub=1) > 0.0
+        assert bare.time_bare_steps(m, ids, 5) > 0.0
         assert mujoco.get_mjcb_control() is foreign  # set aside for the loops, then restored
     finally:
         mujoco.set_mjcb_control(None)

@@ -12,7 +12,7 @@ from tmc_mujoco.errors import RunFailed, ScenarioError
 from tmc_mujoco.metrics import run_metrics
 from tmc_mujoco.resources import models_dir
 from tmc_mujoco.scenario import from_dict
-from tmc_mujoco.sim.path_run import run
+from tmc_mujoco.sim.run import run
 
 G = 9.81
 

@@ -18,7 +18,7 @@ from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.discrete import TickMap
 from tmc_mujoco.resources import models_dir
 from tmc_mujoco.scenario import from_dict
-from tmc_mujoco.sim.path_run import run_planned
+from tmc_mujoco.sim.run import run
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 H = 0.001
@@ -86,7 +86,7 @@ def _run(tmp_path, gantry, integrator, waypoints, mode="callback", caps=None):
     axes = {n: {"joint": n} | ({"v_max": caps[n]} if caps and n in caps else {}) for n in "xyz"}
     data = {"name": "line", "model": "g.xml", "duration": 1.0, "control_period": H, "axes": axes,
             "path": {"waypoints": waypoints}}
-    return run_planned(from_dict(data, tmp_path, source="test"), margin=0.2, mode=mode)
+    return run(from_dict(data, tmp_path, source="test"), margin=0.2, mode=mode)
 
 
 def _corner_times(r, waypoints, tol=1e-6):

@@ -8,9 +8,9 @@ import pytest
 import rerun as rr
 from readback import read, schema_paths
 
+from tmc_mujoco.apps.gantry import MARGIN
 from tmc_mujoco.apps.line_move import line_scenario
-from tmc_mujoco.apps.move import MARGIN
-from tmc_mujoco.sim.path_run import run_planned
+from tmc_mujoco.sim.run import run
 from tmc_mujoco.viz import recording
 
 WAYPOINTS = [(0.0, 0.0, 0.0), (0.2, 0.1, 0.0), (0.3, 0.2, 0.1)]
@@ -18,7 +18,7 @@ WAYPOINTS = [(0.0, 0.0, 0.0), (0.2, 0.1, 0.0), (0.3, 0.2, 0.1)]
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
-    result = run_planned(line_scenario(WAYPOINTS, 0.0), margin=MARGIN)
+    result = run(line_scenario(WAYPOINTS), margin=MARGIN)
     path = recording.write_rrd(result, tmp_path_factory.mktemp("path") / "path.rrd", tool_path=True)
     server = rr.server.Server(host="127.0.0.1", datasets={"path": [path]})
     try:

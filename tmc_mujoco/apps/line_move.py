@@ -6,23 +6,24 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InvalidParameter
-from .move import MARGIN, machine, machine_data, scenario_inputs
+from .gantry import MARGIN, machine, machine_data, scenario_inputs, start_state
 
 #: How refusals name a line move's points: ``path.waypoints[0]`` is the start, then the via points in order, the
 #: last the goal.
 SOURCE = "move --line"
 
 
-def line_scenario(waypoints, t_line: float, *, base=None):
+def line_scenario(waypoints, *, base=None):
     """The :class:`~tmc_mujoco.scenario.Scenario` of one path move through ``waypoints`` on ``base``'s machine
-    (:func:`~tmc_mujoco.apps.move.machine_data`; None: the bundled model alone), lasting t_line + margin rounded up
-    to a tick."""
+    (:func:`~tmc_mujoco.apps.gantry.machine_data`; None: the bundled model alone). Its ``duration`` is the margin
+    alone, rounded up to a tick: run it with ``margin=MARGIN`` (:func:`~tmc_mujoco.sim.run.run`), which plans the
+    path and runs until that margin after its arrival."""
     from ..scenario import from_dict
 
     data, base_dir = machine_data(base)
-    period = data["control_period"]
-    ticks = -int(-(t_line + MARGIN) // period)  # whole ticks, so the run ends on one
-    data |= {"name": "move", "duration": ticks * period, "path": {"waypoints": [list(p) for p in waypoints]}}
+    ticks = -int(-MARGIN // data["control_period"])  # whole ticks, so the run ends on one
+    data |= {"name": "move", "duration": ticks * data["control_period"],
+             "path": {"waypoints": [list(p) for p in waypoints]}}
     return from_dict(data, base_dir, source=SOURCE, name="move")
 
 
@@ -57,12 +58,12 @@ def line_move(waypoints, *, rrd: Path | None, summary: Path | str | None, mode: 
     :func:`~tmc_mujoco.apps.pipeline.simulate_and_write`).
 
     The run loads the model, identifies the axes and plans the path once; its length (t_line + margin) follows from
-    that plan (:func:`~tmc_mujoco.sim.path_run.run_planned`).
+    that plan (:func:`~tmc_mujoco.sim.run.run` with ``margin``).
 
     Args:
         waypoints: the points; a first point None: the scenario's initial position, which must be at rest.
-        scenario: the machine (:func:`~tmc_mujoco.apps.move.machine`): a scenario file or a bundled scenario's name;
-            None: the bundled gantry.
+        scenario: the machine (:func:`~tmc_mujoco.apps.gantry.machine`): a scenario file or a bundled scenario's
+            name; None: the bundled gantry.
 
     Returns:
         The pipeline's :class:`~tmc_mujoco.apps.pipeline.Outcome`.
@@ -71,20 +72,19 @@ def line_move(waypoints, *, rrd: Path | None, summary: Path | str | None, mode: 
         InvalidParameter: a start that is not at rest.
         ScenarioError: a point outside a joint's range, repeated consecutive points (naming ``path.waypoints[i]``).
     """
-    from ..sim.path_run import run_planned
+    from ..sim.run import run
     from .pipeline import simulate_and_write
 
     base = machine(scenario)
     pts = list(waypoints)
-    if pts[0] is None:
-        moving = {name: a.initial[1] for name, a in base.axes.items() if a.initial[1] != 0.0}
-        if moving:
-            name, v = next(iter(moving.items()))
+    start, velocities = start_state(base, pts[0])
+    for name, v in zip(base.axes, velocities, strict=True):
+        if v != 0.0:
             raise InvalidParameter(f"a line move starts at rest; {base.source}: axes.{name}.initial has velocity "
                                    f"{v!r} m/s: give the start (--from)")
-        pts[0] = tuple(a.initial[0] for a in base.axes.values())
+    pts[0] = start
     return simulate_and_write(
-        line_scenario(pts, 0.0, base=base), rrd=rrd, summary=summary, mode=mode, tool_path=True,
+        line_scenario(pts, base=base), rrd=rrd, summary=summary, mode=mode, tool_path=True,
         make_table=line_table, labels=labels, inputs=scenario_inputs(base),
-        run=lambda sc, mode: run_planned(sc, margin=MARGIN, mode=mode), **outputs,
+        run=lambda sc, mode: run(sc, mode=mode, margin=MARGIN), **outputs,
     )

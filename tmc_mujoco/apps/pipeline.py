@@ -80,8 +80,7 @@ def simulate_and_write(
             written, or None.
         progress: show a progress bar on standard error for the camera frames (if it is a terminal).
         inputs: other files the run was made from (label -> path, e.g. a sweep's SPEC), which no output may be.
-        run: ``run(scenario, mode=MODE)`` -> the :class:`RunResult` (default: :func:`tmc_mujoco.sim.path_run.run`, the
-            ordinary run or, for a scenario with ``[path]``, the path run).
+        run: ``run(scenario, mode=MODE)`` -> the :class:`RunResult` (default: :func:`tmc_mujoco.sim.run.run`).
 
     Raises:
         OutputConflict: two outputs are the same file, or one is the scenario, its model or one of ``inputs``,
@@ -91,7 +90,7 @@ def simulate_and_write(
         InvalidParameter: a figure or trajectory path of an unknown format, before anything runs.
     """
     if run is None:
-        from ..sim.path_run import run  # the ordinary run, or a path run for a scenario with [path]
+        from ..sim.run import run
 
     to_stdout = summary is not None and str(summary) == "-"
     out = (sys.stderr if to_stdout else sys.stdout) if out is None else out

@@ -7,10 +7,9 @@ import os
 
 from .common import add_run_args, check_decimate, finished, live_sink
 
-GANTRY_AXES = ("x", "y", "z")
-
 
 def register(sub) -> None:
+    from ..apps.gantry import GANTRY_AXES
     from ..apps.move import SYNC_CONTROLLERS
 
     p = sub.add_parser(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import InvalidParameter
-from .base import OPTION_KINDS, AxisController, Option
+from .base import OPTION_KINDS, AxisController, AxisLaws, Law, Option
 from .boundary import PaperBandLaw, SaturatedLayerLaw
 from .exact import ExactSampled
 from .lqr import LQR, PAPER_EQ27_GAINS, lqr_gains
@@ -59,9 +59,11 @@ def make_controller(name: str, model, period: float, **options) -> AxisControlle
 
 __all__ = [
     "AxisController",
+    "AxisLaws",
     "CONTROLLERS",
     "ExactSampled",
     "LQR",
+    "Law",
     "LutSampled",
     "OPTION_KINDS",
     "Option",

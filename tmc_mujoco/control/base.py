@@ -1,10 +1,12 @@
-"""The controller interface: plain floats in, one input out, once per control tick."""
+"""What a run drives, once per control tick, on plain floats: a :class:`Law` for every axis together, of two kinds,
+one :class:`AxisController` per axis (through :class:`AxisLaws`) or one law for all axes (the path law,
+:class:`~tmc_mujoco.control.path.PathController`)."""
 
 from __future__ import annotations
 
 import inspect
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,6 +109,16 @@ class AxisController(ABC):
         """Ticks accepted under :meth:`holds` without a call: update any state a call would have updated."""
         return None
 
+    # --- what the run reports of a move ------------------------------------------------------------------------
+    @property
+    def approach_engaged(self) -> bool:
+        """Whether the current move was handed to a final approach (a law that meets a plant unlike its model)."""
+        return False
+
+    def learned(self) -> dict | None:
+        """What the controller has measured of its plant, as plain data; None for one that measures nothing."""
+        return None
+
     # --- scalar switching-curve helpers for the per-tick path (numpy on single values costs ~20x more) ---------
     def _s(self, x1: float, x2: float) -> float:
         """The switching function at (x1, x2) for the current target, on plain floats."""
@@ -124,3 +136,81 @@ class AxisController(ABC):
 
     def _clip(self, u: float) -> float:
         return min(max(u, self.model.u_min), self.model.u_max)
+
+
+class Law(ABC):
+    """Every axis's input for one control tick, from the tick's state: what a run calls.
+
+    Attributes:
+        models: the law's model of each axis, in the run's axis order (a synchronized move is planned on them).
+
+    Inputs are in the axes' own coordinates, as for :class:`AxisController`. The batched stepping's promise
+    (:meth:`hold_ticks`, :meth:`holds`, :meth:`observe`) is the law's over all its axes: a law that makes none is
+    called every tick.
+    """
+
+    models: tuple[AxisModel, ...]
+
+    @abstractmethod
+    def __call__(self, t: float, xs: Sequence[float], vs: Sequence[float]) -> list[float]:
+        """Inputs u, one per axis, for the tick that starts at time ``t`` [s] in state ``xs`` [m], ``vs`` [m/s]."""
+
+    def start_move(self, i: int, target: float, bound_scale: float = 1.0, delay_ticks: int = 0) -> None:
+        """Axis ``i``'s set-point becomes ``target`` [m] at this tick (see :meth:`AxisController.set_target`). A law
+        that follows a plan of its own has no use for it."""
+        return None
+
+    def approach_engaged(self, i: int) -> bool:
+        """Whether axis ``i``'s current move was handed to a final approach."""
+        return False
+
+    def learned(self, i: int) -> dict | None:
+        """What the law has measured of axis ``i``'s plant, or None."""
+        return None
+
+    def hold_ticks(self) -> int:
+        """Ticks, from the last call on, for which the last inputs hold if the state follows the law's models."""
+        return 1
+
+    def holds(self, xs: Sequence[np.ndarray], vs: Sequence[np.ndarray]) -> np.ndarray:
+        """Whether the last inputs are again the inputs at each of K states (one array of shape (K,) per axis)."""
+        return np.zeros(np.shape(xs[0]), dtype=bool)
+
+    def observe(self, xs: Sequence[np.ndarray], vs: Sequence[np.ndarray]) -> None:
+        """K ticks accepted under :meth:`holds` without a call: update what a call would have updated."""
+        return None
+
+
+class AxisLaws(Law):
+    """The law of independent axes: one :class:`AxisController` per axis, each on its own state."""
+
+    def __init__(self, controllers: Sequence[AxisController]):
+        self.controllers = tuple(controllers)
+        self.models = tuple(c.base_model for c in self.controllers)
+
+    def __call__(self, t, xs, vs):
+        return [c(x, v) for c, x, v in zip(self.controllers, xs, vs, strict=True)]
+
+    def start_move(self, i, target, bound_scale=1.0, delay_ticks=0):
+        # only the exact law waits at rest (a synchronized move's delay): the others take no delay
+        extra = {"delay_ticks": delay_ticks} if delay_ticks else {}
+        self.controllers[i].set_target(target, bound_scale=bound_scale, **extra)
+
+    def approach_engaged(self, i):
+        return self.controllers[i].approach_engaged
+
+    def learned(self, i):
+        return self.controllers[i].learned()
+
+    def hold_ticks(self):
+        return min(c.hold_ticks() for c in self.controllers)
+
+    def holds(self, xs, vs):
+        ok = np.ones(np.shape(xs[0]), dtype=bool)
+        for c, x, v in zip(self.controllers, xs, vs, strict=True):
+            ok &= c.holds(x, v)
+        return ok
+
+    def observe(self, xs, vs):
+        for c, x, v in zip(self.controllers, xs, vs, strict=True):
+            c.observe(x, v)

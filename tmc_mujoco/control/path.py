@@ -1,6 +1,6 @@
-"""A sampled path controller: every axis tracks the exact line (or polyline) plan, tick by tick.
+"""The path law: every axis tracks the exact polyline plan (a line is a path of one segment), tick by tick.
 
-The plan (:class:`~tmc_mujoco.core.line.LinePlan` or :class:`~tmc_mujoco.core.path.PathPlan`) gives every axis's
+The plan (:class:`~tmc_mujoco.core.path.PathPlan`, which the law makes itself from the waypoints) gives every axis's
 state on the line at every instant. Each tick, each axis gets the input of a two-tick deadbeat step on its exact
 one-period map (:class:`~tmc_mujoco.core.discrete.TickMap`): the first of the two constant inputs that carry the
 measured state onto the plan's state two ticks ahead, clipped to the bounds. Two ticks, not one: one input per axis
@@ -69,26 +69,35 @@ import numpy as np
 from ..core.axis import AxisModel
 from ..core.discrete import TickMap
 from ..core.line_ticks import tick_aligned_line
+from ..core.path import PathPlan
 from ..errors import TmcError
+from .base import Law
 from .friction_landing import exact_pair, landing_ticks, lost_input
-from .path_models import map_frame, map_models, sliding_models
+from .path_models import map_frame, map_models, sliding_models, sliding_path
 
 
-class PathController:
-    """Tracks a line or path plan with every axis.
+class PathController(Law):
+    """Tracks the polyline through ``waypoints`` with every axis.
 
     Args:
         models: the controller's model of each axis (bounds, and the map where ``tick_maps`` is None).
         period: control period h [s].
-        plan: a :class:`~tmc_mujoco.core.line.LinePlan` or :class:`~tmc_mujoco.core.path.PathPlan`.
+        waypoints: the path's points [m], shape (n_points, n_axes), at least two.
         tick_maps: the exact one-period map of each axis (as the simulator steps it), or None (the hold of
-            ``models``). ``plan`` is planned on :func:`~.path_models.map_models` of the two.
+            ``models``). The plan (:attr:`plan`) is made on :func:`~.path_models.map_models` of the two.
         t_start: time [s] of the plan's start.
-        headroom: relative narrowing of every bound in a re-plan, as in the plan given
-            (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`).
+
+    Raises:
+        InvalidParameter: waypoints that are not a path (:func:`~tmc_mujoco.core.path.plan_path`).
     """
 
     name = "path"
+    #: Relative narrowing of every bound in the plan and its re-plans, kept for the simulator's own one-tick map (it
+    #: differs from the zero-order hold of the continuous axis by O(a*h)) and for the friction's band at each stop
+    #: (see :mod:`.friction_landing`); measured on the bundled gantry with its friction: 3e-4 arrives 0.6-1.4 ticks
+    #: after the exact line; 1e-3 a tick later on (0,0,0)->(0.1,0.4,-0.05); 1e-4 leaves y too little to land through
+    #: the band at the end of the three-segment polyline of the tests, and it arrives two ticks late.
+    HEADROOM = 3e-4
     #: An input beyond its bound by more than this (relative) is clipped: the axis falls behind the plan, so the
     #: rest of the segment is re-planned from the projected state on the axis's measured authority.
     SATURATION_TOL = 1e-9
@@ -117,17 +126,20 @@ class PathController:
     #: friction holds it, and landing the last picometres would take an input just past the friction, every tick.
     REST = (1e-10, 1e-10)
 
-    def __init__(self, models: Sequence[AxisModel], period: float, plan, tick_maps: Sequence[TickMap] | None = None,
-                 t_start: float = 0.0, headroom: float = 3e-4):
+    def __init__(self, models: Sequence[AxisModel], period: float, waypoints,
+                 tick_maps: Sequence[TickMap] | None = None, t_start: float = 0.0):
         self.models = tuple(models)
         self.period = float(period)
-        self.headroom = float(headroom)
-        self.segments = list(getattr(plan, "segments", (plan,)))
         self.maps = (tuple(tick_maps) if tick_maps is not None
                      else tuple(TickMap.zero_order_hold(m.a, m.b, period) for m in self.models))
         self.t_start = float(t_start)
         self.frames = [map_frame(tm) for tm in self.maps]  # per axis (lead, kappa): the plan's coordinates
         self.plan_models = map_models(self.models, self.maps)
+        #: The plan tracked: each segment's line with its switch, its cruise and its end on ticks
+        #: (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`), so every input changes only at a tick and each
+        #: segment ends at rest on a tick, where the next one starts.
+        self.plan: PathPlan = sliding_path(self.plan_models, waypoints, self._tick_aligned)
+        self.segments = list(self.plan.segments)
         self.k = 0  # the segment being tracked
         self.ticks = 0  # whole ticks into the current segment's plan (its clock is ticks*h: no summed rounding)
         self.replans = 0
@@ -142,6 +154,13 @@ class PathController:
         self._next = [None] * len(self.models)  # per soft axis, the second input of the last exact pair
         self._flips = [0] * len(self.models)  # per axis, sign changes of its input past the current plan's end
         self._landings: tuple = (None, [])  # (segment, each axis's landing ticks) of the current segment
+
+    def _tick_aligned(self, axes, start, goal, v0: float = 0.0):
+        return tick_aligned_line(axes, start, goal, self.period, self.HEADROOM, v0=v0)
+
+    def held_bound(self) -> float:
+        """The tool's distance from the line within one tick under a held input (:func:`held_deviation_bound`)."""
+        return held_deviation_bound(self.plan, self.models, self.period)
 
     def _reference(self, tau: float) -> np.ndarray:
         # past its end a segment's plan is its corner at rest: the next one starts only from there (see __call__)
@@ -370,7 +389,7 @@ class PathController:
         axes = [dataclasses.replace(m.scaled(bound_scale=f), a=a) for m, f, a in
                 zip(sliding_models(self.plan_models, seg.direction), self.bound_scale, self.drift, strict=True)]
         try:
-            new = tick_aligned_line(axes, tuple(p0 + s * d), seg.goal, self.period, self.headroom, v0=v)
+            new = self._tick_aligned(axes, tuple(p0 + s * d), seg.goal, v0=v)
         except TmcError:  # too fast to stop by the goal: keep the old plan, the inputs clipped
             return False
         self.segments[self.k] = new
@@ -409,15 +428,14 @@ def _brake_bound(model: AxisModel, tm: TickMap, sigma: float) -> float:
     return model.u_min if sigma * tm.delta > 0.0 else model.u_max
 
 
-def held_deviation_bound(plan, models: Sequence[AxisModel], period: float, samples: int = 4000) -> float:
+def held_deviation_bound(plan: PathPlan, models: Sequence[AxisModel], period: float, samples: int = 4000) -> float:
     """Bound [m] on the tool's distance from the line within one tick when every axis starts the tick on the plan's
     state and holds one input: each axis then moves as a constant-input arc of its own drift a_i, and the arcs agree
     to second order in the time into the tick but not at the third (``x_i''' = a_i x_i''``), so the distance is at
     most ``h^3/6 * max_t |P_perp (a_i d_i v'(t))_i|`` plus the next order, ``h^4/24 * |P_perp (a_i^2 d_i v')|``.
     For a polyline, the largest over its segments."""
-    segs = getattr(plan, "segments", (plan,))
     worst = 0.0
-    for seg in segs:
+    for seg in plan.segments:
         if seg.duration == 0.0:
             continue
         d = np.asarray(seg.direction)

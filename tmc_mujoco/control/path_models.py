@@ -1,6 +1,6 @@
 """The axes the path law plans on: each axis's one-tick map as a continuous axis (:func:`map_frame`,
-:func:`map_models`), and an axis as it slides along a segment with its dry friction in its bounds
-(:func:`sliding_models`)."""
+:func:`map_models`), an axis as it slides along a segment with its dry friction in its bounds
+(:func:`sliding_models`), and the path planned on those (:func:`sliding_path`)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ from collections.abc import Sequence
 from ..core.arcs import phi1_f, phi2_f
 from ..core.axis import AxisModel
 from ..core.discrete import TickMap
+from ..core.line import plan_line
+from ..core.path import PathPlan, plan_path
 
 
 def map_frame(tm: TickMap) -> tuple[float, float]:
@@ -56,3 +58,20 @@ def sliding_models(models: Sequence[AxisModel], direction: Sequence[float]) -> l
         off = math.copysign(m.coulomb, m.b) * math.copysign(1.0, di)
         out.append(AxisModel(m.a, m.b, m.u_max - off, m.u_min - off, v_max=m.v_max))
     return out
+
+
+def sliding_path(models: Sequence[AxisModel], waypoints, plan=plan_line) -> PathPlan:
+    """The path through ``waypoints``, each segment planned by ``plan(axes, start, goal)`` on the axes as they slide
+    along it (:func:`sliding_models`: dry friction moved into the bounds).
+
+    Raises:
+        InvalidParameter: waypoints that are not a path (:func:`~tmc_mujoco.core.path.plan_path`).
+    """
+    nominal = plan_path(models, waypoints)  # validates the waypoints
+    segments, starts, t = [], [], 0.0
+    for seg in nominal.segments:
+        seg = plan(sliding_models(models, seg.direction), seg.start, seg.goal)
+        segments.append(seg)
+        starts.append(t)
+        t += seg.duration
+    return PathPlan(nominal.waypoints, tuple(segments), tuple(starts))

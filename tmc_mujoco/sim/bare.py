@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 import mujoco
 
 from ..control import AxisController
-from .model import AxisIdentification
+from .model import AxisIdentification, start_data
 
 __all__ = ["fresh_data", "mujoco_version", "time_bare_steps", "time_loop_control"]
 
@@ -25,10 +25,7 @@ def mujoco_version() -> str:
 
 def fresh_data(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification]) -> mujoco.MjData:
     """Data at the ``home`` keyframe (if any) with every axis's ctrl at its hold, forward dynamics computed."""
-    d = mujoco.MjData(m)
-    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
-    if key >= 0:
-        mujoco.mj_resetDataKeyframe(m, d, key)
+    d = start_data(m, None)
     for ident in ids.values():
         d.ctrl[ident.ctrl_index] = ident.hold
     mujoco.mj_forward(m, d)

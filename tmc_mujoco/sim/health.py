@@ -117,7 +117,7 @@ class Watch:
         # limit's force there is ~1e-4 of a drive's)
         self._limits = [(name, ident.qpos_index, ident.free_range[0] - TOL_POS, ident.free_range[1] + TOL_POS)
                         for name, ident in ids.items() if ident.joint_range is not None]
-        #: True if something is checked after every physics step (:meth:`advance` then steps one at a time).
+        #: True if something is checked after every physics step (the run then steps one at a time).
         self.per_step = self.contact_possible or bool(self._limits)
 
     def tick(self, d: mujoco.MjData, k: int) -> None:
@@ -129,15 +129,6 @@ class Watch:
     def _reset(self, d: mujoco.MjData, t: float) -> None:
         self.counters(d, t, at=True)
         raise RunFailed(f"run failed at t = {t:.6g} s: MuJoCo reset the state (clock at {d.time:.6g} s)")
-
-    def advance(self, d: mujoco.MjData, n: int, t0: float) -> None:
-        """Step ``d`` by ``n`` physics steps from time ``t0`` [s], checked after each one where :attr:`per_step`."""
-        if not self.per_step:
-            mujoco.mj_step(self.m, d, n)
-            return
-        for j in range(1, n + 1):
-            mujoco.mj_step(self.m, d)
-            self.physics(d, t0 + j * self._h)
 
     def physics(self, d: mujoco.MjData, t: float) -> None:
         """A physics step has just taken ``d`` to time ``t`` [s]: fail on a reset, on a selected axis outside the

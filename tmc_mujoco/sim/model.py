@@ -49,7 +49,8 @@ from ..core.axis import AxisModel
 from ..errors import InvalidParameter, ModelError
 from .refusals import COUPLING_TOL, check_decoupled, check_representable
 
-__all__ = ["COUPLING_TOL", "AxisIdentification", "check_decoupled", "identify_axes", "keyframe_id", "load_model"]
+__all__ = ["COUPLING_TOL", "AxisIdentification", "check_decoupled", "identify_axes", "keyframe_id", "load_model",
+           "start_data"]
 
 _JOINT = mujoco.mjtObj.mjOBJ_JOINT
 _ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
@@ -380,6 +381,19 @@ def keyframe_id(model: mujoco.MjModel, keyframe: str | None) -> int:
     if kid < 0:
         raise ModelError(f"keyframe '{keyframe}' not found; keyframes: {_names(model, _KEY, model.nkey)}")
     return kid
+
+
+def start_data(model: mujoco.MjModel, keyframe: str | None) -> mujoco.MjData:
+    """Fresh data at the keyframe a run starts from (:func:`keyframe_id`), as the keyframe sets it; nothing computed.
+
+    Raises:
+        ModelError: ``keyframe`` is a name the model does not have.
+    """
+    data = mujoco.MjData(model)
+    kid = keyframe_id(model, keyframe)
+    if kid >= 0:
+        mujoco.mj_resetDataKeyframe(model, data, kid)
+    return data
 
 
 def _at_rest(model: mujoco.MjModel, kid: int) -> mujoco.MjData:

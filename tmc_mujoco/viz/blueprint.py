@@ -41,7 +41,7 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
             overrides={f"/{phase_root}/trajectory": trajectory_time_range()},
         )
         rows.append(rrb.Horizontal(series, phase, column_shares=[3, 2]))
-    if getattr(result, "path", None) is not None:
+    if result.path is not None:
         rows.insert(0, path_row())
     left = [rrb.Spatial3DView(origin="world", contents=["+ $origin/**", "- /world/camera"], name="gantry")]
     if with_camera:

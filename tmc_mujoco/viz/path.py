@@ -27,6 +27,7 @@ import numpy as np
 import rerun as rr
 
 from ..core.line import switching_curves
+from ..core.path import PathPlan, project_polyline
 from ..result import RunResult
 from .entities import decimated_indices, time_column
 from .tree import tool_index
@@ -37,37 +38,22 @@ _FLIP_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
 CURVE_SAMPLES = 256
 
 
-def _segments(plan):
-    return getattr(plan, "segments", (plan,))
-
-
-def locate(plan, points: np.ndarray, velocities: np.ndarray):
+def locate(plan: PathPlan, points: np.ndarray, velocities: np.ndarray):
     """Per sample the nearest segment's arc length s [m] (from the polyline's start) and path speed v [m/s]."""
-    segs = _segments(plan)
-    offset = np.cumsum([0.0] + [seg.length for seg in segs])
-    score = np.empty((len(segs), len(points)))
-    s_all, v_all = np.empty_like(score), np.empty_like(score)
-    for k, seg in enumerate(segs):
-        d = np.asarray(seg.direction)
-        s = np.clip((points - np.asarray(seg.start)) @ d, 0.0, seg.length)
-        # at a corner both segments are at distance 0: the later one once the tool has left the corner on it
-        score[k] = np.linalg.norm(points - np.asarray(seg.start) - s[:, None] * d, axis=1) - 1e-12 * (s > 0.0)
-        s_all[k], v_all[k] = offset[k] + s, velocities @ d
-    k = np.argmin(score, axis=0)
-    cols = np.arange(len(points))
-    return s_all[k, cols], v_all[k, cols]
+    _, k, s = project_polyline(points, plan.waypoints)
+    directions = np.array([seg.direction for seg in plan.segments])
+    return s, np.einsum("ij,ij->i", velocities, directions[k])
 
 
-def planned_profile(plan, t: np.ndarray):
+def planned_profile(plan: PathPlan, t: np.ndarray):
     """The plan's arc length s [m] and path speed v [m/s] at times ``t`` [s] from its start."""
-    segs = _segments(plan)
-    starts = getattr(plan, "starts", (0.0,))
+    segs = plan.segments
     s, v = np.zeros_like(t), np.zeros_like(t)
     offset = 0.0
-    for k, (seg, t0) in enumerate(zip(segs, starts, strict=True)):
+    for k, (seg, t0) in enumerate(zip(segs, plan.starts, strict=True)):
         sel = t >= t0
         if k + 1 < len(segs):
-            sel = sel & (t < starts[k + 1])
+            sel = sel & (t < plan.starts[k + 1])
         p = seg.path_at(t[sel] - t0)
         s[sel], v[sel] = offset + p[:, 0], p[:, 1]
         offset += seg.length
@@ -111,7 +97,7 @@ def _log_planned_path(rec, result: RunResult, plan) -> None:
     if pos.ndim != 3 or pos.shape[0] == 0 or not result.body_names:
         return
     home = pos[0, tool_index(tuple(result.body_names))].copy()
-    wps = np.asarray(plan.waypoints if hasattr(plan, "waypoints") else (plan.start, plan.goal), dtype=float)
+    wps = np.asarray(plan.waypoints, dtype=float)
     pts = np.repeat(home[None], len(wps), axis=0)
     for i, c in enumerate("xyz"):
         if c in names:
@@ -124,7 +110,7 @@ def _log_phase(rec, plan, t: np.ndarray, s: np.ndarray, v: np.ndarray) -> None:
     for child in ("planned", "trajectory", "state", "switching_curve"):
         rec.log(f"{PATH_PHASE}/{child}", _FLIP_Y, static=True)
     strips, offset = [], 0.0
-    for k, seg in enumerate(_segments(plan)):
+    for k, seg in enumerate(plan.segments):
         tt = np.linspace(0.0, seg.duration, CURVE_SAMPLES)
         p = seg.path_at(tt)
         strips.append(np.stack([offset + p[:, 0], p[:, 1]], axis=-1))

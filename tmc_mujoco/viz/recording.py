@@ -183,7 +183,7 @@ def log_run(
         log_phase(rec, name, trace, time, idx)
         log_events(rec, name, trace, metrics[name])
     log_world(rec, result, tool_path)
-    if getattr(result, "path", None) is not None:
+    if result.path is not None:
         from .path import log_path
 
         log_path(rec, result, decimate)

@@ -113,17 +113,18 @@ def bench_gantry_lines(models, moves=GANTRY_MOVES, mujoco: bool = True) -> list[
         row = {"start": p0, "goal": p1, "t_line": line.duration, "t_sync": sync.t_sync,
                "sync_planned_dev": _line_deviation(pts, p0, p1)}
         if mujoco:
-            row |= _measured(p0, p1, line.duration, sync.t_sync)
+            row |= _measured(p0, p1, sync.t_sync)
         out.append(row)
     return out
 
 
-def _measured(p0, p1, t_line: float, t_sync: float) -> dict:
-    from ...sim.path_run import run
+def _measured(p0, p1, t_sync: float) -> dict:
+    from ...sim.run import run
+    from ..gantry import MARGIN
     from ..line_move import line_scenario
     from ..move import move_scenario
 
-    r = run(line_scenario((p0, p1), t_line))
+    r = run(line_scenario((p0, p1)), margin=MARGIN)
     s = run(move_scenario(p0, p1, t_sync))
     pts = np.stack([s.axes[n].position for n in "xyz"], axis=-1)
     return {"line_measured_dev": r.path.max_deviation, "sync_measured_dev": _line_deviation(pts, p0, p1)}

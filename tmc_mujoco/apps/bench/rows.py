@@ -66,7 +66,7 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    from ...sim.stepping import mujoco_version
+    from ...sim.bare import mujoco_version
 
     try:
         import ruckig

@@ -26,8 +26,8 @@ def bench_sim(repeats: int) -> dict:
         ``modes`` (the names of the ``sim.run`` entries, by mode).
     """
     from ...control import make_controller
+    from ...sim import bare as bare_loop
     from ...sim import run as sim
-    from ...sim import stepping
 
     scenario, m, ids = gantry()
     n_ticks = max(1, round(scenario.duration / scenario.control_period))
@@ -40,7 +40,7 @@ def bench_sim(repeats: int) -> dict:
             ctl = make_controller("exact", ident.model, scenario.control_period)
             ctl.set_target(scenario.axes[name].reference[0][1])
             controllers.append(ctl)
-        return stepping.time_loop_control(m, ids, controllers, n_ticks, n_sub)
+        return bare_loop.time_loop_control(m, ids, controllers, n_ticks, n_sub)
 
     def wall(fn):
         def once():
@@ -50,8 +50,8 @@ def bench_sim(repeats: int) -> dict:
         return once
 
     fns = {
-        "bare mj_step": lambda: stepping.time_bare_steps(m, ids, n_steps),
-        "mj_step + no-op Python mjcb_control": lambda: stepping.time_bare_steps(m, ids, n_steps, _no_op),
+        "bare mj_step": lambda: bare_loop.time_bare_steps(m, ids, n_steps),
+        "mj_step + no-op Python mjcb_control": lambda: bare_loop.time_bare_steps(m, ids, n_steps, _no_op),
         "mj_step + exact controllers from the loop": loop_control,
     }
     modes = {}

@@ -211,10 +211,6 @@ def write_text(path: Path | str, text: str) -> Path:
     return Path(path)
 
 
-def write_json(path: Path | str, data) -> Path:
-    return write_text(path, json_text(data))
-
-
 def _identity(path: Path) -> tuple:
     """What two paths must share to be the same file: (device, inode) if it exists, else its resolved name."""
     try:

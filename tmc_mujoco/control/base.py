@@ -5,6 +5,7 @@ one :class:`AxisController` per axis (through :class:`AxisLaws`) or one law for 
 from __future__ import annotations
 
 import inspect
+import operator
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -187,9 +188,11 @@ class AxisLaws(Law):
     def __init__(self, controllers: Sequence[AxisController]):
         self.controllers = tuple(controllers)
         self.models = tuple(c.base_model for c in self.controllers)
+        # bound once: this is the run's per-tick path, where a call through the instance costs a lookup per axis
+        self._calls = tuple(c.__call__ for c in self.controllers)
 
     def __call__(self, t, xs, vs):
-        return [c(x, v) for c, x, v in zip(self.controllers, xs, vs, strict=True)]
+        return list(map(operator.call, self._calls, xs, vs))
 
     def start_move(self, i, target, bound_scale=1.0, delay_ticks=0):
         # only the exact law waits at rest (a synchronized move's delay): the others take no delay

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from dataclasses import dataclass
 
 import mujoco
@@ -40,6 +41,14 @@ __all__ = ["MODES", "Run", "prepare", "run"]
 def _ticks(t: float, period: float) -> int:
     """First tick index at or after time t (tolerant of the rounding in k*period)."""
     return math.ceil(t / period - 1e-9)
+
+
+def _picker(index: list[int]):
+    """``seq -> tuple(seq[i] for i in index)``, at C speed (itemgetter of one index returns the item alone)."""
+    if len(index) == 1:
+        i = index[0]
+        return lambda seq: (seq[i],)
+    return operator.itemgetter(*index)
 
 
 @dataclass
@@ -207,7 +216,7 @@ class Run:
         d, law, period = self.d, self.law, self.period
         # Memoryviews of d's arrays (valid while d lives): their tolist() and item writes cost half numpy's.
         qpos, qvel, ctrl = memoryview(d.qpos), memoryview(d.qvel), memoryview(d.ctrl)
-        iq, iv = self.qpos_index, self.dof_index
+        xs_of, vs_of = _picker(self.qpos_index), _picker(self.dof_index)
         outs = [(ax.ident.ctrl_index, ax.ident.hold) for ax in self.axes]
         events = set(self.events())
         add_tick, add_q, add_v, add_u = (self._ticks_done.append, self._q_flat.extend, self._v_flat.extend,
@@ -217,7 +226,7 @@ class Run:
             if k in events:
                 self.at_event(k)
             q, v = qpos.tolist(), qvel.tolist()
-            us = law(k * period, [q[i] for i in iq], [v[i] for i in iv])
+            us = law(k * period, xs_of(q), vs_of(v))
             for (ic, hold), u in zip(outs, us):  # noqa: B905 - one input per axis, the law's contract
                 ctrl[ic] = u + hold
             add_u(us)

@@ -97,24 +97,30 @@ def step(run: Stepped, mode: str) -> None:
     run.compute(run.n_ticks)  # the final state, with the input the law would apply next (not applied)
 
 
-def _advance(run: Stepped, k: int) -> None:
-    """Tick k's physics steps, checked (:meth:`Watch.physics`) and recorded after each one where asked."""
+def _advancer(run: Stepped):
+    """``advance(k)``: tick k's physics steps, checked (:meth:`Watch.physics`) and recorded after each one where
+    asked; else all of them in one call (this is the per-tick path: nothing looked up in it)."""
     m, d, n_sub, watch, rec = run.m, run.d, run.n_sub, run.watch, run.steps
+    step_ = mujoco.mj_step
     if rec is None and not watch.per_step:
-        mujoco.mj_step(m, d, n_sub)
-        return
-    h, j0 = float(m.opt.timestep), k * n_sub
-    for j in range(j0 + 1, j0 + n_sub + 1):
-        mujoco.mj_step(m, d)
-        if rec is not None:
-            rec.at(j, d.qpos)
-        if watch.per_step:
-            watch.physics(d, j * h)
+        return lambda k: step_(m, d, n_sub)
+    h, per_step, physics = float(m.opt.timestep), watch.per_step, watch.physics
+
+    def advance(k: int) -> None:
+        j0 = k * n_sub
+        for j in range(j0 + 1, j0 + n_sub + 1):
+            step_(m, d)
+            if rec is not None:
+                rec.at(j, d.qpos)
+            if per_step:
+                physics(d, j * h)
+
+    return advance
 
 
 def _callback(run: Stepped) -> None:
     """Every tick through the MuJoCo control callback, installed for the stepping and restored after it."""
-    d, compute, watch = run.d, run.compute, run.watch
+    d, compute, tick, advance = run.d, run.compute, run.watch.tick, _advancer(run)
     # MuJoCo calls this at every RK4 stage: the three calls after the armed one must cost as little as a no-op.
     now, armed = 0, False
 
@@ -129,10 +135,10 @@ def _callback(run: Stepped) -> None:
     try:
         for k in range(run.n_ticks):
             now, armed = k, True
-            _advance(run, k)
+            advance(k)
             if armed:  # pragma: no cover - MuJoCo always calls the callback in mj_step
                 raise RuntimeError("the control callback was not called")
-            watch.tick(d, k + 1)
+            tick(d, k + 1)
     finally:
         mujoco.set_mjcb_control(previous)
 
@@ -184,7 +190,7 @@ def _accepted(run: Stepped, tq: np.ndarray, tv: np.ndarray, horizon: int) -> int
 def _batched(run: Stepped) -> None:
     """Held stretches rolled out in C where the law promises them, every other tick from the Python loop."""
     m, d, n_ticks, n_sub, watch, period = run.m, run.d, run.n_ticks, run.n_sub, run.watch, run.period
-    roll = _Rollout(m)
+    roll, advance = _Rollout(m), _advancer(run)
     nq, nv = m.nq, m.nv
     next_event = iter(run.events() + [n_ticks])
     event = next(next_event)
@@ -197,7 +203,7 @@ def _batched(run: Stepped) -> None:
         horizon = min(run.law.hold_ticks(), event - k, n_ticks - k, cap)
         # A rollout does not report its contacts: where one can act on an axis, every tick is stepped and watched.
         if horizon <= 1 or k < resume_at or watch.contact_possible:
-            _advance(run, k)
+            advance(k)
             k += 1
             watch.tick(d, k)
             continue

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from tmc_mujoco import AxisModel, cli
+from tmc_mujoco.apps import gantry
 from tmc_mujoco.apps import move as move_app
 from tmc_mujoco.core import sync
 from tmc_mujoco.core.sync import plan_synchronized
@@ -21,7 +22,7 @@ from tmc_mujoco.sim.run import run
 
 @pytest.fixture(scope="module")
 def gantry_ids():
-    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in move_app.GANTRY_AXES})
+    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in gantry.GANTRY_AXES})
 
 
 # --- the ``move`` command ----------------------------------------------------------------------------------------
@@ -33,13 +34,13 @@ def test_cli_move_summary_and_table(tmp_path, capsys, gantry_ids):
     data = json.loads(summ.read_text())
     # move drives the bundled gantry scenario's machine: the identified axes with its drives' caps
     caps = {n: a.v_max for n, a in move_app.machine().axes.items()}
-    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in move_app.GANTRY_AXES]
+    models = [dataclasses.replace(gantry_ids[n].model, v_max=caps[n]) for n in gantry.GANTRY_AXES]
     sp = plan_synchronized(models, [(0.1, 0.0), (0.0, 0.0), (0.2, 0.0)], [-0.2, 0.15, -0.1])
     assert data["t_sync"] == sp.t_sync and data["slowest"] == "x"
     assert f"T_sync = {sp.t_sync:.9f} s" in out
     assert {"scenario", "model", "controller", "timestep", "control_period", "duration", "axes"} <= set(data)
     assert data["duration"] == pytest.approx(sp.t_sync + move_app.MARGIN, abs=1e-3)
-    for i, name in enumerate(move_app.GANTRY_AXES):
+    for i, name in enumerate(gantry.GANTRY_AXES):
         mv = data["axes"][name]["moves"][0]
         assert mv["analytic_time"] == sp.t_sync and mv["own_time"] == sp.own_times[i]
         assert mv["scale"] == sp.scales[i]
@@ -109,9 +110,9 @@ def test_simulate_summary_of_a_synchronized_scenario_plans_t_sync(tmp_path):
     axes = data["axes"]
     n_moves = len(axes["x"]["moves"])
     for k in range(n_moves):
-        moves = [axes[n]["moves"][k] for n in move_app.GANTRY_AXES]
+        moves = [axes[n]["moves"][k] for n in gantry.GANTRY_AXES]
         # each axis's own T* planned here from the summary's model and move, not read from the summary
-        for n, mv in zip(move_app.GANTRY_AXES, moves, strict=True):
+        for n, mv in zip(gantry.GANTRY_AXES, moves, strict=True):
             ax = axes[n]
             limits = {"v_max": ax["v_max"] if ax["v_max"] is not None else math.inf, "coulomb": ax["coulomb"]}
             own = AxisModel(ax["a"], ax["b"], ax["u_max"], ax["u_min"], **limits).plan(

@@ -16,13 +16,8 @@ import numpy as np
 import pytest
 
 from tmc_mujoco.control.path import PathController
-from tmc_mujoco.control.path_models import map_models, sliding_models
 from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.discrete import TickMap
-from tmc_mujoco.core.line import plan_line
-from tmc_mujoco.core.line_ticks import tick_aligned_line
-
-HEADROOM = 3e-4  # as the run plans (sim/path_run.py)
 
 
 def step(tm: TickMap, x: float, v: float, u: float) -> tuple[float, float]:
@@ -41,12 +36,11 @@ def euler_map(a: float, b: float, h: float) -> TickMap:
 
 
 def controller(models, maps, start, goal, h):
-    """The controller and its plan, as the run makes them: the line on the maps' continuous twins, with each axis's
-    friction in its bounds, tick-aligned."""
-    twins = map_models(models, maps)
-    d = np.subtract(goal, start)
-    plan = tick_aligned_line(sliding_models(twins, d / np.linalg.norm(d)), start, goal, h, HEADROOM)
-    return PathController(models, h, plan, maps, headroom=HEADROOM), plan
+    """The controller and the plan it made, as the run makes it: the line on the maps' continuous twins, with each
+    axis's friction in its bounds, tick-aligned."""
+    ctl = PathController(models, h, (start, goal), maps)
+    (line,) = ctl.plan.segments  # a line is a one-segment path
+    return ctl, line
 
 
 @pytest.mark.parametrize(("alpha", "beta", "gamma", "delta", "x0", "v0", "goal", "u0", "u1"), [
@@ -61,21 +55,17 @@ def controller(models, maps, start, goal, h):
     (2.0, 0.25, 0.5, -2.0, 0.0, 0.0, 3.0, -24.0 / 29.0, 6.0 / 29.0),
 ])
 def test_the_deadbeat_pair_lands_on_its_map_in_two_ticks(alpha, beta, gamma, delta, x0, v0, goal, u0, u1):
-    """Onto a goal at rest (a zero-length plan): the first two inputs are the hand-solved pair and the state is the
-    goal at rest after them; then the hold, 0."""
+    """The deadbeat onto a reference at rest two ticks ahead: the first input is the hand-solved pair's first; after
+    it, the deadbeat from the new state gives the pair's second, and the state is the goal at rest."""
     tm = TickMap(1.0, alpha, beta, gamma, delta)
     model = AxisModel(math.log(beta), 1.0, 100.0, -100.0)
-    ctl = PathController([model], 1.0, plan_line([model], (goal,), (goal,)), [tm])
-    x, v = x0, v0
-    got = []
-    for k in range(4):
-        u = ctl(float(k), [x], [v])[0]
-        got.append(u)
-        x, v = step(tm, x, v, u)
-        if k == 1:
-            assert (x, v) == pytest.approx((goal, 0.0), abs=1e-14)
-    assert got[:2] == pytest.approx([u0, u1], rel=1e-14, abs=1e-14)
-    assert got[2:] == pytest.approx([0.0, 0.0], abs=1e-14)
+    ctl = PathController([model], 1.0, ((goal - 1.0,), (goal,)), [tm])
+    first = ctl._deadbeat([x0], [v0], [(goal, 0.0)])[0]
+    x, v = step(tm, x0, v0, first)
+    # one tick later the reference is still the goal at rest: the pair's second input is the first of the new pair
+    second = ctl._deadbeat([x], [v], [(goal, 0.0)])[0]
+    x, v = step(tm, x, v, second)
+    assert (first, second) == pytest.approx((u0, u1), rel=1e-14, abs=1e-14)
     assert (x, v) == pytest.approx((goal, 0.0), abs=1e-14)
 
 

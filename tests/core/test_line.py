@@ -11,7 +11,6 @@ axis data, and the documented zero-length and start-speed rules.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -129,32 +128,17 @@ def test_random_lines_against_event_driven_integration():
         assert plan.duration == pytest.approx(reference_time(axes, start, goal), rel=1e-8)
 
 
-@dataclass(frozen=True)
-class _Capped:
-    """An axis with a velocity cap, as AxisModel will have (duck-typed: plan_line reads ``v_max`` if present)."""
-
-    a: float
-    b: float
-    u_max: float
-    u_min: float
-    v_max: float
-
-    @property
-    def acc_pos(self):
-        return max(self.b * self.u_max, self.b * self.u_min)
-
-    @property
-    def acc_neg(self):
-        return min(self.b * self.u_max, self.b * self.u_min)
+def _capped(a, b, u_max, u_min, v_max):
+    return AxisModel(a, b, u_max, u_min, v_max=v_max)
 
 
 def test_velocity_cap_cruise():
-    ax = _Capped(0.0, 1.0, 2.0, -1.0, 0.5)
+    ax = _capped(0.0, 1.0, 2.0, -1.0, 0.5)
     plan = plan_line([ax], [0.0], [3.0])
     want = 3.0 / 0.5 + 0.5 / 2 * (1 / 2.0 + 1 / 1.0)  # L/v + v/2 (1/A + 1/B)
     assert plan.duration == pytest.approx(want, rel=1e-14)
     assert plan.v_peak == 0.5 and [a.kind for a in plan.arcs] == ["accelerate", "cruise", "brake"]
-    damped = [_Capped(-1.0, 1.0, 2.0, -1.0, 0.8), _Capped(-0.3, 2.0, 1.0, -1.0, 2.0)]
+    damped = [_capped(-1.0, 1.0, 2.0, -1.0, 0.8), _capped(-0.3, 2.0, 1.0, -1.0, 2.0)]
     plan = plan_line(damped, [0.0, 0.0], [2.0, 1.0])
     d = np.array([2.0, 1.0]) / math.sqrt(5.0)
     assert plan.duration == pytest.approx(reference_time(damped, [0, 0], [2, 1], min(0.8 / d[0], 2.0 / d[1])),
@@ -403,14 +387,14 @@ def test_terminal_and_brake_speeds_by_hand():
     assert v_brake_of([(0.0, 4.0, -0.25, -1.0, 0)]) == math.inf
 
 
-def test_arc_time_and_speed_down_by_hand():
+def testarc_time_andspeed_down_by_hand():
     from scipy.integrate import solve_ivp
 
-    from tmc_mujoco.core.line_arcs import _arc_time, _speed_down
+    from tmc_mujoco.core.line_arcs import arc_time, speed_down
 
-    assert _arc_time(-1.0, 2.0, 2.0, 2.0) == 0.0  # at an equilibrium speed, staying there: no time
-    assert _arc_time(-1.0, 2.0, 2.0, 3.0) == math.inf  # from it to elsewhere: never
-    assert _arc_time(0.0, 1.0, 0.5, 2.0) == pytest.approx(1.5, rel=1e-15)  # v' = 1
+    assert arc_time(-1.0, 2.0, 2.0, 2.0) == 0.0  # at an equilibrium speed, staying there: no time
+    assert arc_time(-1.0, 2.0, 2.0, 3.0) == math.inf  # from it to elsewhere: never
+    assert arc_time(0.0, 1.0, 0.5, 2.0) == pytest.approx(1.5, rel=1e-15)  # v' = 1
     # the speed 0.3 s before a braking arc v' = -v - 2 ends at 0.5 m/s, by integrating backward
     sol = solve_ivp(lambda _t, v: [-v[0] - 2.0], (0.3, 0.0), [0.5], rtol=1e-12, atol=1e-14)
-    assert _speed_down(-1.0, -2.0, 0.5, 0.3) == pytest.approx(sol.y[0, -1], rel=1e-10)
+    assert speed_down(-1.0, -2.0, 0.5, 0.3) == pytest.approx(sol.y[0, -1], rel=1e-10)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tmc_mujoco.apps import gantry
 from tmc_mujoco.apps import move as move_app
 from tmc_mujoco.core.sync import plan_synchronized
 from tmc_mujoco.metrics import run_metrics
@@ -19,7 +20,7 @@ from tmc_mujoco.sim.run import run
 # --- MuJoCo: the synchronized controller mode --------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def gantry_ids():
-    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in move_app.GANTRY_AXES})
+    return identify_axes(load_model(models_dir() / "cartesian3.xml"), {n: n for n in gantry.GANTRY_AXES})
 
 
 @pytest.mark.parametrize(
@@ -32,16 +33,16 @@ def gantry_ids():
     ],
 )
 def test_mujoco_axes_arrive_together(gantry_ids, start, targets, slowest):
-    models = [gantry_ids[n].model for n in move_app.GANTRY_AXES]
+    models = [gantry_ids[n].model for n in gantry.GANTRY_AXES]
     sp = plan_synchronized(models, [(s, 0.0) for s in start], targets)
-    assert move_app.GANTRY_AXES[sp.slowest] == slowest
+    assert gantry.GANTRY_AXES[sp.slowest] == slowest
     # T_sync independently of plan_synchronized: the max of the axes' own T*, each planned alone
     t_sync = max(m.plan((s, 0.0), t).duration for m, s, t in zip(models, start, targets, strict=True))
     assert sp.t_sync == t_sync
     result = run(move_app.move_scenario(start, targets, sp.t_sync))
     metrics = run_metrics(result)
     h = result.control_period
-    for i, name in enumerate(move_app.GANTRY_AXES):
+    for i, name in enumerate(gantry.GANTRY_AXES):
         mm = metrics[name][0]
         trace = result.axes[name]
         u = trace.control[:-1]
@@ -109,7 +110,7 @@ def test_a_synchronized_moves_executed_plan_is_the_one_the_axes_ran():
     executed plan (scaled bounds, after any wait): its switch falls within a tick of the measured input's first sign
     change, which the own full-bound plan's does not for a scaled axis."""
     from tmc_mujoco.apps.move import move_scenario
-    from tmc_mujoco.sim.path_run import run
+    from tmc_mujoco.sim.run import run
 
     for goal in ((0.3, -0.2, 0.15), (0.1, 0.4, -0.05)):
         res = run(move_scenario((0.0, 0.0, 0.0), goal, 0.7))

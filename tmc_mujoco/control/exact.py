@@ -13,19 +13,19 @@ from ..errors import InfeasibleStateError, InvalidParameter
 from . import soft_plans
 from .base import AxisController
 from .exact_constants import (
-    _FIT_MIN_TICKS,
-    _FIT_TICKS,
-    _FIT_TOL,
-    _FITTED_REST,
-    _FOLLOW_TOL,
-    _FRICTION_REST,
-    _LOAD_TOL,
-    _MAX_SIGN_CHANGES,
-    _REST_HOLD_TICKS,
-    _REST_TOL,
-    _SOFT_LEAD,
     APPROACH_ALPHA,
     APPROACH_K2_TICKS,
+    FIT_MIN_TICKS,
+    FIT_TICKS,
+    FIT_TOL,
+    FITTED_REST,
+    FOLLOW_TOL,
+    FRICTION_REST,
+    LOAD_TOL,
+    MAX_SIGN_CHANGES,
+    REST_HOLD_TICKS,
+    REST_TOL,
+    SOFT_LEAD,
 )
 from .exact_load import LoadEstimate
 from .exact_ticks import TickPlans
@@ -65,7 +65,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
 
     On the plant it plans on, the result arrives within two ticks of T*, the sign of u changes at most twice (the
     switch, and possibly the landing tick), and it is silent at rest. Under model error the law refits its map from
-    the ticks it has seen (see ``_FIT_TICKS``) and, should it still enter a limit cycle, hands the move to a PTOS
+    the ticks it has seen (see ``FIT_TICKS``) and, should it still enter a limit cycle, hands the move to a PTOS
     final approach (:attr:`approach_engaged`); neither happens on the plant it plans on.
 
     With a velocity cap or Coulomb friction (``model.v_max``, ``model.coulomb``; the tick map's ``coulomb``) the same
@@ -106,7 +106,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         self._sign, self._sign_changes, self._approach = 0.0, 0, None
         self._wait = 0  # ticks of a timed hold before the move starts
         self._adrift = False  # the last re-plan followed a tick off the plan
-        self._seen = collections.deque(maxlen=_FIT_TICKS)  # (v, u, v one tick later)
+        self._seen = collections.deque(maxlen=FIT_TICKS)  # (v, u, v one tick later)
         self._last = None  # (v, u) of the last tick, u as applied
         self._off_map = False  # the last tick's velocity was not the map's prediction (a load, model error)
         self._tick_before = None  # the tick before the last: (v, u applied, v one tick later, load it told, off map)
@@ -183,7 +183,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
             if u != 0.0 and math.copysign(1.0, u) != self._sign:
                 self._sign_changes += self._sign != 0.0
                 self._sign = math.copysign(1.0, u)
-            if self._sign_changes <= _MAX_SIGN_CHANGES:
+            if self._sign_changes <= MAX_SIGN_CHANGES:
                 return u
             soft, c = self.tick_map.soft, self.tick_map.coulomb
             # the friction's band near standstill at the approach's inputs (about +-the friction)
@@ -206,25 +206,25 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         that the friction stops it inside the band under the hold input (in the band where the friction is not
         saturated the velocity decays as e^(-r t), so the axis moves on by |v|/r; sliding, by v^2/(2*F'))."""
         xi, v = abs(xi), abs(v)
-        band = _REST_TOL * self._scale_x
-        if xi <= band and v <= _REST_TOL * self._scale_v:
+        band = REST_TOL * self._scale_x
+        if xi <= band and v <= REST_TOL * self._scale_v:
             return True
-        return self.tick_map.coulomb != 0.0 and v <= _FRICTION_REST * self._scale_v and \
+        return self.tick_map.coulomb != 0.0 and v <= FRICTION_REST * self._scale_v and \
             xi + self._coast(v) <= self._friction_band()
 
     def _friction_band(self) -> float:
         """The rest band a frictional axis coasts into: the rest band, or on a friction law fitted by the refit
-        (which only approximates the simulator's near standstill) _FITTED_REST of the move's scale: a landing
+        (which only approximates the simulator's near standstill) FITTED_REST of the move's scale: a landing
         planned on that law this close to the target misses by more than it would gain."""
-        return (_REST_TOL if self.tick_map.soft is self._soft else _FITTED_REST) * self._scale_x
+        return (REST_TOL if self.tick_map.soft is self._soft else FITTED_REST) * self._scale_x
 
     def _at_rest_many(self, xi, v) -> np.ndarray:
         """:meth:`_at_rest` over arrays."""
         xi, v = np.abs(xi), np.abs(v)
-        band = _REST_TOL * self._scale_x
-        rest = (xi <= band) & (v <= _REST_TOL * self._scale_v)
+        band = REST_TOL * self._scale_x
+        rest = (xi <= band) & (v <= REST_TOL * self._scale_v)
         if self.tick_map.coulomb != 0.0:
-            rest |= (v <= _FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= self._friction_band())
+            rest |= (v <= FRICTION_REST * self._scale_v) & (xi + self._coast(v) <= self._friction_band())
         return rest
 
     def _coast(self, v):
@@ -261,7 +261,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
             if queue:  # the block is done: the plan's next one
                 return self._promise(xi, x2, queue)
         if self._at_rest(xi, x2):
-            self._hold = ("rest", _REST_HOLD_TICKS, 0.0)
+            self._hold = ("rest", REST_HOLD_TICKS, 0.0)
             return 0.0
         if self.corrections == 0 and self._off_map:
             self._correct()
@@ -279,7 +279,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         first_change = plan.first_change
         # the tick plan takes over two ticks before the first change; on a map with the simulator's friction law
         # (weaker braking near standstill) the change comes earlier than the continuous plan's: a few ticks more
-        lead = 2.0 + (_SOFT_LEAD if self.tick_map.soft is not None else 0)
+        lead = 2.0 + (SOFT_LEAD if self.tick_map.soft is not None else 0)
         if first_change >= lead * h:
             # u1 until its first change is two ticks away, if the state follows the model's arc (then each tick's
             # plan is the tail of this one); promised a tick short of that, so rounding cannot move the decision.
@@ -333,7 +333,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
     def _follows(self, xi, v, ticks, u):
         """Whether (xi, v) is, to rounding, the model's state ``ticks`` ticks after the promise under input u."""
         xp, vp = self.tick_map.advance(self._arc_start[0], self._arc_start[1], u, ticks)
-        return abs(xi - xp) <= _FOLLOW_TOL * self._scale_x and abs(v - vp) <= _FOLLOW_TOL * self._scale_v
+        return abs(xi - xp) <= FOLLOW_TOL * self._scale_x and abs(v - vp) <= FOLLOW_TOL * self._scale_v
 
     def hold_ticks(self):
         return self._hold[1] - self._since
@@ -354,7 +354,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
         xp, vp = self.tick_map.advance_many(self._arc_start[0], self._arc_start[1], u, j)
         # Half the scalar rule's tolerance: numpy's and libm's exp differ in the last bit, and a tick refused here is
         # simply computed by the scalar rule, while one accepted here must be accepted there too.
-        tol = 0.5 * _FOLLOW_TOL
+        tol = 0.5 * FOLLOW_TOL
         return (np.abs(xi - xp) <= tol * self._scale_x) & (np.abs(v - vp) <= tol * self._scale_v)
 
     def _quiet(self, v) -> np.ndarray:
@@ -366,14 +366,14 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
             pred = np.array([tm.advance(0.0, w, u, 1)[1] for w in prev.tolist()])
         else:
             pred = tm.beta * prev + tm.delta * u + tm.c2
-        return np.cumprod(np.abs(v - pred) <= _LOAD_TOL * self._scale_v).astype(bool)
+        return np.cumprod(np.abs(v - pred) <= LOAD_TOL * self._scale_v).astype(bool)
 
     def _correct(self) -> bool:
-        """Refit the map to the ticks seen (:func:`~tmc_mujoco.control.refit.refit_tick_map`, see _FIT_TICKS) and
+        """Refit the map to the ticks seen (:func:`~tmc_mujoco.control.refit.refit_tick_map`, see FIT_TICKS) and
         plan on it, and on the axis model it implies, from now on; False if the ticks determine no map."""
         tm = self.tick_map
         known = self.load if self._provisional is None else self._provisional
-        got = refit_tick_map(tm, self._seen, _FIT_MIN_TICKS, _FIT_TOL, known)
+        got = refit_tick_map(tm, self._seen, FIT_MIN_TICKS, FIT_TOL, known)
         if got is None:
             return False
         fitted, load = got
@@ -397,7 +397,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
 
     def observe(self, x1, x2):
         if len(x1):
-            # Only the last _FIT_TICKS of these ticks stay in the window: walk those.
+            # Only the last FIT_TICKS of these ticks stay in the window: walk those.
             vals = np.asarray(x2, dtype=float).tolist()
             start = max(0, len(vals) - (self._seen.maxlen or len(vals)))
             u = self._last[1]  # the output held

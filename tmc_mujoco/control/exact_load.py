@@ -8,14 +8,14 @@ import dataclasses
 
 from ..errors import InvalidParameter
 from .exact_constants import (
-    _LOAD_AGREE,
-    _LOAD_CONFIRM,
-    _LOAD_DISTINCT,
-    _LOAD_GAIN,
-    _LOAD_REST,
-    _LOAD_TOL,
-    _LOAD_ZERO,
     APPROACH_OBSERVER,
+    LOAD_AGREE,
+    LOAD_CONFIRM,
+    LOAD_DISTINCT,
+    LOAD_GAIN,
+    LOAD_REST,
+    LOAD_TOL,
+    LOAD_ZERO,
 )
 from .friction_landing import lost_input
 
@@ -25,7 +25,7 @@ class LoadEstimate:
 
     def _estimate(self, v_prev, u_prev, v):
         """The load estimate after the tick from v_prev under the applied u_prev to v (see the comment on loads)."""
-        off = self._off_map = abs(v - self._predicted(v_prev, u_prev + self.load)) > _LOAD_TOL * self._scale_v
+        off = self._off_map = abs(v - self._predicted(v_prev, u_prev + self.load)) > LOAD_TOL * self._scale_v
         if not off and self._provisional is None and not self._confirm:
             # the map held and nothing waits for a confirmation: the estimate stands (every tick on the nominal plant)
             self._tick_before = (v_prev, u_prev, v, self.load, False)
@@ -47,8 +47,8 @@ class LoadEstimate:
             self._confirm = False
             provisional, self._provisional = self._provisional, None
             m = self._unshifted
-            if abs(told - self.load) > max(_LOAD_CONFIRM * max(m.u_max, -m.u_min),
-                                           _LOAD_GAIN * abs(u_prev - before[1])):
+            if abs(told - self.load) > max(LOAD_CONFIRM * max(m.u_max, -m.u_min),
+                                           LOAD_GAIN * abs(u_prev - before[1])):
                 self._gain_error = True  # no more provisional loads until the refit has measured it
                 self._set_load(provisional)
                 return
@@ -57,14 +57,14 @@ class LoadEstimate:
             return
         m = self._unshifted
         bound = max(m.u_max, -m.u_min)
-        if self.load != 0.0 and abs(told - self.load) <= _LOAD_CONFIRM * bound and self._clear(v_prev, v):
+        if self.load != 0.0 and abs(told - self.load) <= LOAD_CONFIRM * bound and self._clear(v_prev, v):
             # a load known to a few digits (learned in the friction's band), told exactly
             self._set_load(told)
             return
         if before is None:
             return
         if u_prev == before[1] and before[3] is not None and self._gain_error and \
-                max(abs(v_prev), abs(v)) <= _LOAD_REST * self._scale_v:
+                max(abs(v_prev), abs(v)) <= LOAD_REST * self._scale_v:
             # Near rest a model error hides no load: a drift error's miss goes with v, a gain error's with the
             # input and the load together, which the estimate drives to zero as the input comes to hold the axis
             # (each tick tells the load again, a gain error's fraction closer).
@@ -78,9 +78,9 @@ class LoadEstimate:
                 self._provisional, self._confirm = None, False
                 self._set_load(told)
             return
-        if before[3] is None or abs(told - before[3]) > _LOAD_AGREE * bound:
+        if before[3] is None or abs(told - before[3]) > LOAD_AGREE * bound:
             return
-        if abs(u_prev - before[1]) >= _LOAD_DISTINCT * bound:
+        if abs(u_prev - before[1]) >= LOAD_DISTINCT * bound:
             # Two ticks under different inputs lost the same: a load (a gain error loses in proportion to the input)
             self._provisional, self._confirm = None, False
             self._set_load(told)
@@ -98,7 +98,7 @@ class LoadEstimate:
     def _predicted(self, v, u):
         """The map's velocity one tick after v under the total input u: ``TickMap.advance``, with its two commonest
         cases written out, a tick at rest that the friction holds and a tick sliding clear of the friction's band
-        (affine there: the map's own numbers agree with the closed form to rounding, far inside _LOAD_TOL)."""
+        (affine there: the map's own numbers agree with the closed form to rounding, far inside LOAD_TOL)."""
         tm = self.tick_map
         soft = tm.soft
         if soft is not None:
@@ -162,9 +162,9 @@ class LoadEstimate:
         self._shift()
 
     def _resolved(self, load: float) -> float:
-        """The load as the law plans on it: 0.0 below what a tick can tell (see _LOAD_ZERO)."""
+        """The load as the law plans on it: 0.0 below what a tick can tell (see LOAD_ZERO)."""
         m = self._unshifted
-        return 0.0 if abs(load) <= _LOAD_ZERO * max(m.u_max, -m.u_min) else load
+        return 0.0 if abs(load) <= LOAD_ZERO * max(m.u_max, -m.u_min) else load
 
     def _shift(self):
         """The planning model: the move's bounds shifted by the load estimate; by a provisional one only where it

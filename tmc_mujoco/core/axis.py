@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import arcs, limits, planner
 from .axis_plan import MinTimePlan, from_raw_pieces
-from .checks import _LOG_HUGE, _T_MAX, _T_MAX_SQ, _T_MIN, _TINY, _finite, _finite_array
+from .checks import LOG_HUGE, T_MAX, T_MAX_SQ, T_MIN, TINY, finite, finite_array
 
 
 def _derived(a: float, b: float, u_max: float, u_min: float, v_max: float, coulomb: float) -> dict:
@@ -58,10 +58,10 @@ class AxisModel:
     coulomb: float = 0.0
 
     def __post_init__(self):
-        a = _finite("a", self.a)
-        b = _finite("b", self.b)
-        u_max = _finite("u_max", self.u_max)
-        u_min = -u_max if self.u_min is None else _finite("u_min", self.u_min)
+        a = finite("a", self.a)
+        b = finite("b", self.b)
+        u_max = finite("u_max", self.u_max)
+        u_min = -u_max if self.u_min is None else finite("u_min", self.u_min)
         if b == 0.0:
             raise InvalidParameter("b must be nonzero (the input must act on the axis), got 0.0")
         if u_max <= 0.0:
@@ -70,18 +70,18 @@ class AxisModel:
             raise InvalidParameter(f"u_min must be < 0 (the hold input 0 must lie inside the bounds), got {u_min!r}")
         for name, u in (("u_max", u_max), ("u_min", u_min)):
             acc = abs(b * u)
-            if not _TINY <= acc <= sys.float_info.max:
+            if not TINY <= acc <= sys.float_info.max:
                 raise InvalidParameter(
                     f"|b*{name}| = {acc!r} m/s^2 (b = {b!r}, {name} = {u!r}) "
                     f"{'overflows' if acc > 1.0 else 'underflows'}; |b*u_max| and |b*u_min| must lie in "
-                    f"[{_TINY:.4g}, {sys.float_info.max:.4g}] m/s^2"
+                    f"[{TINY:.4g}, {sys.float_info.max:.4g}] m/s^2"
                 )
         acc_min = min(abs(b * u_max), abs(b * u_min))
-        if a != 0.0 and acc_min / abs(a) / abs(a) < _TINY:
+        if a != 0.0 and acc_min / abs(a) / abs(a) < TINY:
             # the axis's length scale |b*u|/a^2 (every position in the arcs is a multiple of it) would be subnormal
             raise InvalidParameter(
                 f"a = {a!r} 1/s is too large for |b*u| = {acc_min!r} m/s^2: the length scale |b*u|/a^2 underflows; "
-                f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(_TINY) * 0.999999:.6g} 1/s"
+                f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(TINY) * 0.999999:.6g} 1/s"
             )
         v_max, coulomb = self._limits(u_max, u_min)
         # The frozen fields' checked values and the derived ones in one update of the instance's dict (what
@@ -110,13 +110,13 @@ class AxisModel:
             InvalidParameter: a value out of range, or bounds that cannot hold the axis at rest against the load
                 (``force_min < -gravity < force_max`` is needed) or move it against the friction.
         """
-        m = _finite("mass", mass)
+        m = finite("mass", mass)
         if not m > 0.0:
             raise InvalidParameter(f"mass must be > 0 kg, got {m!r}")
-        c = _finite("damping", damping)
-        f_hi = _finite("force_max", force_max)
-        f_lo = -f_hi if force_min is None else _finite("force_min", force_min)
-        g = _finite("gravity", gravity)
+        c = finite("damping", damping)
+        f_hi = finite("force_max", force_max)
+        f_lo = -f_hi if force_min is None else finite("force_min", force_min)
+        g = finite("gravity", gravity)
         if not f_lo < -g < f_hi:
             raise InvalidParameter(
                 f"the hold force {-g!r} N (against gravity = {g!r} N) must lie strictly inside "
@@ -133,7 +133,7 @@ class AxisModel:
             raise InvalidParameter(f"v_max must be a number > 0 (inf: no cap), got {self.v_max!r}") from None
         if not v_max > 0.0:
             raise InvalidParameter(f"v_max must be > 0 m/s (inf: no cap), got {v_max!r}")
-        coulomb = _finite("coulomb", self.coulomb)
+        coulomb = finite("coulomb", self.coulomb)
         if coulomb < 0.0:
             raise InvalidParameter(f"coulomb must be >= 0 (units of u), got {coulomb!r}")
         if not (u_max > coulomb and -u_min > coulomb and abs(self.b) * min(u_max, -u_min) > abs(self.b) * coulomb):
@@ -190,7 +190,7 @@ class AxisModel:
             # length scale underflow (then the constructor below says so): a copy, without the checks again.
             u_max, u_min = self.u_max * bound_scale, self.u_min * bound_scale
             acc = min(abs(self.b * u_max), abs(self.b * u_min))
-            if acc >= _TINY and (self.a == 0.0 or acc / abs(self.a) / abs(self.a) >= _TINY):
+            if acc >= TINY and (self.a == 0.0 or acc / abs(self.a) / abs(self.a) >= TINY):
                 new = object.__new__(AxisModel)
                 new.__dict__.update(self.__dict__, u_max=u_max, u_min=u_min)
                 new.__dict__.update(_derived(self.a, self.b, u_max, u_min, self.v_max, self.coulomb))
@@ -244,7 +244,7 @@ class AxisModel:
             InvalidParameter: an input that is not numbers, not finite, or shapes that do not broadcast; a state whose
                 T* lies outside the representable range (see :meth:`plan`).
         """
-        x1, x2, target = (_finite_array(name, value) for name, value in (("x1", x1), ("x2", x2), ("target", target)))
+        x1, x2, target = (finite_array(name, value) for name, value in (("x1", x1), ("x2", x2), ("target", target)))
         try:
             np.broadcast_shapes(x1.shape, x2.shape, target.shape)
         except ValueError:
@@ -263,7 +263,7 @@ class AxisModel:
             t = limits.min_time(self._lim_axis, xi, x2, xi_lo)
             feasible = np.isfinite(t)
             at_target = (xi_b == 0.0) & (v_b == 0.0)
-            bad = overflow | feasible & ~(((low >= _T_MIN) | at_target) & (high <= _T_MAX) & ~(t > _T_MAX))
+            bad = overflow | feasible & ~(((low >= T_MIN) | at_target) & (high <= T_MAX) & ~(t > T_MAX))
         if bad.any():
             i = int(np.flatnonzero(bad.ravel())[0])
             self._refuse(f"state {i} ({float(xi_b.ravel()[i])!r} m from the target, {float(v_b.ravel()[i])!r} m/s)",
@@ -292,7 +292,7 @@ class AxisModel:
         # finite Python floats as they are (x - x is nan for inf and nan); anything else through the checks
         if not (type(x1) is float and type(x2) is float and type(target) is float
                 and x1 - x1 == 0.0 and x2 - x2 == 0.0 and target - target == 0.0):
-            x1, x2, target = _finite("x0[0]", x1), _finite("x0[1]", x2), _finite("target", target)
+            x1, x2, target = finite("x0[0]", x1), finite("x0[1]", x2), finite("target", target)
         a = self.a
         if a > 0.0 and not planner.in_band(a, *self._brake, x2):
             lo, hi = self.velocity_bounds
@@ -304,8 +304,8 @@ class AxisModel:
         xi, xi_lo = arcs.two_sum(x1, -target) if target != 0.0 or x1 == 0.0 else (x1, 0.0)
         axi, av, lo, hi = abs(xi), abs(x2), self._acc_lo, self._acc_hi
         # the sizes of _duration_scale, inline: plan() is on the per-tick path
-        if not ((axi / hi >= _TINY or av / hi >= _T_MIN or (axi == 0.0 and av == 0.0))
-                and axi / lo <= _T_MAX_SQ and av / lo <= _T_MAX and abs(a) * axi / lo <= _T_MAX):
+        if not ((axi / hi >= TINY or av / hi >= T_MIN or (axi == 0.0 and av == 0.0))
+                and axi / lo <= T_MAX_SQ and av / lo <= T_MAX and abs(a) * axi / lo <= T_MAX):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", *self._duration_scale(axi, av))
         if self._pieces_axis is None:  # the two arcs: four numbers, the pieces built when first asked for
             t1, t2, acc1, acc2 = planner.solve_one(a, self._acc_pos, self._acc_neg, xi, x2, xi_lo)
@@ -317,7 +317,7 @@ class AxisModel:
                 return MinTimePlan(self, (x1, x2), target, 0.0, 0.0, self._acc_pos, self._acc_neg)
             plan = from_raw_pieces(self, (x1, x2), target, raw)
             switch = (raw[-1][3] + target, raw[-1][4]) if len(raw) > 1 else (x1, x2)  # as limits.place puts it
-        if not (plan.duration <= _T_MAX and math.isfinite(switch[0]) and math.isfinite(switch[1])):
+        if not (plan.duration <= T_MAX and math.isfinite(switch[0]) and math.isfinite(switch[1])):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan
 
@@ -325,7 +325,7 @@ class AxisModel:
     def horizon(self) -> float:
         """Longest time [s] over which the arcs can be run forward in double precision: ``ln(DBL_MAX)/a`` on an
         unstable axis (``e^(a*t)`` overflows beyond it), inf otherwise."""
-        return _LOG_HUGE / self.a if self.a > 0.0 else math.inf
+        return LOG_HUGE / self.a if self.a > 0.0 else math.inf
 
     def check_horizon(self, duration: float, what: str = "T*") -> None:
         """Refuse running this axis forward for ``duration`` [s] when ``e^(a*duration)`` overflows (a > 0).
@@ -336,10 +336,10 @@ class AxisModel:
         Raises:
             InvalidParameter: ``a*duration > ln(DBL_MAX) = 709.78``; the message names ``what``.
         """
-        if self.a > 0.0 and not self.a * duration <= _LOG_HUGE:
+        if self.a > 0.0 and not self.a * duration <= LOG_HUGE:
             raise InvalidParameter(
                 f"a*{what} = {self.a * duration:.6g} ({what} = {duration:.6g} s, a = {self.a!r} 1/s) exceeds "
-                f"ln(DBL_MAX) = {_LOG_HUGE:.2f}: the unstable axis's e^(a*t) overflows double precision when run "
+                f"ln(DBL_MAX) = {LOG_HUGE:.2f}: the unstable axis's e^(a*t) overflows double precision when run "
                 f"forward; at most {self.horizon:.6g} s (a nearer target, or less negative damping)"
             )
 
@@ -355,8 +355,8 @@ class AxisModel:
         return low, high
 
     def _refuse(self, what: str, low: float, high: float):
-        found = f"T* ~ {high:.3g} s, too large" if not high <= _T_MAX else f"T* ~ {low:.3g} s, too small"
+        found = f"T* ~ {high:.3g} s, too large" if not high <= T_MAX else f"T* ~ {low:.3g} s, too small"
         raise InvalidParameter(
-            f"{what}: {found} to plan in double precision (durations from {_T_MIN:.2g} s to {_T_MAX:.2g} s are "
+            f"{what}: {found} to plan in double precision (durations from {T_MIN:.2g} s to {T_MAX:.2g} s are "
             "representable: they enter the solver squared)"
         )

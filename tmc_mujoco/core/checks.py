@@ -13,14 +13,14 @@ from ..errors import InvalidParameter
 # Representable ranges (docs/limits.md). Durations enter the solver squared (K(t2) ~ t2^2, T^2 ~ |xi|/|A|,
 # (v/A)^2), so T* must lie between ~sqrt(DBL_MIN) and ~sqrt(DBL_MAX) (2^-8 of it, room for the O(1) factors); the
 # axis's length scale |A|/a^2 must be a normal float. On an unstable axis e^(a*t) overflows beyond a*t = ln(DBL_MAX).
-_TINY = sys.float_info.min
-_T_MIN = math.sqrt(_TINY)
-_T_MAX = math.sqrt(sys.float_info.max) * 2.0**-8
-_T_MAX_SQ = _T_MAX * _T_MAX
-_LOG_HUGE = math.log(sys.float_info.max)
+TINY = sys.float_info.min
+T_MIN = math.sqrt(TINY)
+T_MAX = math.sqrt(sys.float_info.max) * 2.0**-8
+T_MAX_SQ = T_MAX * T_MAX
+LOG_HUGE = math.log(sys.float_info.max)
 
 
-def _finite(name: str, value) -> float:
+def finite(name: str, value) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -30,7 +30,7 @@ def _finite(name: str, value) -> float:
     return x
 
 
-def _finite_array(name: str, value) -> np.ndarray:
+def finite_array(name: str, value) -> np.ndarray:
     try:
         x = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import jerk_solve
 from .axis import AxisModel
-from .checks import _T_MAX, _finite
+from .checks import T_MAX, finite
 from .jerk_arcs import propagate
 from .jerk_solve import Problem, Segment, Solution
 
@@ -168,11 +168,11 @@ def plan_rate_limited(model: AxisModel, state, target: float, u_rate: float, u0:
         x1, x2 = state
     except (TypeError, ValueError):
         raise InvalidParameter(f"state must be a pair (x1, x2), got {state!r}") from None
-    x1, x2, target = _finite("state[0]", x1), _finite("state[1]", x2), _finite("target", target)
-    rate = _finite("u_rate", u_rate)
+    x1, x2, target = finite("state[0]", x1), finite("state[1]", x2), finite("target", target)
+    rate = finite("u_rate", u_rate)
     if not rate > 0.0:
         raise InvalidParameter(f"u_rate must be > 0 (units of u per s), got {rate!r}")
-    u0 = _finite("u0", u0)
+    u0 = finite("u0", u0)
     if not model.u_min <= u0 <= model.u_max:
         raise InvalidParameter(f"u0 = {u0!r} must lie in [u_min, u_max] = [{model.u_min!r}, {model.u_max!r}]")
     cap = model.v_max if v_max is None else float(v_max)
@@ -198,7 +198,7 @@ def plan_rate_limited(model: AxisModel, state, target: float, u_rate: float, u0:
         raise InfeasibleStateError(
             f"no input with |du/dt| <= {rate!r} {what}reaches the target at rest from x = ({x1!r}, {x2!r}), "
             f"u0 = {u0!r} (a = {model.a!r} 1/s)")
-    if not best[1].duration <= _T_MAX:
+    if not best[1].duration <= T_MAX:
         raise InvalidParameter(f"T* = {best[1].duration:.3g} s is too large to plan in double precision")
     return _build(model, (x1, x2), u0, target, rate, cap, *best)
 

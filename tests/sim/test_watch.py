@@ -102,8 +102,15 @@ def test_a_rollouts_first_bad_row_names_its_step():
 
 
 def test_advance_checks_after_each_step():
-    """Driven into the limit band within one control period: the failure is at the physics step it happened."""
+    """Driven into the limit band within one control period: the failure is at the physics step it happened (the
+    run's stepping checks after each physics step of a tick, not once per tick)."""
+    from types import SimpleNamespace
+
+    from tmc_mujoco.sim import stepping
+
     m, d, w = _watch()
     d.qpos[0], d.qvel[0] = 0.48, 1.0  # 1e-2 m + 1e-6 m from the widened edge at 1 m/s: crossed on step 6
+    assert w.per_step
+    advance = stepping._advancer(SimpleNamespace(m=m, d=d, n_sub=10, watch=w, steps=None))
     with pytest.raises(RunFailed, match=r"at t = 0\.012 s: axis 'x'"):
-        w.advance(d, 10, 0.0)
+        advance(0)

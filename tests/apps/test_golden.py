@@ -18,7 +18,9 @@ def _stored(name):
     return json.loads((GOLDEN / f"{name}.json").read_text())
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
+# reproduce is the longest (20 s, the whole Section IV study); the other cases run in the README's command
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "reproduce" else n
+                                  for n in sorted(CASES)])
 def test_output_is_the_stored_one(name):
     diffs = differences(_stored(name), produce(name))
     assert not diffs, "\n".join(diffs[:20])

@@ -325,6 +325,7 @@ def test_interrupted_reproduction_leaves_nothing(tmp_path, monkeypatch):
     assert [p.name for p in (tmp_path / "kept").iterdir()] == ["mine.txt"]
 
 
+@pytest.mark.slow
 def test_interrupted_while_drawing_the_figures_leaves_nothing(tmp_path, monkeypatch):
     """Every run done and recorded, the first figure drawn, Ctrl-C on the second: no figure, report or recording."""
     from tmc_mujoco.viz import figures as vf

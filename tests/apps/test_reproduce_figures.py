@@ -132,6 +132,7 @@ def _read_positions(rrd):
     return t, np.array([v[0] for v in df[col]])
 
 
+@pytest.mark.slow
 def test_no_figures_without_matplotlib_decimated_recordings_and_progress(tmp_path, monkeypatch):
     import control  # noqa: F401 - python-control imports matplotlib itself: loaded before matplotlib is blocked
 
@@ -159,6 +160,7 @@ def test_no_figures_without_matplotlib_decimated_recordings_and_progress(tmp_pat
                                                        window=WINDOW).arrival_time
 
 
+@pytest.mark.slow
 def test_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path, monkeypatch):
     err = io.StringIO()
     monkeypatch.setattr(sys, "stderr", err)

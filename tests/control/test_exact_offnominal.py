@@ -114,6 +114,7 @@ def test_fallback_input_keeps_the_state_in_the_band(name):
         assert abs(x1[0]) < abs(xi)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_fallback_then_landing_on_an_independent_plant(name):
     """From states whose first tick takes the fallback, the closed loop on the expm plant arrives within two ticks

@@ -24,8 +24,8 @@ from tmc_mujoco.core import limits, planner
 
 
 def _axis(a, acc_pos, acc_neg, fric=0.0, v_max=math.inf, b=1.0):
-    """A limits._Axis for b > 0 (u = acc/b)."""
-    return limits._Axis(a, acc_pos, acc_neg, acc_pos / b, acc_neg / b, fric, v_max)
+    """A limits.LimitAxis for b > 0 (u = acc/b)."""
+    return limits.LimitAxis(a, acc_pos, acc_neg, acc_pos / b, acc_neg / b, fric, v_max)
 
 
 # --- hand-solved: the double integrator ------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ EPS = 2.0**-52
 
 
 def _axis(a, acc_pos, acc_neg, fric=0.0, v_max=math.inf):
-    return limits._Axis(a, acc_pos, acc_neg, acc_pos, acc_neg, fric, v_max)
+    return limits.LimitAxis(a, acc_pos, acc_neg, acc_pos, acc_neg, fric, v_max)
 
 
 def _scalar(ax, xi, v):

@@ -5,9 +5,11 @@ state on the line at every instant. Each tick, each axis gets the input of a two
 one-period map (:class:`~tmc_mujoco.core.discrete.TickMap`): the first of the two constant inputs that carry the
 measured state onto the plan's state two ticks ahead, clipped to the bounds. Two ticks, not one: one input per axis
 can place either the position or the velocity after one tick, not both; over two ticks it places both, so the state
-(not only the position) is back on the line. While nothing saturates the tool is exactly on the plan at every tick
-after the first two; what is left is the motion within a tick under a held input, which leaves the line because the
-axes respond with different time constants (:func:`held_deviation_bound`). After the plan's end the reference is the
+(not only the position) is back on the line. While nothing saturates and the axes share one drift, the tool is
+exactly on the plan at every tick after the first two; with different drifts a non-binding axis would need an input
+that varies within a tick, so its state at a tick is off the plan by up to ``h^3/6*|a_i - a_j|*max|s''|`` (and lands
+exactly all the same). Between ticks the motion under a held input leaves the line because the axes respond with
+different time constants (:func:`held_deviation_bound`). After the plan's end the reference is the
 goal at rest, so the same law lands on it exactly and holds it (the hold input is 0 at rest).
 
 The plan to track is made for it (:func:`~tmc_mujoco.core.line_ticks.tick_aligned_line`): its switch and its end

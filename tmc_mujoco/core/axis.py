@@ -27,7 +27,7 @@ def _derived(a: float, b: float, u_max: float, u_min: float, v_max: float, coulo
     acc_pos, acc_neg = max(b * u_max, b * u_min), min(b * u_max, b * u_min)
     fric = abs(b) * coulomb
     u_pos, u_neg = (u_max, u_min) if b > 0 else (u_min, u_max)
-    lim = limits._Axis(a, acc_pos, acc_neg, u_pos, u_neg, fric, v_max)
+    lim = limits.LimitAxis(a, acc_pos, acc_neg, u_pos, u_neg, fric, v_max)
     return {"_acc_pos": acc_pos, "_acc_neg": acc_neg, "_acc_lo": min(acc_pos, -acc_neg),
             "_acc_hi": max(acc_pos, -acc_neg), "_brake": limits.braking_accelerations(acc_pos, acc_neg, fric),
             "_lim_axis": lim, "_pieces_axis": lim if coulomb != 0.0 or v_max != math.inf else None}

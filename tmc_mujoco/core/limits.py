@@ -94,7 +94,7 @@ def _velocity_time(a: float, acc: float, v0: float, v1: float) -> float:
     return d / den * log1p_ratio_f(a * d / den)
 
 
-class _Axis(NamedTuple):
+class LimitAxis(NamedTuple):
     """What the piece planner needs of an axis (plain floats)."""
 
     a: float
@@ -106,13 +106,13 @@ class _Axis(NamedTuple):
     v_max: float
 
 
-def feasible(ax: _Axis, v: float) -> bool:
+def feasible(ax: LimitAxis, v: float) -> bool:
     """Whether the target is reachable from velocity v: inside the friction-shifted band of an unstable axis."""
     bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
     return bool(planner.in_band(ax.a, bp, bn, v))
 
 
-def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, float, bool]:
+def _switching(ax: LimitAxis, xi: float, v: float, xi_lo: float) -> tuple[float, float, bool]:
     """``(s, acc_b, on_curve)``: the switching function (double-double next to the curve), the braking
     acceleration of v's branch, and whether the state is on the curve to the evaluation's accuracy."""
     acc_b = ax.acc_pos + ax.fric if v < 0.0 else ax.acc_neg - ax.fric  # braking_accelerations, inline
@@ -127,7 +127,8 @@ def _switching(ax: _Axis, xi: float, v: float, xi_lo: float) -> tuple[float, flo
     return s, acc_b, False
 
 
-def pieces(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> list[tuple[float, float, float, float, float, str]]:
+def pieces(ax: LimitAxis, xi: float, v: float,
+           xi_lo: float = 0.0) -> list[tuple[float, float, float, float, float, str]]:
     """The optimal plan from ``(xi, v)`` (relative to the target) as pieces ``(duration, u, acc, xi0, v0, kind)``.
 
     The caller checks feasibility (:func:`feasible`). See the module docstring for the structure.
@@ -200,7 +201,7 @@ def _first_arc_time(a: float, acc: float, xi: float, v: float, t1: float, x_sw: 
     return t
 
 
-def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: float, x_cap: float, hold: float):
+def _cruise_and_final(ax: LimitAxis, length: float, cap: float, acc2: float, u2: float, x_cap: float, hold: float):
     """The cruise of ``length`` [m] at velocity ``cap`` and the final arc from the curve's point at ``cap``."""
     a = ax.a
     b_ratio = ax.u_pos / ax.acc_pos  # 1/b: the hold input from its acceleration
@@ -211,7 +212,7 @@ def _cruise_and_final(ax: _Axis, length: float, cap: float, acc2: float, u2: flo
     ]
 
 
-def build(ax: _Axis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
+def build(ax: LimitAxis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
     """The plan's pieces with start times and absolute start states (the first from ``x0`` exactly)."""
     return place(pieces(ax, xi, x0[1], xi_lo), x0, target)
 
@@ -265,7 +266,7 @@ def control_at(arcs: tuple[Piece, ...], t):
     return u
 
 
-def duration(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> float:
+def duration(ax: LimitAxis, xi: float, v: float, xi_lo: float = 0.0) -> float:
     """T* [s] from ``(xi, v)``: the sum of the pieces' durations, in order (as :func:`build` adds them up)."""
     t = 0.0
     for p in pieces(ax, xi, v, xi_lo):
@@ -273,20 +274,20 @@ def duration(ax: _Axis, xi: float, v: float, xi_lo: float = 0.0) -> float:
     return t
 
 
-def min_time(ax: _Axis, xi, v, xi_lo=None) -> np.ndarray:
+def min_time(ax: LimitAxis, xi, v, xi_lo=None) -> np.ndarray:
     """:func:`duration` elementwise over arrays (vectorized in :mod:`.limits_array`); inf where infeasible, nan
     where an input is nan."""
     return limits_array.min_time(ax, xi, v, xi_lo)
 
 
-def switching_function(ax: _Axis, xi, v):
+def switching_function(ax: LimitAxis, xi, v):
     """``s = xi - Gamma(v)`` with the friction-shifted branches (arrays; the cap does not move the curve: braking
     from ``|v| <= v_max`` never speeds up)."""
     bp, bn = braking_accelerations(ax.acc_pos, ax.acc_neg, ax.fric)
     return planner.switching_function(ax.a, bp, bn, xi, v)
 
 
-def control(ax: _Axis, xi, v):
+def control(ax: LimitAxis, xi, v):
     """The law with cap and friction (arrays): beyond the cap brake against v; at the cap, moving toward the curve
     where the cap can be held, the hold input; otherwise the bang of eq. (24) with the shifted curve; 0 at rest
     on the target. The hold input at ``sigma*v_max`` is ``sigma*(F - a*v_max)/b``."""

@@ -34,7 +34,7 @@ def min_time(ax, xi, v, xi_lo=None) -> np.ndarray:
     """:func:`.limits.duration` elementwise over broadcast arrays; inf where infeasible, nan where an input is nan.
 
     Args:
-        ax: the axis (a :class:`.limits._Axis`).
+        ax: the axis (a :class:`.limits.LimitAxis`).
         xi, v: position relative to the target [m] and velocity [m/s], broadcastable.
         xi_lo: optional low part [m] of ``xi`` (broadcastable to ``xi``), used next to the curve.
     """

@@ -82,7 +82,9 @@ def _fallback_states(axis, h, distances):
     found = []
     original = ExactSampled._onto_curve
     for x in distances:
-        for d in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 1e-6, 1e-7, 1e-8):  # of the band's width; 3e-3: see the xfail
+        # of the band's width; from 3e-3 of it (6 mm/s at a = 2) the fallback's first input may push along the
+        # motion, which the tests below do not expect: the edge is then beyond a tick's reach, nothing to hold off
+        for d in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 1e-6, 1e-7, 1e-8):
             for v in (lo + d * (hi - lo), hi - d * (hi - lo)):
                 ctl = ExactSampled(axis, h)
                 ctl.set_target(0.0)

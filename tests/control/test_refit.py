@@ -30,12 +30,16 @@ def _orthogonal(rows: np.ndarray, seed: int) -> np.ndarray:
     return w / np.abs(w).max()
 
 
-def _ticks(plant: TickMap, load: float, size: float, friction: bool, seed: int = 1, coulomb: float | None = None):
+def _ticks(plant: TickMap, load: float, size: float, friction: bool, seed: int = 1, coulomb: float | None = None,
+           both_signs: bool = False):
     """Twelve ticks (v, u, v+) of ``plant`` under ``load`` [units of u], with a residual of max size ``size`` times
     the fit's tolerance, orthogonal to the regressors (v, u, 1) or, with friction, (v, u + load, -sgn v);
-    ``coulomb`` [units of u] overrides the plant's friction (a negative one: a fit that comes out below zero)."""
+    ``coulomb`` [units of u] overrides the plant's friction (a negative one: a fit that comes out below zero);
+    ``both_signs`` alternates the velocity's sign."""
     offset = plant.friction_offset if coulomb is None else coulomb * math.copysign(1.0, plant.delta)
     v = np.linspace(0.05, 0.6, 12)  # one velocity sign, clear of zero
+    if both_signs:
+        v = v * np.resize([1.0, -1.0], v.size)
     u = np.array([1.5, -0.5, 0.8, 1.5, -1.0, 0.3, 1.2, -0.7, 0.9, 1.4, -0.2, 0.6])
     sigma = np.sign(v)
     v_next = plant.beta * v + plant.delta * (u + load) - sigma * plant.delta * offset + plant.c2
@@ -115,14 +119,31 @@ def test_the_known_load_is_kept_within_the_fits_resolution(k, updated):
 
 @pytest.mark.parametrize(("k", "accepted"), [(0.999, True), (1.001, False)])
 def test_a_friction_fit_below_zero_is_clamped_within_the_tolerance(k, accepted):
-    """A fitted friction of -k*tol*max|u| (the plant pushed along its motion): within the tolerance it is rounding
-    and comes back as 0, beyond it the fit is refused."""
+    """A fitted friction of -k*tol*max|u| (the plant pushed along its motion) from ticks of both velocity signs:
+    within the tolerance it is rounding and comes back as 0, beyond it the fit is refused."""
     model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
     plant = TickMap.zero_order_hold(-1.0, 2.4, H)
-    got = refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=True, coulomb=-k * TOL * 1.5), 8, TOL)
+    got = refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=True, coulomb=-k * TOL * 1.5, both_signs=True),
+                         8, TOL)
     assert (got is not None) == accepted
     if accepted:
         assert got[0].coulomb == 0.0 and got[0].delta == pytest.approx(plant.delta, rel=1e-10)
+
+
+@pytest.mark.parametrize("push", [1.001 * TOL * 1.5, 0.5])
+def test_under_one_velocity_sign_a_negative_friction_is_a_load(push):
+    """Under one velocity sign a constant cannot be told from a friction error; one that a friction cannot explain
+    (the plant pushed along its motion) is a load, with the friction's deceleration kept as modelled. Hand-solved:
+    the plant steps v+ = beta*v + delta_p*(u + push) (sigma = +1, no friction), the map's friction F = 0.4 decelerates
+    by delta_m*F, so the load is push + F*delta_m/delta_p and the friction in the fitted gain F*delta_m/delta_p."""
+    model_map = TickMap.zero_order_hold(-1.0, 2.0, H, coulomb=0.4)
+    plant = TickMap.zero_order_hold(-1.0, 2.4, H)
+    fitted, load = refit_tick_map(model_map, _ticks(plant, 0.0, 0.0, friction=True, coulomb=-push), 8, TOL)
+    ratio = model_map.delta / plant.delta
+    assert fitted.delta == pytest.approx(plant.delta, rel=1e-10)
+    assert fitted.beta == pytest.approx(plant.beta, rel=1e-12)
+    assert fitted.coulomb == pytest.approx(0.4 * ratio, rel=1e-10)
+    assert load == pytest.approx(push + 0.4 * ratio, rel=1e-9)
 
 
 def test_too_few_ticks_or_one_input_determine_no_map():

@@ -10,6 +10,7 @@ import itertools
 import numpy as np
 import pytest
 
+from tmc_mujoco.control import exact
 from tmc_mujoco.control.exact import ExactSampled
 from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.discrete import TickMap
@@ -208,32 +209,49 @@ def test_the_summary_reports_the_load_and_the_fitted_axis(tmp_path):
 MODEL_ERRORS = [(0.8, 1.0), (1.25, 1.0), (1.0, 0.8), (1.0, 1.25), (0.8, 0.8), (1.25, 1.25), (0.8, 1.25), (1.25, 0.8)]
 
 
-@pytest.mark.parametrize("mismatch", MODEL_ERRORS)
-def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_path, mismatch):
-    """The issue's loads with a, b x 0.8 / 1.25 inside the controller (implicitfast): before the load estimate every
-    move under the load parked 3e-6 to 1e-5 m off the target with u = -load."""
-    sc, loads = _bundled_gantry_with_loads(tmp_path, "implicitfast")
-    result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]))
+def _check_loads_and_model_error(tmp_path, integrator, mismatch, mode, worst_ratio):
+    sc, loads = _bundled_gantry_with_loads(tmp_path, integrator)
+    result = run(dataclasses.replace(sc, mismatch_a=mismatch[0], mismatch_b=mismatch[1]), mode=mode)
     for name, mms in run_metrics(result).items():
         trace = result.axes[name]
         start, amplitude = loads[name]
         for move, mm in zip(trace.moves, mms, strict=True):
             assert mm.arrival_time is not None, (name, move.index)  # inside 1e-6 m and 1e-6 m/s, to the move's end
+            assert mm.switches_after == 0, (name, move.index)
             if move.plan is not None and move.plan.duration > 0.0:
                 t_star = loaded_time(trace.model, move.x0, move.target, amplitude if move.t_start >= start else 0.0)
-                # measured worst 1.18 (z, a and b x 1.25; 1.92 before the final approach's friction
-                # rules, docs/robustness.md)
-                assert mm.arrival_time <= 1.25 * t_star, (name, move.index)
+                assert mm.arrival_time <= worst_ratio * t_star, (name, move.index)
+
+
+@pytest.mark.parametrize("mismatch", MODEL_ERRORS)
+def test_the_bundled_gantry_under_loads_and_model_error_arrives_and_stays(tmp_path, mismatch):
+    """The issue's loads with a, b x 0.8 / 1.25 inside the controller (implicitfast): before the load estimate every
+    move under the load parked 3e-6 to 1e-5 m off the target with u = -load. Measured worst 1.18 x the loaded T* (z,
+    a and b x 1.25; 1.92 before the final approach's friction rules, docs/robustness.md)."""
+    _check_loads_and_model_error(tmp_path, "implicitfast", mismatch, "callback", 1.25)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["callback", "batched"])
+@pytest.mark.parametrize("mismatch", MODEL_ERRORS)
+def test_the_bundled_gantry_under_loads_and_model_error_on_rk4(tmp_path, mismatch, mode):
+    """The same on the bundled model's own integrator, both stepping modes. Measured worst 1.47 x the loaded T*."""
+    _check_loads_and_model_error(tmp_path, "RK4", mismatch, mode, 1.6)
+
+
+def test_the_bundled_gantry_under_loads_and_model_error_batched(tmp_path):
+    """Batched stepping under loads and a gain error (its held stretches end where a tick tells a load)."""
+    _check_loads_and_model_error(tmp_path, "implicitfast", (1.0, 0.8), "batched", 1.25)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["RK4", "implicitfast"])
 def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
     """With friction at 2 ms, loads of 10 % and 50 % and a or b x 0.8 / 1.25 inside the controller (48 axis-moves
-    per integrator). Measured: all 48 arrive with implicitfast (worst miss 1.4e-8 m), 45 with RK4 (7.8e-7 m): y with
-    b x 0.8 under the 10 % load ends in a limit cycle of the final approach at +-2e-4 m/s (at rest the re-plans held
-    it against the load inside the friction's band, where a tick tells no load). Before the final approach's friction
-    rules (docs/robustness.md): 46 and 42."""
+    per integrator). Measured: all 48 arrive with implicitfast (worst miss 1.4e-8 m) and with RK4 (8.7e-8 m). Before
+    the final approach's in-position window (``_settles``) y with b x 0.8 under the 10 % load ended in a relay cycle
+    of the approach's friction compensation on RK4, +-2e-4 m/s within 8e-7 m of the target, to the end (45 of 48);
+    before the final approach's friction rules (docs/robustness.md): 46 and 42."""
     arrived, worst = 0, 0.0
     for mismatch, fraction in itertools.product(MODEL_ERRORS, (0.1, 0.5)):
         loads = {k: (0.4, -fraction * b) for k, b in SMALLER_BOUND.items()}
@@ -243,4 +261,38 @@ def test_the_inline_gantry_under_loads_and_model_error(tmp_path, integrator):
             arrived += mms[1].arrival_time is not None
             assert mms[1].switches_after == 0
             worst = max(worst, abs(mms[1].final_error[0]))
-    assert arrived >= {"RK4": 45, "implicitfast": 48}[integrator] and worst <= 1e-6, (arrived, worst)
+    assert arrived == 48 and worst <= 1e-6, (arrived, worst)
+
+
+def test_the_final_approach_stops_inside_its_window_under_a_load_and_a_gain_error(tmp_path, monkeypatch):
+    """y with b x 0.8 under the 10 % load on RK4, with the refit unable to fit (as before it could take a one-sign
+    constant for a load): the move stops short in the friction's band and the final approach learns the load. It
+    hunted (+-2e-4 m/s within 8e-7 m of the target, to the end) before it held the axis once the friction stops it
+    within its window. Checked on the recorded MuJoCo state: at rest near the target from the arrival to the end."""
+    monkeypatch.setattr(exact, "refit_tick_map", lambda *args: None)
+    loads = {k: (0.4, -0.1 * b) for k, b in SMALLER_BOUND.items()}
+    sc = _gantry(tmp_path, "RK4", loads, duration=3.0)
+    result = run(dataclasses.replace(sc, mismatch_a=1.0, mismatch_b=0.8))
+    mm = run_metrics(result)["y"][1]
+    trace = result.axes["y"]
+    assert trace.moves[1].final_approach and mm.arrival_time is not None and mm.switches_after == 0
+    k = round((trace.moves[1].t_start + mm.arrival_time) / PERIOD)
+    assert np.max(np.abs(trace.position[k:] - TARGETS["y"])) <= 1e-6
+    assert np.max(np.abs(trace.velocity[k:])) <= 1e-6
+    assert np.ptp(trace.control[k:]) == 0.0  # held: no input moves after the arrival
+
+
+def test_a_one_sign_constant_the_friction_cannot_explain_is_fitted_as_a_load(tmp_path):
+    """The same move with the refit: the constant of the bang's sliding ticks (one velocity sign) would be a negative
+    friction, so it is the load, and the move arrives near the loaded optimum, no final approach (before: it stopped
+    short in the friction's band and the approach took 2.3 x the loaded T*)."""
+    loads = {k: (0.4, -0.1 * b) for k, b in SMALLER_BOUND.items()}
+    sc = _gantry(tmp_path, "RK4", loads, duration=3.0)
+    result = run(dataclasses.replace(sc, mismatch_a=1.0, mismatch_b=0.8))
+    mm = run_metrics(result)["y"][1]
+    trace = result.axes["y"]
+    move = trace.moves[1]
+    assert not move.final_approach and mm.arrival_time is not None and mm.switches_after == 0
+    t_star = loaded_time(trace.model, move.x0, move.target, -0.1 * SMALLER_BOUND["y"])
+    assert mm.arrival_time <= 1.05 * t_star, (mm.arrival_time, t_star)
+    assert move.learned["load"] == pytest.approx(-0.1 * SMALLER_BOUND["y"], rel=1e-3)

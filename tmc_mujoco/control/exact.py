@@ -197,7 +197,7 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
             self._approach.set_target(self.target, self._bound_scale)
             self._hold, self._queue = (None, 1, 0.0), []
         xi = x1 - self.target
-        if self._at_rest(xi, x2):
+        if self._at_rest(xi, x2) or self._settles(xi, x2):
             return 0.0
         return self._approach(x1, x2)
 
@@ -211,6 +211,14 @@ class ExactSampled(LoadEstimate, TickPlans, AxisController):
             return True
         return self.tick_map.coulomb != 0.0 and v <= FRICTION_REST * self._scale_v and \
             xi + self._coast(v) <= self._friction_band()
+
+    def _settles(self, xi, v) -> bool:
+        """Whether, in the final approach, the hold input leaves a frictional axis at rest within FITTED_REST of the
+        target: it coasts on by :meth:`_coast` in the direction of v and sticks. The approach runs because the plant
+        is not the map, so a landing finer than that is a relay cycle of the friction's compensation, not a landing
+        (measured: +-2e-4 m/s within 8e-7 m of the target, to the end, under a load with b x 0.8 on RK4)."""
+        return self.tick_map.coulomb != 0.0 and \
+            abs(xi + math.copysign(self._coast(abs(v)), v)) <= FITTED_REST * self._scale_x
 
     def _friction_band(self) -> float:
         """The rest band a frictional axis coasts into: the rest band, or on a friction law fitted by the refit

@@ -45,10 +45,21 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float, load: float = 
             return None
     if not float(np.ptp(u)) > 1e-6 * float(np.max(np.abs(u))):
         return None
-    if tm.coulomb and load != 0.0 and np.all(sigma == sigma[0]):
-        # Under one velocity sign a load and a friction error look the same; a load has been seen: the friction's
-        # deceleration is kept (a gain error changes the friction in input units, not its effect) and the constant
-        # is the load
+    one_sign = tm.coulomb and bool(np.all(sigma == sigma[0]))
+    got = None
+    if tm.coulomb and not (one_sign and load != 0.0):
+        rows = np.column_stack([v, u + load, -sigma])
+        (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
+        coulomb = float(g / delta) if delta * tm.delta > 0.0 else -1.0
+        if beta > 0.0 and coulomb >= -tol * float(np.max(np.abs(u + load))):
+            got = rows @ (beta, delta, g) + tm.c2, max(coulomb, 0.0)
+        elif not one_sign:
+            return None
+        # else a negative friction under one velocity sign: the constant is a load the friction cannot explain
+    if one_sign and got is None:
+        # Under one velocity sign a load and a friction error look the same. Where a load has been seen, or the
+        # friction fitted would be negative, the friction's deceleration is kept (a gain error changes the friction
+        # in input units, not its effect) and the constant is the load
         drag = sigma * tm.delta * tm.friction_offset
         rows = np.column_stack([v, u, np.ones_like(v)])
         (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next + drag, rcond=None)
@@ -57,14 +68,8 @@ def refit_tick_map(tm: TickMap, seen, min_ticks: int, tol: float, load: float = 
         fit, coulomb = rows @ (beta, delta, c2) - drag, float(tm.coulomb * tm.delta / delta)
         load = float((c2 - tm.c2) / delta)
     elif tm.coulomb:
+        fit, coulomb = got
         u = u + load
-        rows = np.column_stack([v, u, -sigma])
-        (beta, delta, g), *_ = np.linalg.lstsq(rows, v_next - tm.c2, rcond=None)
-        fit = rows @ (beta, delta, g) + tm.c2
-        coulomb = float(g / delta) if delta * tm.delta > 0.0 else -1.0
-        if not (beta > 0.0 and coulomb >= -tol * float(np.max(np.abs(u)))):
-            return None
-        coulomb = max(coulomb, 0.0)
     else:
         rows = np.column_stack([v, u, np.ones_like(v)])
         (beta, delta, c2), *_ = np.linalg.lstsq(rows, v_next, rcond=None)

@@ -76,9 +76,12 @@ def table(result: RunResult, metrics=None) -> str:
             f"{'arr-plan [ticks]':>16} {'final error [m]':>15} {'switches':>8}")
     lines = [f"scenario {result.scenario}  controller {result.controller}  control period {h * 1e3:g} ms", head]
     for name, mms in metrics.items():
+        moves = {move.index: move for move in result.axes[name].moves}
         for mm in mms:
             t_star = "infeasible" if mm.analytic_time is None else f"{mm.analytic_time:.6f}"
-            arr = "never" if mm.arrival_time is None else f"{mm.arrival_time:.6f}"
+            learned = moves[mm.index].learned or {}
+            arr = ("blocked" if learned.get("load_blocked") else "never") if mm.arrival_time is None else \
+                f"{mm.arrival_time:.6f}"
             late = "" if mm.arrival_time is None or mm.analytic_time is None else (
                 f"{(mm.arrival_time - mm.analytic_time) / h:+.3f}")
             sw = f"{mm.switches}" + (f"+{mm.switches_after}" if mm.switches_after else "")
@@ -92,5 +95,6 @@ def table(result: RunResult, metrics=None) -> str:
 LEGEND = (
     "planned: the planned arrival, T* from the state at t_start (T_sync in a synchronized run); arrival: the\n"
     "time from t_start after which the axis stays at the target (position and velocity within tolerance) to the\n"
-    "move's end; final error: x1 - target at the move's end; switches: sign changes of u before arrival (+ after)"
+    "move's end; final error: x1 - target at the move's end; switches: sign changes of u before arrival (+ after);\n"
+    "arrival blocked: a load the bounds cannot move the axis against (learned.load_blocked in the summary)"
 )

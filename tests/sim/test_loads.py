@@ -18,7 +18,7 @@ from tmc_mujoco.metrics import run_metrics, sign_changes
 from tmc_mujoco.resources import bundled_scenarios
 from tmc_mujoco.scenario import from_dict, load
 from tmc_mujoco.sim.run import run
-from tmc_mujoco.summary import summary
+from tmc_mujoco.summary import summary, table
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 
@@ -166,11 +166,14 @@ def test_the_trace_holds_the_load_the_law_planned_each_tick_with(tmp_path, mode)
         np.testing.assert_allclose(est[k0 + 2:], amplitude, rtol=1e-12, err_msg=name)
 
 
-def test_a_load_beyond_the_bound_is_reported_not_hunted():
+@pytest.mark.parametrize("coulomb", [0.0, 0.5])
+def test_a_load_beyond_the_bound_is_reported_not_hunted(coulomb):
     """A load of 1.5 x u_max pushing backward on an axis at rest: no input holds it, let alone brings it to a
-    target. The law holds the bound that opposes the load and marks the move, this one and the next."""
-    axis = AxisModel(-0.5, 1.0, 5.0)
-    plant = TickMap.zero_order_hold(axis.a, axis.b, 1e-3)
+    target. The law holds the bound that opposes the load and marks the move, this one and the next. With dry
+    friction the ticks under the held bound cannot tell the load from a gain error by their input, but they move
+    against it, which no gain error does (before, the law took the load for one and never learned it)."""
+    axis = AxisModel(-0.5, 1.0, 5.0, coulomb=coulomb)
+    plant = TickMap.zero_order_hold(axis.a, axis.b, 1e-3, coulomb=coulomb)
     law = ExactSampled(axis, 1e-3)
     law.set_target(0.0)
     x, v, outputs = 0.0, 0.0, []
@@ -296,3 +299,21 @@ def test_a_one_sign_constant_the_friction_cannot_explain_is_fitted_as_a_load(tmp
     t_star = loaded_time(trace.model, move.x0, move.target, -0.1 * SMALLER_BOUND["y"])
     assert mm.arrival_time <= 1.05 * t_star, (mm.arrival_time, t_star)
     assert move.learned["load"] == pytest.approx(-0.1 * SMALLER_BOUND["y"], rel=1e-3)
+
+
+def test_a_blocked_load_is_in_the_summary_and_the_table(tmp_path):
+    """x under 1.5 x its bound pushing backward from 0.4 s, then asked to move forward: no input moves it there. The
+    run says so, per move, in the summary (learned.load_blocked) and the table (arrival "blocked"); the carriage is
+    pushed back against the opposing bound, held (one sign of u after the load is learned), not hunted."""
+    sc = _gantry(tmp_path, "implicitfast", {"x": (0.4, -75.0)})
+    result = run(sc)
+    move = summary(result)["axes"]["x"]["moves"][1]
+    assert move["learned"]["load_blocked"] is True and move["arrival_time"] is None
+    row = next(line for line in table(result).splitlines() if line.startswith("x ") and line.split()[1] == "1")
+    assert row.split()[5] == "blocked"
+    trace = result.axes["x"]
+    k = round(1.1 / PERIOD)
+    assert np.all(trace.control[k:] == 50.0)  # the bound that opposes the load
+    assert trace.velocity[-1] < 0.0  # the load wins: the axis is pushed back, as the physics says
+    others = summary(result)["axes"]["y"]["moves"][1]
+    assert others["learned"]["load_blocked"] is False and others["arrival_time"] is not None

@@ -87,13 +87,15 @@ class LoadEstimate:
         elif not self._gain_error:
             # Two ticks under one input lost the same: a load, or a gain error (alike under one input). Taken for a
             # load provisionally, until the input changes (see _shift); one that would leave no input to move the
-            # axis is taken for the gain error.
+            # axis is taken for the gain error, unless the ticks moved against the input: a gain error scales the
+            # input's effect and cannot reverse it, so that is a load (and the move is blocked).
             confirmed = self.load if self._provisional is None else self._provisional
             self._provisional = confirmed
             self._set_load(told)
             if self._blocked:
                 self._provisional = None
-                self._set_load(confirmed)
+                if (u_prev + told - confirmed) * u_prev >= 0.0:
+                    self._set_load(confirmed)
 
     def _predicted(self, v, u):
         """The map's velocity one tick after v under the total input u: ``TickMap.advance``, with its two commonest
@@ -129,6 +131,11 @@ class LoadEstimate:
         law only approximates the simulator's), and not where the input has less than half its effect (there the
         friction takes it: nothing to tell). None where it tells nothing."""
         tm = self.tick_map
+        if tm.soft is None and tm.coulomb and v_prev == 0.0 and v != 0.0:
+            # broke away from rest: the tick slid all through with the friction against v, where the map predicted
+            # (with the load as estimated) perhaps a tick at rest, so its miss is not the input's alone
+            sigma = 1.0 if v > 0.0 else -1.0
+            return (v - tm.c2) / tm.delta + sigma * tm.friction_offset - u
         if self._clear(v_prev, v):
             return self.load + (v - tm.advance(0.0, v_prev, u + self.load, 1)[1]) / tm.delta
         if tm.soft is not self._soft:

@@ -31,8 +31,9 @@ class Move:
             bounds scaled (:class:`~tmc_mujoco.core.sync.SyncPlan`); None otherwise.
         delay: the wait at rest [s] before the move started (``SyncPlan.delays``).
         learned: what the controller had measured of the plant at the move's end (the exact law: ``load``
-            [units of u], ``load_blocked``, ``fitted`` a, b, coulomb after a refit, else None); None for a
-            controller that measures nothing.
+            [units of u], ``load_blocked``, ``fitted`` a, b, coulomb after a refit, else None; the path law:
+            ``lost_input``, ``authority``, ``drift``, see :meth:`~tmc_mujoco.control.path.PathController.learned`);
+            None for a controller that measures nothing.
     """
 
     index: int

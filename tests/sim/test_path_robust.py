@@ -12,6 +12,7 @@ from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.line import plan_line
 from tmc_mujoco.resources import models_dir
 from tmc_mujoco.scenario import from_dict
+from tmc_mujoco.summary import summary
 
 LINE = [[0.0, 0.0, 0.0], [0.1, 0.4, -0.05]]  # y-bound
 DIAGONAL = [[0.0, 0.0, 0.0], [0.3, 0.2, 0.1]]  # x-bound
@@ -119,3 +120,16 @@ def test_dry_friction_on_the_line_and_at_the_goal():
     assert arrival is not None and 0.0 <= arrival - t_true / H <= 3.0  # measured 0.56 ticks
     for n, g in zip("xyz", LINE[1], strict=True):
         assert abs(r.axes[n].position[-1] - g) <= 1e-9
+
+
+def test_a_path_run_reports_the_input_each_axis_lost():
+    """A steady load of -4 N on y from 0.05 s to the end of a line: the summary says, per axis, what the path law
+    measured (before, a path run reported nothing): y lost +4 N of its input per tick (the load, as the physics
+    applies it), the others nothing."""
+    r = _run(LINE, disturbances=[{"axis": "y", "start": 0.05, "stop": 2.0, "amplitude": -4.0}])
+    axes = summary(r)["axes"]
+    for n in "xyz":
+        (move,) = axes[n]["moves"]
+        learned = move["learned"]
+        assert set(learned) == {"lost_input", "authority", "drift"}
+        assert learned["lost_input"] == pytest.approx(4.0 if n == "y" else 0.0, rel=1e-9, abs=1e-9), n

@@ -160,6 +160,13 @@ class PathController(Law):
     def _tick_aligned(self, axes, start, goal, v0: float = 0.0):
         return tick_aligned_line(axes, start, goal, self.period, self.HEADROOM, v0=v0)
 
+    def learned(self, i: int) -> dict:
+        """What the law has measured of axis ``i``'s plant, as plain data: ``lost_input`` [units of u] (the low-passed
+        input the axis lost per tick: minus a steady load, or what a model error takes), ``authority`` (the axis's
+        response to a large input over the model's) and ``drift`` [1/s] (the drift the re-plans use: the model's,
+        or the fitted one)."""
+        return {"lost_input": self.deficit[i], "authority": self.authority[i], "drift": self.drift[i]}
+
     def held_bound(self) -> float:
         """The tool's distance from the line within one tick under a held input (:func:`held_deviation_bound`)."""
         return held_deviation_bound(self.plan, self.models, self.period)

@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from tmc_mujoco import AxisModel, InfeasibleStateError, InvalidParameter, TmcError
-from tmc_mujoco.core import sync
+from tmc_mujoco.core import sync, sync_scale
 from tmc_mujoco.core.sync import REL_TOL, SyncError, SyncPlan, plan_synchronized
 
 PAPER = AxisModel(1.0, 2.0, 3.0)  # a > 0: band |x2| < 6 m/s
@@ -170,7 +170,7 @@ def test_band_edge_to_rounding_counts_as_infeasible():
     assert not m.is_feasible(v)
     with pytest.raises(InfeasibleStateError, match="feasible velocity band"):
         m.plan((-0.5304583170765771, v), -0.9725985798297314)
-    assert sync._duration(m, (-0.5304583170765771, v), -0.9725985798297314, 1.0) == math.inf
+    assert sync_scale.duration(m, (-0.5304583170765771, v), -0.9725985798297314, 1.0) == math.inf
 
 
 def test_invalid_input():
@@ -271,57 +271,57 @@ def test_refusal_at_the_band_edge_names_a_times_t_sync():
 
 
 def test_check_monotone_by_hand():
-    sync._check_monotone([(-2.0, 3.0), (-1.0, 1.0), (0.0, 1.0 * (1.0 + 1e-9))], "x")  # within the slack: fine
-    sync._check_monotone([(-1.0, math.inf), (0.0, 5.0)], "x")  # from an infeasible scale: fine
+    sync_scale.check_monotone([(-2.0, 3.0), (-1.0, 1.0), (0.0, 1.0 * (1.0 + 1e-9))], "x")  # within the slack: fine
+    sync_scale.check_monotone([(-1.0, math.inf), (0.0, 5.0)], "x")  # from an infeasible scale: fine
     with pytest.raises(SyncError) as exc:  # only the neighbours (-1, 1) and (0, 2) rise
-        sync._check_monotone([(-2.0, 3.0), (0.0, 2.0), (-1.0, 1.0)], "'x'")
+        sync_scale.check_monotone([(-2.0, 3.0), (0.0, 2.0), (-1.0, 1.0)], "'x'")
     assert str(exc.value) == (f"axis 'x': T*(lambda) is not monotone: T*({math.exp(-1.0)!r}) = 1.0 s < "
                               f"T*(1.0) = 2.0 s")
     with pytest.raises(SyncError):  # a 50 % rise is not rounding
-        sync._check_monotone([(-1.0, 1.0), (0.0, 1.5)], "x")
+        sync_scale.check_monotone([(-1.0, 1.0), (0.0, 1.5)], "x")
 
 
 # --- _lambda_min: band edges and friction, solved by hand ----------------------------------------------------------
 def test_lambda_min_by_hand():
     # friction only: the scaled bounds must exceed the friction force, lam > coulomb/min(u_max, -u_min)
     f = AxisModel(0.0, 1.0, 2.0, -1.0, coulomb=0.5)
-    assert sync._lambda_min(f, 0.0) == 0.5 * (1.0 + 2.0**-20)
-    assert sync._lambda_min(f, 1.5) == 0.5 * (1.0 + 2.0**-20)  # a = 0: no band
-    assert sync._lambda_min(AxisModel(-1.0, 1.0, 2.0, -1.0), 1.0) == 0.0  # damped, frictionless
-    assert sync._lambda_min(AxisModel(0.5, 1.0, 2.0, -1.0), 0.0) == 0.0  # at rest: no band constraint
+    assert sync_scale.lambda_min(f, 0.0) == 0.5 * (1.0 + 2.0**-20)
+    assert sync_scale.lambda_min(f, 1.5) == 0.5 * (1.0 + 2.0**-20)  # a = 0: no band
+    assert sync_scale.lambda_min(AxisModel(-1.0, 1.0, 2.0, -1.0), 1.0) == 0.0  # damped, frictionless
+    assert sync_scale.lambda_min(AxisModel(0.5, 1.0, 2.0, -1.0), 0.0) == 0.0  # at rest: no band constraint
     # unstable, frictionless: the band edge -lam*A/a reaches v, lam = -a*v/A with A the braking branch of v
     u = AxisModel(0.5, 1.0, 2.0, -1.0)  # A_pos = 2, A_neg = -1
-    assert sync._lambda_min(u, 2.0) == 1.0  # v > 0 brakes with A_neg: 0.5*2/1
-    assert sync._lambda_min(u, 0.5) == 0.25
-    assert sync._lambda_min(u, -2.0) == 0.5  # v < 0 brakes with A_pos: 0.5*2/2
+    assert sync_scale.lambda_min(u, 2.0) == 1.0  # v > 0 brakes with A_neg: 0.5*2/1
+    assert sync_scale.lambda_min(u, 0.5) == 0.25
+    assert sync_scale.lambda_min(u, -2.0) == 0.5  # v < 0 brakes with A_pos: 0.5*2/2
     # unstable with friction F = |b|*coulomb = 0.2: a*v + lam*A_neg - F = 0 -> lam = (F - a*v)/A_neg
     uf = AxisModel(0.5, 1.0, 2.0, -2.0, coulomb=0.2)
-    assert sync._lambda_min(uf, 2.0) == pytest.approx((0.2 - 1.0) / -2.0, rel=1e-15)  # 0.4
-    assert sync._lambda_min(uf, -2.0) == pytest.approx((1.0 - 0.2) / 2.0, rel=1e-15)  # 0.4
-    assert sync._lambda_min(uf, 0.1) == 0.1 * (1.0 + 2.0**-20)  # friction dominates: 0.2/2
-    assert sync._lambda_min(uf, -0.1) == 0.1 * (1.0 + 2.0**-20)
+    assert sync_scale.lambda_min(uf, 2.0) == pytest.approx((0.2 - 1.0) / -2.0, rel=1e-15)  # 0.4
+    assert sync_scale.lambda_min(uf, -2.0) == pytest.approx((1.0 - 0.2) / 2.0, rel=1e-15)  # 0.4
+    assert sync_scale.lambda_min(uf, 0.1) == 0.1 * (1.0 + 2.0**-20)  # friction dominates: 0.2/2
+    assert sync_scale.lambda_min(uf, -0.1) == 0.1 * (1.0 + 2.0**-20)
 
 
 def test_duration_on_the_scaled_model():
     f = AxisModel(0.0, 1.0, 2.0, -2.0, coulomb=0.2)  # moves only for lam > 0.1
-    lam_min = sync._lambda_min(f, 0.0)
-    assert sync._duration(f, (0.0, 0.0), 0.7, lam_min) == math.inf  # exclusive
-    assert sync._duration(f, (0.0, 0.0), 0.7, 0.09) == math.inf
+    lam_min = sync_scale.lambda_min(f, 0.0)
+    assert sync_scale.duration(f, (0.0, 0.0), 0.7, lam_min) == math.inf  # exclusive
+    assert sync_scale.duration(f, (0.0, 0.0), 0.7, 0.09) == math.inf
     for lam in (0.3, 0.8):  # the planner on the scaled model, target not 0
-        assert sync._duration(f, (0.0, 0.0), 0.7, lam) == f.scaled(bound_scale=lam).plan((0.0, 0.0), 0.7).duration
+        assert sync_scale.duration(f, (0.0, 0.0), 0.7, lam) == f.scaled(bound_scale=lam).plan((0.0, 0.0), 0.7).duration
     uf = AxisModel(0.5, 1.0, 2.0, -2.0, coulomb=0.2)  # at v = 0 only the friction end (0.1) counts, not v = 1's 0.15
-    t = sync._duration(uf, (0.0, 0.0), 0.3, 0.12)
+    t = sync_scale.duration(uf, (0.0, 0.0), 0.3, 0.12)
     assert math.isfinite(t) and t == uf.scaled(bound_scale=0.12).plan((0.0, 0.0), 0.3).duration
     # at the target at rest: T* = 0; a short move: T* < 1 s (both are durations, not infeasible)
-    assert sync._duration(f, (0.3, 0.0), 0.3, 0.5) == 0.0
+    assert sync_scale.duration(f, (0.3, 0.0), 0.3, 0.5) == 0.0
     # by hand: +0.8 m/s^2 (1 - 0.2) up to v_p, -1.2 (-1 - 0.2) down:
     # 0.01 = v_p^2 (1/1.6 + 1/2.4), T = v_p (1/0.8 + 1/1.2)
     v_p = math.sqrt(0.01 / (1 / 1.6 + 1 / 2.4))
-    assert sync._duration(f, (0.0, 0.0), 0.01, 0.5) == pytest.approx(v_p * (1 / 0.8 + 1 / 1.2), rel=1e-12)
+    assert sync_scale.duration(f, (0.0, 0.0), 0.01, 0.5) == pytest.approx(v_p * (1 / 0.8 + 1 / 1.2), rel=1e-12)
     # frictionless unstable: v outside the scaled band (|v| < 6*lam for the paper axis) is infeasible
     paper = AxisModel(1.0, 2.0, 3.0)
-    assert sync._duration(paper, (0.0, 3.0), 0.0, 0.49) == math.inf
-    assert math.isfinite(sync._duration(paper, (0.0, 3.0), 0.0, 0.51))
+    assert sync_scale.duration(paper, (0.0, 3.0), 0.0, 0.49) == math.inf
+    assert math.isfinite(sync_scale.duration(paper, (0.0, 3.0), 0.0, 0.51))
 
 
 # --- _rest_scale / _rest_plan: the closed form from rest -----------------------------------------------------------
@@ -381,7 +381,7 @@ def test_rest_plan_gates():
     assert sync._rest_plan(capped, (0.0, 0.0), 1.0, 8.0) is None  # limited
 
 
-# --- _newton_scale: converges to the planner's root ----------------------------------------------------------------
+# --- sync_scale._newton_scale: converges to the planner's root --------------------------------------------------------
 NEWTON_CASES = [
     (AxisModel(0.0, 1.0, 2.0, -1.0), (0.0, 0.3), 1.0, 4.0),
     (AxisModel(-1.0, 2.0, 1.0, -2.0), (0.2, -0.4), -0.5, 3.0),
@@ -396,7 +396,7 @@ def test_newton_scale_converges_to_brentq(axis, x0, target, t_sync):
     own = axis.plan(x0, target).duration
     ref = ref_scale(axis, x0, target, t_sync)
     for lam0 in (None, ref * 0.9):
-        lam = sync._newton_scale(axis, x0, target, t_sync, own, "x", lam0)
+        lam = sync_scale._newton_scale(axis, x0, target, t_sync, own, "x", lam0)
         assert lam is not None and lam == pytest.approx(ref, rel=1e-12)
         assert axis.scaled(bound_scale=lam).plan(x0, target).duration == pytest.approx(t_sync, rel=1e-13)
     if axis.b == 1.0 and axis.u_max == 1.0 and x0 == (0.0, 0.0):
@@ -407,10 +407,10 @@ def test_newton_scale_returns_none_where_it_cannot_reach_t_sync():
     # a*T_sync = 60 from half the paper axis's band: within rounding of lambda_min, T* misses t_sync
     paper = AxisModel(1.0, 2.0, 3.0)
     own = paper.plan((0.1, 3.0), 0.0).duration
-    assert sync._newton_scale(paper, (0.1, 3.0), 0.0, 60.0, own, "p") is None
+    assert sync_scale._newton_scale(paper, (0.1, 3.0), 0.0, 60.0, own, "p") is None
 
 
-# --- _scale_for on limited axes (the bracketed iteration) ----------------------------------------------------------
+# --- sync_scale.scale_for on limited axes (Newton with the pieces' slope, the bracketed iteration behind it) ----------
 LIMITED_CASES = [
     (AxisModel(0.0, 1.0, 2.0, -1.0, v_max=0.4), (0.0, 0.0), 1.0, 6.0),  # the cap binds at lam = 1
     (AxisModel(-0.5, 1.0, 2.0, -2.0, coulomb=0.3), (0.0, 0.2), 0.8, 5.0),
@@ -425,7 +425,7 @@ def test_scale_for_limited_axes_against_brentq(axis, x0, target, t_sync):
     own = axis.plan(x0, target).duration
     assert own < t_sync
     ref = ref_scale(axis, x0, target, t_sync)
-    lam = sync._scale_for(axis, x0, target, t_sync, own, "x")
+    lam = sync_scale.scale_for(axis, x0, target, t_sync, own, "x")
     assert lam == pytest.approx(ref, rel=1e-11)
     sp = plan_synchronized([AxisModel(0.0, 1.0, 1.0), axis], [(0.0, 0.0), x0], [(t_sync / 2) ** 2, target])
     assert sp.t_sync == pytest.approx(t_sync, rel=1e-14)
@@ -483,5 +483,5 @@ def test_newton_scale_below_one_second():
     axis = AxisModel(0.0, 1.0, 50.0, -50.0)
     x0, target, t_sync = (0.0, 0.3), 0.2, 0.5
     own = axis.plan(x0, target).duration
-    lam = sync._newton_scale(axis, x0, target, t_sync, own, "x")
+    lam = sync_scale._newton_scale(axis, x0, target, t_sync, own, "x")
     assert lam is not None and lam == pytest.approx(ref_scale(axis, x0, target, t_sync), rel=1e-12)

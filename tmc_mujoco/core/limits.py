@@ -39,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import limits_array, planner
-from .arcs import SCALAR_OPS, log1p_ratio_f, psi_f
+from .arcs import SCALAR_OPS, log1p_ratio_f, phi2_f, psi_f
 from .planner import NEAR_REL, ON_CURVE_REL, on_curve_time, refined_s
 
 # A velocity this close to the cap (relative) is on it: a cruise measured tick by tick sits there to rounding.
@@ -212,6 +212,57 @@ def _cruise_and_final(ax: LimitAxis, length: float, cap: float, acc2: float, u2:
     ]
 
 
+def _branch_slope(v: float, acc: float, a: float) -> float:
+    """``dGamma_A(v)/dA`` [m/(m/s^2)]: ``-integral_0^v w/(a*w + A)^2 dw = -(v/A)^2*(1/(1 + w) - psi(w))``, w = a*v/A."""
+    w = a * v / acc
+    return -(v / acc) ** 2 * (1.0 / (1.0 + w) - psi_f(w))
+
+
+def _velocity_time_slope(a: float, acc: float, v0: float, v1: float) -> float:
+    """``d/dA`` of :func:`_velocity_time`: ``-(v1 - v0)/((a*v0 + A)*(a*v1 + A))`` [s/(m/s^2)]."""
+    return -(v1 - v0) / ((a * v0 + acc) * (a * v1 + acc))
+
+
+def scale_slope(ax: LimitAxis, raw) -> float:
+    """``dT*/dlog(lambda)`` [s] of the plan :func:`pieces` gave (``raw``, not empty) when both input bounds are
+    scaled by lambda: each extreme input's acceleration ``P`` (``ax.acc_pos`` or ``ax.acc_neg``, friction apart)
+    moves by ``P*dlog(lambda)``; friction, the cap and the hold input do not move.
+
+    Differentiated piece by piece from the end. The final arc with the first arc before it (``t1``, ``t2``,
+    switch velocity ``v_s``) is the implicit function of the two end conditions, ``dT/dlog(lambda) =
+    -(P1*t1^2*phi2(a*t1) - P2*t2^2*phi2(-a*t2))/v_s`` and ``dT/dxi = -1/v_s``; a cruise of length ``L`` at
+    velocity ``c`` before the final arc adds ``L/|c|`` (``dT/dxi = -1/c``); the final arc alone is its velocity
+    time; every piece before (braking to rest or to the cap, accelerating to the cap) ends at a fixed velocity, so
+    it adds its velocity time's slope and moves the tail's start by ``Gamma_A(v_end) - Gamma_A(v_start)``.
+    Where two plans meet (a cruise appears, the first arc vanishes) T* has the slope of the side ``raw`` is on.
+    """
+    a = ax.a
+
+    def drive(piece):  # the input's own acceleration P of a bang or final piece: its u picks the bound
+        return ax.acc_pos if piece[1] == ax.u_pos else ax.acc_neg
+
+    t2, _, acc2, _, v_s, _ = raw[-1]
+    p2 = drive(raw[-1])
+    k = len(raw) - 1
+    prev = raw[k - 1] if k else None
+    if prev is not None and prev[5] == "cruise":
+        cap = prev[4]
+        slope = (_branch_slope(cap, acc2, a) / cap + _velocity_time_slope(a, acc2, cap, 0.0)) * p2
+        dx, k = -1.0 / cap, k - 1
+    elif prev is not None and v_s != 0.0 and abs(v_s) != ax.v_max:  # the first arc of the two-arc solve
+        t1 = prev[0]
+        slope = -(drive(prev) * t1 * t1 * phi2_f(a * t1) - p2 * t2 * t2 * phi2_f(-a * t2)) / v_s
+        dx, k = -1.0 / v_s, k - 1
+    else:  # the final arc alone: its time from v_s to rest; its start is where the curve is at v_s
+        slope, dx = _velocity_time_slope(a, acc2, v_s, 0.0) * p2, 0.0
+    for j in range(k - 1, -1, -1):  # pieces that end at a fixed velocity: rest or the cap
+        _, _, acc, _, v0, _ = raw[j]
+        v1 = raw[j + 1][4]
+        shift = _branch_slope(v1, acc, a) - _branch_slope(v0, acc, a)
+        slope += (_velocity_time_slope(a, acc, v0, v1) + dx * shift) * drive(raw[j])
+    return slope
+
+
 def build(ax: LimitAxis, x0: tuple[float, float], target: float, xi: float, xi_lo: float) -> tuple[Piece, ...]:
     """The plan's pieces with start times and absolute start states (the first from ``x0`` exactly)."""
     return place(pieces(ax, xi, x0[1], xi_lo), x0, target)
@@ -306,5 +357,5 @@ def control(ax: LimitAxis, xi, v):
     return u
 
 
-__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "build", "place", "spans", "state_at",
-           "control_at", "duration", "min_time", "switching_function", "control", "feasible"]
+__all__ = ["Piece", "braking_accelerations", "hold_acceleration", "pieces", "scale_slope", "build", "place", "spans",
+           "state_at", "control_at", "duration", "min_time", "switching_function", "control", "feasible"]

@@ -49,22 +49,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..errors import InfeasibleStateError, InvalidParameter, SyncError
-from . import arcs, planner, roots
+from . import arcs, planner
 from .axis import AxisModel, MinTimePlan
+from .sync_scale import REL_TOL, scale_for
 
-# The scaled plans end at T_sync to this relative tolerance (the planner's own accuracy); checked on every plan.
-REL_TOL = 1e-10
-_EPS = roots.EPS
-_MAX_ITER = 200
-# T*(lambda) may rise by this much (relative) between two evaluated scales before it counts as non-monotone:
-# rounding of the planner near an unstable axis's band edge, never a real increase.
-_MONOTONE_SLACK = 1e-9
 # From rest, the closed-form scale and plan are used as they are for a*T_sync up to this (their error grows like
 # e^(aT)*eps: measured 3e-11 relative at a*T = 12), and checked to this relative tolerance.
 _CLOSED_FORM_AT = 1.0
 _REST_CHECK = 1e-12
-# log(lambda) is not searched below this (lambda ~ 1e-300): a move that small is at its target to rounding.
-_LOG_LAMBDA_FLOOR = -690.0
 
 
 @dataclass(frozen=True)
@@ -115,100 +107,6 @@ def _pair(x0, i: int) -> tuple[float, float]:
     if not (math.isfinite(x1) and math.isfinite(x2)):
         raise InvalidParameter(f"x0s[{i}] must be finite, got ({x1!r}, {x2!r})")
     return x1, x2
-
-
-def _lambda_min(axis: AxisModel, v: float) -> float:
-    """Smallest scale (exclusive) whose bounds still move the axis against its friction and whose feasible band
-    still contains velocity ``v``; 0 for a frictionless axis with a <= 0.
-
-    Friction is a force: it is not scaled, so the braking branch of v's sign has ``lambda*A -+ F`` and the band
-    edge ``1 + a*v/(lambda*A - F*sgn(v)) = 0`` moves with it.
-    """
-    # (1 + 2^-20): just above, |b*u| - F cancels to a few digits and the plan with it (its first arc's time)
-    lam = axis.coulomb / min(axis.u_max, -axis.u_min) * (1.0 + 2.0**-20) if axis.coulomb else 0.0
-    if axis.a <= 0.0 or v == 0.0:
-        return lam
-    acc = axis.acc_pos if v < 0.0 else axis.acc_neg
-    if not axis.coulomb:
-        return -axis.a * v / acc  # band edge -lambda*acc/a == v
-    return max(lam, (-axis.a * v + math.copysign(axis.friction_acc, v)) / acc)
-
-
-def _duration(axis: AxisModel, x0, target: float, lam: float) -> float:
-    """T* [s] on the model with bounds scaled by ``lam``; inf where x0 is outside the scaled band.
-
-    On an unstable axis the band test is made as the planner's arcs make it, ``1 + a*v/A > 0`` with the
-    acceleration of the velocity's branch: within an ulp of the band edge :attr:`AxisModel.velocity_bounds`
-    (``-A/a``) can admit a velocity for which the arc functions are outside their domain.
-    """
-    if axis.coulomb and not lam > _lambda_min(axis, 0.0):
-        return math.inf  # the scaled bounds no longer overcome the friction: the axis does not move
-    m = axis.scaled(bound_scale=lam)
-    v = x0[1]
-    if not m.is_feasible(v):
-        return math.inf
-    brake_pos, brake_neg = m.braking_accelerations
-    if m.a > 0.0 and v != 0.0 and not 1.0 + m.a * v / (brake_pos if v < 0.0 else brake_neg) > 0.0:
-        return math.inf
-    try:
-        t = m.plan(x0, target).duration
-    except (ValueError, ArithmeticError):  # the edge of the band to rounding: nothing reaches the target from here
-        return math.inf
-    return t if t >= 0.0 else math.inf
-
-
-def _scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str) -> float:
-    """The bound scale lambda in (0, 1) with ``T*(lambda) == t_sync``, for ``own < t_sync``.
-
-    Root of the decreasing ``g(s) = log T*(e^s) - log t_sync`` on ``s = log(lambda) <= 0``: bracket ``[s_lo, s_hi]``
-    with ``g(s_lo) > 0`` (possibly +inf: infeasible) and ``g(s_hi) <= 0``; Illinois steps, bisection where an end is
-    infinite or a step would not shrink the bracket enough.
-    """
-    if not axis.limited:
-        # from rest the closed form starts the iteration (where plan_synchronized did not take it as it is)
-        lam0 = _rest_scale(axis, x0, target, t_sync)[0] if x0[1] == 0.0 else None
-        lam = _newton_scale(axis, x0, target, t_sync, own, name, lam0)
-        if lam is not None:
-            return lam
-    log_ts = math.log(t_sync)
-    evals: list[tuple[float, float]] = []
-
-    def g(s: float) -> float:
-        t = _duration(axis, x0, target, math.exp(s))
-        evals.append((s, t))
-        return math.log(t) - log_ts if t > 0.0 else -math.inf
-
-    s_hi, g_hi = 0.0, math.log(own) - log_ts
-    # Double-integrator guess T ~ lambda^(-1/2), kept above the band edge of an unstable axis.
-    s_guess = 2.0 * g_hi
-    lam_min = _lambda_min(axis, x0[1])
-    if lam_min > 0.0:
-        s_guess = max(s_guess, 0.5 * (math.log(lam_min)))  # the midpoint (in log) between lambda_min and 1
-    step = max(1.0, -s_guess)
-    s = s_guess
-    while True:
-        gs = g(s)
-        if gs > 0.0:
-            s_lo, g_lo = s, gs
-            break
-        s_hi, g_hi = s, gs
-        s -= step
-        step *= 2.0
-        if s < _LOG_LAMBDA_FLOOR:
-            raise SyncError(f"axis {name}: no bound scale >= 1e-300 slows it to T_sync = {t_sync!r} s")
-
-    # g(s_hi) == 0 only if the search above met t_sync exactly: that scale is the answer.
-    if g_hi != 0.0:
-        _, converged = roots.illinois_f(
-            g, s_lo, g_lo, s_hi, g_hi, xtol=4.0 * _EPS, rtol=4.0 * _EPS, ftol=2.0 * _EPS, max_iter=_MAX_ITER
-        )
-        if not converged:  # pragma: no cover - the bracket halves at least every other step
-            raise SyncError(f"axis {name}: the bound-scale iteration did not converge for T_sync = {t_sync!r} s")
-
-    _check_monotone(evals, name)
-    # The evaluated point whose duration is closest to t_sync.
-    s_best, _ = min((e for e in evals if math.isfinite(e[1])), key=lambda e: abs(e[1] - t_sync))
-    return math.exp(s_best)
 
 
 def _rest_plan(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[float, MinTimePlan] | None:
@@ -309,77 +207,6 @@ def _rest_scale(axis: AxisModel, x0, target: float, t_sync: float) -> tuple[floa
     return (lam, t2) if 0.0 < lam < 1.0 and 0.0 <= t2 <= big_t else (None, math.nan)
 
 
-def _newton_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str,
-                  lam0: float | None = None) -> float | None:
-    """The bound scale of :func:`_scale_for` by safeguarded Newton on ``f(s) = log t_sync - log T*(e^s)`` for an
-    axis without cap or friction, from ``lam0`` (default: the double integrator's ``(T*/t_sync)^2``); None where it
-    does not converge (the bracketed iteration then takes over).
-
-    The slope is the plan's own sensitivity (from the costate: ``dT*/dlambda = integral of p2*b*u``, with
-    ``p2 = (1 - e^(-a(t - t1)))/(a v_s)`` and the two invariants of the arcs)::
-
-        d log T* / d log lambda = (xi + v*t1*phi1(a*t1)) / (T* v_s)
-
-    with ``xi = x0 - target``, ``t1`` the first arc's duration and ``v_s`` the switch velocity: -1/2 for the
-    double integrator from rest. T* and its slope come from the planner's scalar solver directly (no model or plan
-    objects per step), on accelerations rounded as the scaled model's are.
-    """
-    x, v = x0
-    a, b = axis.a, axis.b
-    xi, xi_lo = arcs.two_sum(x, -target)
-    log_ts = math.log(t_sync)
-    evals: list[tuple[float, float]] = []
-
-    def fun(s: float) -> tuple[float, float]:
-        lam = math.exp(s)
-        hi, lo = b * (axis.u_max * lam), b * (axis.u_min * lam)  # as AxisModel.scaled rounds them
-        p_acc, n_acc = max(hi, lo), min(hi, lo)
-        if not planner.in_band(a, p_acc, n_acc, v):
-            evals.append((s, math.inf))
-            return -math.inf, math.nan
-        t1, t2, acc1, _ = planner.solve_one(a, p_acc, n_acc, xi, v, xi_lo)
-        t = t1 + t2
-        evals.append((s, t))
-        if not (math.isfinite(t) and t > 0.0):
-            return -math.inf, math.nan
-        f = log_ts - math.log(t)
-        if abs(f) <= 2.0 * _EPS:  # T* = t_sync to rounding: newton_f stops on an exact 0
-            return 0.0, 1.0
-        v_s = math.exp(a * t1) * v + acc1 * t1 * arcs.phi1_f(a * t1)
-        return f, -(xi + v * t1 * arcs.phi1_f(a * t1)) / (t * v_s)
-
-    lam_min = _lambda_min(axis, v)
-    s_lo = math.log(lam_min) if lam_min > 0.0 else _LOG_LAMBDA_FLOOR
-    s0 = max(2.0 * (math.log(own) - log_ts), 0.5 * s_lo if lam_min > 0.0 else _LOG_LAMBDA_FLOOR)
-    if lam0 is not None and s_lo < math.log(lam0) < 0.0:
-        s0 = math.log(lam0)
-    done = {"n": 0}
-
-    def stop(s_old, s_new, lo, hi) -> bool:
-        done["n"] += abs(s_new - s_old) <= 4.0 * _EPS * max(1.0, abs(s_new))
-        return done["n"] >= 1 or hi - lo <= 4.0 * _EPS * max(1.0, abs(hi))
-
-    roots.newton_f(fun, s0, s_lo, 0.0, stop=stop, max_iter=60)
-    finite = [e for e in evals if math.isfinite(e[1])]
-    if not finite:
-        return None
-    _check_monotone(evals, name)
-    s_best, t_best = min(finite, key=lambda e: abs(e[1] - t_sync))
-    if abs(t_best - t_sync) > REL_TOL * t_sync:
-        return None
-    return math.exp(s_best)
-
-
-def _check_monotone(evals: list[tuple[float, float]], name: str) -> None:
-    """T*(lambda) must not increase with lambda (to rounding); anything else means a planner fault."""
-    pts = sorted(evals)
-    for (s0, t0), (s1, t1) in zip(pts, pts[1:], strict=False):
-        if math.isfinite(t0) and t1 > t0 * (1.0 + _MONOTONE_SLACK):
-            raise SyncError(
-                f"axis {name}: T*(lambda) is not monotone: T*({math.exp(s0)!r}) = {t0!r} s < "
-                f"T*({math.exp(s1)!r}) = {t1!r} s"
-            )
-
 
 def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[str] | None = None) -> SyncPlan:
     """Plans that bring every axis to its target at rest at the same, minimum common time.
@@ -445,7 +272,9 @@ def plan_synchronized(axes: Sequence[AxisModel], x0s, targets, names: Sequence[s
         if closed is not None:
             lam, plan = closed
         else:
-            lam = _scale_for(axis, x0, t, t_sync, own[i], labels[i])
+            # from rest the closed form starts the iteration (where it was not taken as it is)
+            lam0 = _rest_scale(axis, x0, t, t_sync)[0] if x0[1] == 0.0 and not axis.limited else None
+            lam = scale_for(axis, x0, t, t_sync, own[i], labels[i], lam0)
             plan = axis.scaled(bound_scale=lam).plan(x0, t)
         short = not abs(plan.duration - t_sync) <= REL_TOL * t_sync and axis.coulomb and plan.duration < t_sync
         if short and x0[1] == 0.0:  # at rest the friction holds it for free: wait, then the own time-optimal move

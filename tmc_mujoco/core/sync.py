@@ -13,12 +13,11 @@ an unstable axis (a > 0), as lambda approaches the value ``lambda_min`` at which
 ``(-lambda*A_pos/a, -lambda*A_neg/a)`` reaches the initial velocity. So for every ``T >= T*(1)`` there is exactly
 one ``lambda`` with ``T*(lambda) = T``: a well-posed 1-D root. Without a cap and friction it is taken in closed form
 where one exists (from rest while ``a*T <= 1``; on an undamped axis from any state, where both end conditions are
-linear in lambda and t1 is the root of a quadratic), each checked, and otherwise by a safeguarded Newton iteration
-on ``log(lambda)`` with the plan's own sensitivity as the slope, on the planner's scalar solver. With a cap or
-friction, and where those fail, it is solved on ``log(T*)`` as a function of ``log(lambda)`` (a straight line of
-slope -1/2 for the double integrator, so nearly linear in general) by a bracketed Illinois (modified regula falsi)
-iteration over ``plan()`` calls, with bisection steps where the bracket holds an infeasible end or does not shrink,
-to full double precision; every evaluated pair is checked to be monotone.
+linear in lambda and t1 is the root of a quadratic), each checked. Otherwise (:mod:`.sync_scale`) by one
+safeguarded Newton iteration on ``log(lambda)`` with T*'s analytic sensitivity as the slope (the costate's without
+a cap and friction, the pieces' with them), T*(lambda) evaluated on the planner's scalar solvers (no plan object
+per step); where that does not meet T_sync, by a bracketed Illinois iteration on ``log T*`` against ``log(lambda)``.
+Every evaluated pair is checked to be monotone.
 
 A velocity cap and Coulomb friction (:class:`AxisModel` ``v_max``, ``coulomb``) are kept as they are under the
 scaling: the cap is the drive's, the friction a force. Enlarging the bounds still enlarges the admissible inputs

@@ -173,45 +173,49 @@ def _newton_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float,
     """
     v = x0[1]
     log_ts = math.log(t_sync)
-    evals: list[tuple[float, float]] = []
+    evals: list[tuple[float, float]] = []  # (mu, T*)
     duration_and_slope = (_limited_slope if axis.limited else _two_arc_slope)(axis, x0, target)
+    # The iteration runs on mu = log(lambda - c), c the scale at which the weaker bound equals the friction (0
+    # without): from rest T* grows like (lambda*A - F)^(-1/2) there, so log T* is nearly linear in mu.
+    c = axis.coulomb / min(axis.u_max, -axis.u_min)
 
-    def fun(s: float) -> tuple[float, float]:
-        t, slope = duration_and_slope(math.exp(s))
-        evals.append((s, t))
+    def fun(mu: float) -> tuple[float, float]:
+        shift = math.exp(mu)
+        lam = c + shift
+        t, slope = duration_and_slope(lam)
+        evals.append((mu, t))
         if not (math.isfinite(t) and t > 0.0):
             return -math.inf, math.nan
         f = log_ts - math.log(t)
         if abs(f) <= 2.0 * _EPS:  # T* = t_sync to rounding: newton_f stops on an exact 0
             return 0.0, 1.0
-        return f, slope()
+        return f, slope() * (shift / lam)
 
     lam_min = lambda_min(axis, v)
-    s_lo = math.log(lam_min) if lam_min > 0.0 else _LOG_LAMBDA_FLOOR
-    # the double integrator's law, T^2 * (lambda*A - F) constant, from T*(1) = own
-    c = axis.coulomb / min(axis.u_max, -axis.u_min)
-    s0 = max(math.log(c + (1.0 - c) * (own / t_sync) ** 2) if c else 2.0 * (math.log(own) - log_ts),
-             0.5 * s_lo if lam_min > 0.0 else _LOG_LAMBDA_FLOOR)
-    if lam0 is not None and s_lo < math.log(lam0) < 0.0:
-        s0 = math.log(lam0)
+    mu_lo = math.log(lam_min - c) if lam_min > 0.0 else _LOG_LAMBDA_FLOOR
+    mu_hi = math.log(1.0 - c)
+    # the double integrator's law (T*^2 * (lambda*A - F) constant), kept above the band edge of an unstable axis
+    mu0 = max(mu_hi + 2.0 * (math.log(own) - log_ts), 0.5 * (mu_lo + mu_hi) if lam_min > 0.0 else mu_lo)
+    if lam0 is not None and mu_lo < math.log(lam0) < 0.0:
+        mu0 = math.log(lam0)
     done = {"n": 0}
     need = 2 if axis.limited else 1
 
-    def stop(s_old, s_new, lo, hi) -> bool:
-        done["n"] += abs(s_new - s_old) <= 4.0 * _EPS * max(1.0, abs(s_new))
-        if len(evals) == 8 and axis.coulomb and lam_min > 0.0 and fun(s_lo + 2.0**-30)[0] > 0.0:
+    def stop(mu_old, mu_new, lo, hi) -> bool:
+        done["n"] += abs(mu_new - mu_old) <= 4.0 * _EPS * max(1.0, abs(mu_new))
+        if len(evals) == 8 and axis.coulomb and lam_min > 0.0 and fun(mu_lo + 2.0**-30)[0] > 0.0:
             return True  # friction bounds the slow-down: still short of t_sync next to the lowest scale, no root
         return done["n"] >= need or hi - lo <= 4.0 * _EPS * max(1.0, abs(hi))
 
-    roots.newton_f(fun, s0, s_lo, 0.0, stop=stop, max_iter=60)
+    roots.newton_f(fun, mu0, mu_lo, mu_hi, stop=stop, max_iter=60)
     finite = [e for e in evals if math.isfinite(e[1])]
     if not finite:
         return None
-    check_monotone(evals, name)
-    s_best, t_best = min(finite, key=lambda e: abs(e[1] - t_sync))
+    check_monotone([(math.log(c + math.exp(mu)), t) for mu, t in evals], name)
+    mu_best, t_best = min(finite, key=lambda e: abs(e[1] - t_sync))
     if abs(t_best - t_sync) > REL_TOL * t_sync:
         return None
-    return math.exp(s_best)
+    return c + math.exp(mu_best)
 
 
 def _two_arc_slope(axis: AxisModel, x0, target: float):

@@ -46,7 +46,16 @@ import numpy as np
 
 from .line import run_line_bench
 from .peers import bench_casadi, bench_ruckig
-from .planning import PAPER_AXIS, axes_of, bench_controllers, bench_min_time, bench_plan, bench_plan_pair, gantry
+from .planning import (
+    PAPER_AXIS,
+    axes_of,
+    bench_controllers,
+    bench_min_time,
+    bench_plan,
+    bench_plan_pair,
+    bench_sync_limited,
+    gantry,
+)
 from .rows import Row, finite_json, machine, table
 from .simulation import bench_scaling, bench_sim
 from .timing import Spread
@@ -109,6 +118,10 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
                           friction_ratio, "without friction, interleaved", GOALS["friction"]))
     rows.append(Row.timed(f"plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, {n_plan} calls",
                           plan_capped, "µs", capped_ratio, "without friction, interleaved"))
+    n_sync = 30 if quick else 200
+    sync_limited = bench_sync_limited(capped, n_sync, rng, repeats)
+    rows.append(Row.timed(f"plan_synchronized(), gantry axes with friction and caps, {n_sync} cases",
+                          sync_limited[0], "µs", sync_limited[2], "their 3 plan() calls, interleaved"))
 
     log("min_time")
     # the asymmetric row is the closed form's (the gantry's z without its friction); with the friction it is the
@@ -158,6 +171,8 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
                        mach)
     figures["plan_friction_ratio"] = friction_ratio
     figures["plan_friction_capped_ratio"] = capped_ratio
+    figures["sync_limited"] = {"sync_us": sync_limited[0], "own_plans_us": sync_limited[1],
+                               "ratio": sync_limited[2]}
     figures["goals"] = {r.figure: {"goal": r.goal, "met": r.met() == "yes"} for r in rows if r.met()}
     return figures, rows
 

@@ -11,7 +11,7 @@ from ...core.axis import AxisModel
 from .timing import Spread, interleaved, ratio
 
 __all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "bench_plan_pair", "gantry",
-           "random_states"]
+           "bench_sync_limited", "random_states"]
 
 PAPER_AXIS = AxisModel(1.0, 2.0, 3.0)
 
@@ -88,6 +88,47 @@ def bench_plan_pair(plain, limited, n_calls: int, rng, repeats: int) -> tuple[Sp
     t = interleaved({name: per_call(cs) for name, cs in calls.items()}, repeats)
     return (Spread.of(t["plain"]).scaled(1e6), Spread.of(t["limited"]).scaled(1e6),
             ratio(t["limited"], t["plain"]))
+
+
+def bench_sync_limited(axes, n_cases: int, rng, repeats: int) -> tuple[Spread, Spread, Spread]:
+    """µs per ``plan_synchronized()`` on three axes with caps and friction (``axes``: (label, model, position
+    scale, velocity scale)), interleaved with the axes' own three ``plan()`` calls on the same states; states within
+    the caps (beyond one T*(lambda) is not monotone), moves that friction lets synchronize.
+
+    Returns:
+        ``(plan_synchronized µs, three plan() µs, the first over the second)``, :class:`Spread` over the rounds.
+    """
+    from ...core.sync import SyncError, plan_synchronized
+
+    models = [m for _, m, _, _ in axes]
+    cases = []
+    while len(cases) < n_cases:
+        x0s = []
+        for _, m, ps, vs in axes:
+            x1, x2 = random_states(m, 1, rng, ps, min(vs, 0.9 * m.v_max))
+            x0s.append((float(x1[0]), float(x2[0])))
+        targets = [float(rng.uniform(-ps, ps)) for _, _, ps, _ in axes]
+        try:
+            plan_synchronized(models, x0s, targets)
+        except SyncError:  # friction bounds the slow-down of a moving axis: not a case to time
+            continue
+        cases.append((x0s, targets))
+
+    def sync():
+        t0 = time.perf_counter()
+        for x0s, targets in cases:
+            plan_synchronized(models, x0s, targets)
+        return (time.perf_counter() - t0) / len(cases)
+
+    def own():
+        t0 = time.perf_counter()
+        for x0s, targets in cases:
+            for m, x0, target in zip(models, x0s, targets, strict=True):
+                m.plan(x0, target)
+        return (time.perf_counter() - t0) / len(cases)
+
+    t = interleaved({"sync": sync, "own": own}, repeats)
+    return Spread.of(t["sync"]).scaled(1e6), Spread.of(t["own"]).scaled(1e6), ratio(t["sync"], t["own"])
 
 
 def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float, vel_scale: float):

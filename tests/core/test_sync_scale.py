@@ -133,3 +133,31 @@ def test_newton_on_limited_axes_against_brentq():
         assert t == _duration(axis, x0, target, lam)
         assert abs(t - t_sync) <= 8 * EPS * cond * t_sync, (axis, x0, target, t_sync, cond)
         n += 1
+
+
+def test_two_arc_scale_from_rest_is_the_square_law():
+    # a = 0, no friction, from rest: T* ~ lambda^(-1/2), so lambda = (T*/T)^2 (1 m with |A| = 2: T* = sqrt(2) s)
+    axis = AxisModel(0.0, 1.0, 2.0)
+    assert sync_scale.two_arc_scale(axis, (0.0, 0.0), 1.0, 2.0) == pytest.approx(0.5, rel=1e-14)
+
+
+def test_two_arc_scale_meets_t_sync_where_the_plan_is_two_arcs():
+    rng = np.random.default_rng(14)
+    two_arc = 0
+    for _ in range(400):
+        axis, x0, target, _ = _limited_case(rng)
+        if rng.random() < 0.3:
+            axis = AxisModel(axis.a, axis.b, axis.u_max, axis.u_min)  # damped or unstable, no cap or friction
+        own = _duration(axis, x0, target, 1.0)
+        if not own:
+            continue
+        t_sync = own * float(rng.uniform(1.05, 3.0))
+        lam = sync_scale.two_arc_scale(axis, x0, target, t_sync)
+        if lam is None or lam <= sync_scale.lambda_min(axis, x0[1]):
+            continue
+        plan = axis.scaled(bound_scale=lam).plan(x0, target)
+        if [p.kind for p in plan.pieces] != ["bang", "final"]:
+            continue  # the scale of another shape: the Newton iteration starts there and finds the root
+        two_arc += 1
+        assert plan.duration == pytest.approx(t_sync, rel=1e-12), (axis, x0, target, t_sync)
+    assert two_arc > 100

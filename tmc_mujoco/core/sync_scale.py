@@ -106,9 +106,55 @@ def duration(axis: AxisModel, x0, target: float, lam: float) -> float:
 def scale_for(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str,
               lam0: float | None = None) -> float:
     """The bound scale lambda in (0, 1) with ``T*(lambda) == t_sync``, for ``own < t_sync`` (the axis's own T*),
-    ``x0`` a pair of floats; ``lam0``: a start for the Newton iteration (a closed form's, or None)."""
+    ``x0`` a pair of floats; ``lam0``: a start for the Newton iteration (a closed form's, or None: then the
+    two-arc scale's, :func:`two_arc_scale`, where there is one)."""
+    if lam0 is None:
+        lam0 = two_arc_scale(axis, x0, target, t_sync)
     lam = _newton_scale(axis, x0, target, t_sync, own, name, lam0)
     return lam if lam is not None else _illinois_scale(axis, x0, target, t_sync, own, name)
+
+
+def two_arc_scale(axis: AxisModel, x0, target: float, t_sync: float) -> float | None:
+    """The scale at which a plan of two arcs straight to the target (no braking first, no cruise) takes exactly
+    ``t_sync``: one safeguarded Newton iteration on the final arc's duration t2, lambda eliminated; None where that
+    plan does not exist (moving away, no sign change, lambda outside (0, 1)). A start for :func:`_newton_scale`,
+    which checks it on the planner.
+
+    With ``t1 = t_sync - t2``, the input accelerations ``P1``, ``P2`` (scaled by lambda) and the friction ``F``
+    against the motion (direction ``sigma``), both end conditions are affine in lambda,
+    ``lambda*alpha + beta = 0``: the velocity ``v*e^(a t1) + A1*t1*phi1(a t1) + A2*t2*phi1(-a t2) = 0`` and the
+    position ``xi + v*t1*phi1(a t1) + A1*t1^2*phi2(a t1) - A2*t2^2*phi2(-a t2) = 0``, ``A = lambda*P - sigma*F``;
+    eliminating lambda leaves ``R(t2) = alpha_v*beta_x - alpha_x*beta_v = 0``.
+    """
+    x, v = x0
+    xi = x - target
+    sigma = -1.0 if xi > 0.0 else 1.0
+    if xi == 0.0 or sigma * v < 0.0:
+        return None
+    p1, p2 = (axis.acc_pos, axis.acc_neg) if sigma > 0.0 else (axis.acc_neg, axis.acc_pos)
+    a, fs, big_t = axis.a, sigma * axis.friction_acc, t_sync
+
+    def terms(t2: float):
+        t1 = big_t - t2
+        e1, e2 = math.exp(a * t1), math.exp(-a * t2)
+        g1, g2 = t1 * arcs.phi1_f(a * t1), t2 * arcs.phi1_f(-a * t2)  # integrals of e^(a t), e^(-a t)
+        h1, h2 = t1 * t1 * arcs.phi2_f(a * t1), t2 * t2 * arcs.phi2_f(-a * t2)
+        al_v, be_v = p1 * g1 + p2 * g2, v * e1 - fs * (g1 + g2)
+        al_x, be_x = p1 * h1 - p2 * h2, xi + v * g1 - fs * (h1 - h2)
+        d_al_v, d_be_v = -p1 * e1 + p2 * e2, -a * v * e1 - fs * (e2 - e1)
+        d_al_x, d_be_x = -p1 * g1 - p2 * g2, -v * e1 + fs * (g1 + g2)
+        r = al_v * be_x - al_x * be_v
+        dr = d_al_v * be_x + al_v * d_be_x - d_al_x * be_v - al_x * d_be_v
+        return r, dr, (al_v, be_v, al_x, be_x)
+
+    r_lo, r_hi = terms(0.0)[0], terms(big_t)[0]
+    if not r_lo * r_hi < 0.0:
+        return None
+    sign = 1.0 if r_hi > 0.0 else -1.0
+    t2 = roots.newton_f(lambda t: (sign * terms(t)[0], sign * terms(t)[1]), big_t * p1 / (p1 - p2), 0.0, big_t)
+    al_v, be_v, al_x, be_x = terms(t2)[2]
+    lam = -be_v / al_v if abs(al_v) * big_t >= abs(al_x) else -be_x / al_x  # the better conditioned of the two
+    return lam if 0.0 < lam < 1.0 else None
 
 
 def _illinois_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str) -> float:
@@ -196,8 +242,8 @@ def _newton_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float,
     mu_hi = math.log(1.0 - c)
     # the double integrator's law (T*^2 * (lambda*A - F) constant), kept above the band edge of an unstable axis
     mu0 = max(mu_hi + 2.0 * (math.log(own) - log_ts), 0.5 * (mu_lo + mu_hi) if lam_min > 0.0 else mu_lo)
-    if lam0 is not None and mu_lo < math.log(lam0) < 0.0:
-        mu0 = math.log(lam0)
+    if lam0 is not None and lam_min < lam0 < 1.0:
+        mu0 = math.log(lam0 - c)
     done = {"n": 0}
     need = 2 if axis.limited else 1
 
@@ -268,4 +314,4 @@ def check_monotone(evals: list[tuple[float, float]], name: str) -> None:
             )
 
 
-__all__ = ["REL_TOL", "check_monotone", "duration", "lambda_min", "limited_plan", "scale_for"]
+__all__ = ["REL_TOL", "check_monotone", "duration", "lambda_min", "limited_plan", "scale_for", "two_arc_scale"]

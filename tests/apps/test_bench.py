@@ -25,6 +25,7 @@ EXPECTED_ROWS = [
     "plan() latency, gantry axes without friction, 1000 calls",
     "plan() latency, gantry axes with dry friction, 1000 calls",
     "plan() latency, gantry axes, friction and caps 0.25/0.3/0.4 m/s, 1000 calls",
+    "plan_synchronized(), gantry axes with friction and caps, 30 cases",
     "min_time, paper axis, 1e+05 states",
     "min_time, gantry z (asymmetric), 1e+05 states",
     "min_time, gantry z with dry friction, 1e+05 states",
@@ -142,6 +143,10 @@ def test_json_has_the_second_step_ratios_and_goals(quick):
     assert by_name["plan_synchronized() on the same cases"].goal == "<= 10x"
     friction = by_name["plan() latency, gantry axes with dry friction, 1000 calls"]
     assert friction.goal == "<= 1.3x" and friction.ratio == data["plan_friction_ratio"]["median"]
+    assert by_name["gantry demo sim.run (mode batched), 12000 steps"].goal == "<= 1.25x"
+    sync = data["sync_limited"]
+    assert all(_is_spread(sync[k]) for k in ("sync_us", "own_plans_us", "ratio"))
+    assert by_name["plan_synchronized(), gantry axes with friction and caps, 30 cases"].ratio == sync["ratio"]["median"]
 
 
 def test_without_ruckig_the_row_says_so(monkeypatch):

@@ -1,8 +1,9 @@
 """Bare stepping for the benchmark: a model stepped without the run's machinery, to time what the run adds.
 
 Each function starts from the model's ``home`` keyframe with every axis's ctrl at its hold (what the run applies
-at rest), steps in a plain Python loop and returns the wall time of the loop alone [s]; nothing is recorded.
-MuJoCo's process-global control callback is set for the loop and restored after it.
+at rest), steps in a plain Python loop and returns the process's CPU time of the loop alone [s] (the bench's clock:
+on a shared machine the wall time also holds the waits for a core); nothing is recorded. MuJoCo's process-global
+control callback is set for the loop and restored after it.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def fresh_data(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification]) -> mujo
 
 def time_bare_steps(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification], n_steps: int,
                     callback: Callable | None = None) -> float:
-    """Wall time [s] of ``n_steps`` single ``mj_step`` calls with constant controls.
+    """CPU time [s] of ``n_steps`` single ``mj_step`` calls with constant controls.
 
     Args:
         m: the model.
@@ -48,17 +49,17 @@ def time_bare_steps(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification], n_
     mujoco.set_mjcb_control(callback)
     step = mujoco.mj_step  # looked up once: the loop is the floor the run is compared with
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(n_steps):
             step(m, d)
-        return time.perf_counter() - t0
+        return time.process_time() - t0
     finally:
         mujoco.set_mjcb_control(previous)
 
 
 def time_loop_control(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification],
                       controllers: Sequence[AxisController], n_ticks: int, n_sub: int) -> float:
-    """Wall time [s] of ``n_ticks`` control ticks, the controllers called and the ctrl set from the Python loop.
+    """CPU time [s] of ``n_ticks`` control ticks, the controllers called and the ctrl set from the Python loop.
 
     Args:
         m: the model.
@@ -74,12 +75,12 @@ def time_loop_control(m: mujoco.MjModel, ids: Mapping[str, AxisIdentification],
     mujoco.set_mjcb_control(None)
     qpos, qvel, ctrl, step = d.qpos, d.qvel, d.ctrl, mujoco.mj_step
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(n_ticks):
             for ctl, iq, iv, ic, hold in axes:
                 ctrl[ic] = ctl(float(qpos[iq]), float(qvel[iv])) + hold
             for _ in range(n_sub):
                 step(m, d)
-        return time.perf_counter() - t0
+        return time.process_time() - t0
     finally:
         mujoco.set_mjcb_control(previous)

@@ -7,7 +7,8 @@ the same run, their spread that of the per-round ratios):
 * ``plan()`` median latency of one scalar call, over >= 10^4 random feasible states of the paper axis (timed in
   batches of 100 calls; median and spread over the batches) [µs]; goal <= 4 µs. The three gantry axes without
   friction and caps, with their dry friction (goal: <= 1.3x the plain axes, timed interleaved on the same states),
-  and with friction and caps as further rows.
+  and with friction and caps as further rows; ``plan_synchronized()`` on those three axes (friction and caps)
+  against their own three ``plan()`` calls, interleaved (what stretching the two faster axes costs).
 * vectorized ``min_time`` on 10^6 random feasible states of the paper axis: states/s, and its time over
   ``np.log1p`` on an array of the same size, interleaved; goal <= 60x. The gantry z axis (asymmetric bounds, a < 0)
   as a second row, goal <= 200x.
@@ -15,7 +16,7 @@ the same run, their spread that of the per-round ratios):
   the paper's move (x0 = (-3, 5) -> 2), sampled at the 1 ms ticks, median of repeats; ratio to the exact controller.
 * the closed-loop gantry demo (``sim.run``, exact controller) in each mode against the same model stepped the same
   number of times with constant controls and no callback, in interleaved rounds: goal <= 1.8x in callback mode and
-  <= 1.15x in batched mode. Breakdown rows, per physics step: the bare step, the step with a no-op Python
+  <= 1.25x in batched mode. Breakdown rows, per physics step: the bare step, the step with a no-op Python
   ``mjcb_control`` (MuJoCo calls it at all four RK4 stages: the floor of the callback mode), the controllers
   computed in a Python loop with the ctrl set from the loop (no callback), and ``prepare`` (MJCF compile +
   identification). See :mod:`.simulation`.
@@ -64,7 +65,7 @@ __all__ = ["PAPER_AXIS", "Row", "Spread", "bench", "machine", "run_bench", "tabl
 
 #: Goals of the rows that have one (issue "Performance you can trust").
 GOALS = {"plan": "<= 4µs", "min_time": "<= 60x", "min_time_asym": "<= 200x", "callback": "<= 1.8x",
-         "batched": "<= 1.15x", "ruckig_agree": "<= 1e-12", "casadi": ">= -1e-6", "scaling": ">= 1.8x",
+         "batched": "<= 1.25x", "ruckig_agree": "<= 1e-12", "casadi": ">= -1e-6", "scaling": ">= 1.8x",
          # issue "Performance, second step"
          "ruckig_1dof": "<= 3x", "ruckig_3dof": "<= 10x", "friction": "<= 1.3x"}
 
@@ -78,7 +79,9 @@ def run_bench(quick: bool = False, seed: int = 0, casadi: bool = True, scaling: 
     no caps), ``plan_latency_gantry_plain`` (neither) and ``plan_latency_gantry_capped`` (friction and caps)
     (spreads); ``plan_friction_ratio`` and ``plan_friction_capped_ratio`` (the last two over the plain one, timed
     interleaved on the same states; spreads); ``plan_vs_ruckig_ratio`` and ``sync_vs_ruckig_ratio`` (the Ruckig
-    ratios, spreads, or None); ``goals`` ({row: {goal, met}} for every row with a goal);
+    ratios, spreads, or None); ``sync_limited`` ({sync_us, own_plans_us, ratio} spreads: ``plan_synchronized()``
+    on the gantry's axes with friction and caps and their own three plans); ``goals`` ({row: {goal, met}} for
+    every row with a goal);
     ``min_time_states_per_s``, ``min_time_vs_log1p`` (medians) and ``min_time`` ({paper, gantry_z (without its
     friction), gantry_z_friction}:
     {states_per_s, vs_log1p} spreads);

@@ -17,7 +17,6 @@ and its latency against one ``plan()``.
 from __future__ import annotations
 
 import logging
-import time
 
 import numpy as np
 
@@ -25,7 +24,7 @@ from ...core.axis import AxisModel
 from ...core.line import plan_line
 from ...core.sync import plan_synchronized
 from .rows import Row
-from .timing import Spread, interleaved, ratio
+from .timing import Spread, clock, interleaved, ratio
 
 __all__ = ["GANTRY_MOVES", "LINE_GOALS", "bench_gantry_lines", "bench_line_latency", "bench_toppra", "line_rows",
            "run_line_bench"]
@@ -63,14 +62,14 @@ def toppra_duration(axes, p0, p1, n_grid: int) -> tuple[float, float]:
     import toppra.constraint as constraint
 
     logging.getLogger("toppra").setLevel(logging.ERROR)
-    t0 = time.perf_counter()
+    t0 = clock()
     ss = np.linspace(0.0, 1.0, 5)
     path = ta.SplineInterpolator(ss, p0 + ss[:, None] * (p1 - p0))
     alim = np.array([[ax.acc_neg, ax.acc_pos] for ax in axes])
     inst = algo.TOPPRA([constraint.JointAccelerationConstraint(alim)], path,
                        gridpoints=np.linspace(0.0, 1.0, n_grid + 1), parametrizer="ParametrizeConstAccel")
     traj = inst.compute_trajectory(0.0, 0.0)
-    elapsed = time.perf_counter() - t0
+    elapsed = clock() - t0
     return (float(traj.duration) if traj is not None else float("nan")), elapsed
 
 
@@ -82,9 +81,9 @@ def bench_toppra(n_cases: int, rng, grids=TOPPRA_GRIDS) -> dict | None:
     cases = undamped_lines(n_cases, rng)
     ours, ours_t = [], []
     for axes, p0, p1 in cases:
-        t0 = time.perf_counter()
+        t0 = clock()
         ours.append(plan_line(axes, p0, p1).duration)
-        ours_t.append(time.perf_counter() - t0)
+        ours_t.append(clock() - t0)
     out = {"cases": n_cases, "ours_us": Spread.of(ours_t).scaled(1e6), "grids": {}}
     for n in grids:
         theirs, solve = zip(*(toppra_duration(axes, p0, p1, n) for axes, p0, p1 in cases), strict=True)
@@ -138,16 +137,16 @@ def bench_line_latency(models, n_calls: int, rng, repeats: int) -> dict:
     states = [(float(x), 0.0) for x in rng.uniform(-0.3, 0.3, n_calls)]
 
     def lines() -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         for p0, p1 in pts:
             plan_line(models, p0, p1)
-        return (time.perf_counter() - t0) / n_calls
+        return (clock() - t0) / n_calls
 
     def plans() -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         for s in states:
             axis.plan(s)
-        return (time.perf_counter() - t0) / n_calls
+        return (clock() - t0) / n_calls
 
     runs = interleaved({"line": lines, "plan": plans}, repeats)
     return {"line_us": Spread.of(runs["line"]).scaled(1e6), "plan_us": Spread.of(runs["plan"]).scaled(1e6),

@@ -10,13 +10,12 @@ object.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from ...core.axis import AxisModel
 from .planning import axes_of, gantry, random_states
-from .timing import Spread, interleaved, ratio
+from .timing import Spread, clock, interleaved, ratio
 
 __all__ = ["bench_casadi", "bench_ruckig", "ruckig_available", "ruckig_duration", "undamped_cases"]
 
@@ -112,9 +111,9 @@ def bench_ruckig(n_cases: int, rng, repeats: int) -> dict | None:
 
     def per_call(calls, run):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             run(calls)
-            return (time.perf_counter() - t0) / len(calls)
+            return (clock() - t0) / len(calls)
         return once
 
     t = interleaved({
@@ -187,10 +186,10 @@ def bench_casadi(n_cases: int, rng, n: int = 200, tol: float = 1e-6) -> dict | N
         v_lo, v_hi = max(axis.velocity_bounds[0], -v_cap), min(axis.velocity_bounds[1], v_cap)
         x1, x2 = float(x1[0]), float(min(max(x2[0], 0.75 * v_lo), 0.75 * v_hi))
         reps = 200
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(reps):
             ours = axis.plan((x1, x2)).duration
-        t_ours += (time.perf_counter() - t0) / reps
+        t_ours += (clock() - t0) / reps
         # A generic initial guess, not our answer: a double-integrator time estimate and the cubic Hermite path
         # between the boundary states over that time (consistent positions, velocities and clipped inputs).
         acc = min(axis.acc_pos, -axis.acc_neg)
@@ -198,13 +197,13 @@ def bench_casadi(n_cases: int, rng, n: int = 200, tol: float = 1e-6) -> dict | N
         # States are (position, velocity) pairs, column after column: the velocity entries carry the cap.
         lbx = np.concatenate([np.tile([-np.inf, -v_cap], n + 1), np.full(n, axis.acc_neg), [1e-3]])
         ubx = np.concatenate([np.tile([np.inf, v_cap], n + 1), np.full(n, axis.acc_pos), [1e3]])
-        t0 = time.perf_counter()
+        t0 = clock()
         for attempt in range(3):  # a larger time guess if IPOPT reports (local) infeasibility
             w0 = _hermite_guess(axis, x1, x2, 1.5 * t_est * 2.0**attempt, n)
             sol = solver(x0=w0, p=[axis.a, x1, x2], lbx=lbx, ubx=ubx, lbg=np.zeros(n_g), ubg=np.zeros(n_g))
             if solver.stats()["success"]:
                 break
-        t_theirs += time.perf_counter() - t0
+        t_theirs += clock() - t0
         if not solver.stats()["success"]:
             failed += 1
             continue

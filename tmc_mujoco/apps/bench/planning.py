@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from ...core.axis import AxisModel
-from .timing import Spread, interleaved, ratio
+from .timing import Spread, clock, interleaved, ratio
 
 __all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "bench_plan_pair", "gantry",
            "bench_sync_limited", "random_states"]
@@ -54,10 +53,10 @@ def bench_plan(axes, n_calls: int, rng, batch: int = 100) -> Spread:
         plan = axis.plan
         for i in range(0, per_axis - batch + 1, batch):
             chunk = states[i:i + batch]
-            t0 = time.perf_counter()
+            t0 = clock()
             for s in chunk:
                 plan(s)
-            per_call.append((time.perf_counter() - t0) / len(chunk))
+            per_call.append((clock() - t0) / len(chunk))
     return Spread.of(per_call).scaled(1e6)
 
 
@@ -79,10 +78,10 @@ def bench_plan_pair(plain, limited, n_calls: int, rng, repeats: int) -> tuple[Sp
 
     def per_call(cs):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             for plan, s in cs:
                 plan(s)
-            return (time.perf_counter() - t0) / len(cs)
+            return (clock() - t0) / len(cs)
         return once
 
     t = interleaved({name: per_call(cs) for name, cs in calls.items()}, repeats)
@@ -115,17 +114,17 @@ def bench_sync_limited(axes, n_cases: int, rng, repeats: int) -> tuple[Spread, S
         cases.append((x0s, targets))
 
     def sync():
-        t0 = time.perf_counter()
+        t0 = clock()
         for x0s, targets in cases:
             plan_synchronized(models, x0s, targets)
-        return (time.perf_counter() - t0) / len(cases)
+        return (clock() - t0) / len(cases)
 
     def own():
-        t0 = time.perf_counter()
+        t0 = clock()
         for x0s, targets in cases:
             for m, x0, target in zip(models, x0s, targets, strict=True):
                 m.plan(x0, target)
-        return (time.perf_counter() - t0) / len(cases)
+        return (clock() - t0) / len(cases)
 
     t = interleaved({"sync": sync, "own": own}, repeats)
     return Spread.of(t["sync"]).scaled(1e6), Spread.of(t["own"]).scaled(1e6), ratio(t["sync"], t["own"])
@@ -140,14 +139,14 @@ def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float,
     x1, x2 = random_states(axis, n, rng, pos_scale, vel_scale)
     y = rng.uniform(0.0, 10.0, n)
 
-    def clock(fn, *args):
+    def timed(fn, *args):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             fn(*args)
-            return time.perf_counter() - t0
+            return clock() - t0
         return once
 
-    t = interleaved({"min_time": clock(axis.min_time, x1, x2), "log1p": clock(np.log1p, y)}, repeats)
+    t = interleaved({"min_time": timed(axis.min_time, x1, x2), "log1p": timed(np.log1p, y)}, repeats)
     return Spread.of([n / s for s in t["min_time"]]), ratio(t["min_time"], t["log1p"])
 
 
@@ -181,9 +180,9 @@ def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, Spread | 
         for _ in range(repeats + 1):  # the first pass warms caches
             ctl = make_controller(name, PAPER_AXIS, period)
             ctl.set_target(target)
-            t0 = time.perf_counter()
+            t0 = clock()
             for x1, x2 in states:
                 ctl(x1, x2)
-            times.append((time.perf_counter() - t0) / len(states))
+            times.append((clock() - t0) / len(states))
         out[name] = Spread.of(times[1:]).scaled(1e6)
     return out

@@ -9,16 +9,14 @@ in each mode of :data:`tmc_mujoco.sim.run.MODES` (compile, identification and th
 
 from __future__ import annotations
 
-import time
-
 from .planning import gantry
-from .timing import Spread, interleaved, ratio
+from .timing import Spread, clock, interleaved, ratio
 
 __all__ = ["SCALING_SPEC", "bench_scaling", "bench_sim"]
 
 
 def bench_sim(repeats: int) -> dict:
-    """Wall times of the gantry demo per mode and of the breakdown, in interleaved rounds.
+    """CPU times of the gantry demo per mode and of the breakdown, in interleaved rounds.
 
     Returns:
         ``steps`` (physics steps of the run), ``seconds`` (name -> :class:`Spread` [s]), ``ratios`` (name ->
@@ -42,11 +40,11 @@ def bench_sim(repeats: int) -> dict:
             controllers.append(ctl)
         return bare_loop.time_loop_control(m, ids, controllers, n_ticks, n_sub)
 
-    def wall(fn):
+    def timed(fn):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            return time.perf_counter() - t0
+            return clock() - t0
         return once
 
     fns = {
@@ -57,8 +55,8 @@ def bench_sim(repeats: int) -> dict:
     modes = {}
     for mode in sim.MODES:
         modes[mode] = f"sim.run mode {mode}"
-        fns[modes[mode]] = wall(lambda mode=mode: sim.run(scenario, mode=mode))
-    fns["prepare (compile + identify)"] = wall(lambda: sim.prepare(scenario))
+        fns[modes[mode]] = timed(lambda mode=mode: sim.run(scenario, mode=mode))
+    fns["prepare (compile + identify)"] = timed(lambda: sim.prepare(scenario))
     t = interleaved(fns, repeats)
     bare = t["bare mj_step"]
     return {"steps": n_steps, "modes": modes,

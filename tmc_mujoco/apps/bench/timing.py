@@ -2,7 +2,8 @@
 
 A single timing on a shared machine wanders by a factor of two; the median of several repeats does not, and the
 minimum and maximum say how much the machine moved meanwhile. Figures compared with each other are measured
-interleaved (one repeat of each, then the next), so a burst of load falls on all of them alike.
+interleaved (one repeat of each, then the next), so a burst of load falls on all of them alike. Every timing is
+the process's CPU time (:data:`clock`), not the wall time.
 """
 
 from __future__ import annotations
@@ -12,7 +13,12 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-__all__ = ["Spread", "interleaved", "ratio", "repeats_within"]
+__all__ = ["Spread", "clock", "interleaved", "ratio", "repeats_within"]
+
+#: The benchmark's clock [s]: the process's CPU time. On a shared machine the wall time also holds the waits for a
+#: core, which no change of the code moves (at load averages of 2 to 6 on 2 cores, wall-clock figures moved by 2x
+#: from round to round); every timed call here runs on one thread, so on a quiet machine the two agree.
+clock = time.process_time
 
 
 @dataclass(frozen=True)
@@ -71,12 +77,12 @@ def ratio(num: Sequence[float], den: Sequence[float]) -> Spread:
 
 
 def repeats_within(fn: Callable[[], object], budget: float, at_least: int, at_most: int) -> list[float]:
-    """Wall times [s] of calls of ``fn``: at least ``at_least``, then more while ``budget`` [s] lasts, at most
-    ``at_most``."""
+    """Times [s] (:data:`clock`) of calls of ``fn``: at least ``at_least``, then more while ``budget`` [s] of wall
+    time lasts, at most ``at_most``."""
     times: list[float] = []
     start = time.perf_counter()
     while len(times) < at_most and (len(times) < at_least or time.perf_counter() - start < budget):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return times

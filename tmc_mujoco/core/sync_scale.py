@@ -4,11 +4,13 @@
 Every T*(lambda) is evaluated on the planner's scalar solvers directly, on accelerations rounded as the scaled
 model's are (no model or plan objects per evaluation): :func:`.planner.solve_one` without a cap and friction,
 :func:`.limits.pieces` with them, whose durations add up, in order, to the scaled model's ``plan().duration``.
-The root is found by a safeguarded Newton iteration on ``s = log(lambda)`` with T*'s analytic sensitivity as the
-slope; where that does not meet T_sync to :data:`REL_TOL`, by a bracketed Illinois (modified regula falsi)
-iteration on ``log T*(e^s)`` (a straight line of slope -1/2 for the double integrator, so nearly linear in
-general), with bisection steps where the bracket holds an infeasible end. Every evaluated pair is checked to be
-monotone.
+The root is found by one safeguarded Newton iteration on ``log(lambda - c)`` (``c``: the scale at which the weaker
+bound equals the friction, 0 without) with T*'s analytic sensitivity as the slope, started where a plan of two arcs
+takes exactly T_sync (:func:`two_arc_scale`, itself one Newton iteration on the final arc's duration); where that
+does not meet T_sync to :data:`REL_TOL`, by a bracketed Illinois (modified regula falsi) iteration on
+``log T*(e^s)`` against ``s = log(lambda)`` (a straight line of slope -1/2 for the double integrator, so nearly
+linear in general), with bisection steps where the bracket holds an infeasible end. Every evaluated pair is
+checked to be monotone.
 """
 
 from __future__ import annotations
@@ -150,8 +152,13 @@ def two_arc_scale(axis: AxisModel, x0, target: float, t_sync: float) -> float | 
     r_lo, r_hi = terms(0.0)[0], terms(big_t)[0]
     if not r_lo * r_hi < 0.0:
         return None
-    sign = 1.0 if r_hi > 0.0 else -1.0
-    t2 = roots.newton_f(lambda t: (sign * terms(t)[0], sign * terms(t)[1]), big_t * p1 / (p1 - p2), 0.0, big_t)
+    sign = 1.0 if r_hi > 0.0 else -1.0  # newton_f wants an increasing function
+
+    def fun(t2: float) -> tuple[float, float]:
+        r, dr, _ = terms(t2)
+        return sign * r, sign * dr
+
+    t2 = roots.newton_f(fun, big_t * p1 / (p1 - p2), 0.0, big_t)  # from the double integrator's ratio from rest
     al_v, be_v, al_x, be_x = terms(t2)[2]
     lam = -be_v / al_v if abs(al_v) * big_t >= abs(al_x) else -be_x / al_x  # the better conditioned of the two
     return lam if 0.0 < lam < 1.0 else None
@@ -205,9 +212,10 @@ def _illinois_scale(axis: AxisModel, x0, target: float, t_sync: float, own: floa
 
 def _newton_scale(axis: AxisModel, x0, target: float, t_sync: float, own: float, name: str,
                   lam0: float | None = None) -> float | None:
-    """The bound scale of :func:`scale_for` by safeguarded Newton on ``f(s) = log t_sync - log T*(e^s)``, from
-    ``lam0`` (default: the double integrator's ``(T*/t_sync)^2``); None where it does not meet t_sync to
-    :data:`REL_TOL` (the bracketed iteration then takes over).
+    """The bound scale of :func:`scale_for` by safeguarded Newton on ``f(mu) = log t_sync - log T*(c + e^mu)``
+    (``mu = log(lambda - c)``, see below), from ``lam0`` (default: the double integrator's law with friction,
+    ``T*^2 * (lambda*A - F)`` constant); None where it does not meet t_sync to :data:`REL_TOL` (the bracketed
+    iteration then takes over).
 
     The slope is T*'s own sensitivity. Without a cap and friction, from the costate (``dT*/dlambda = integral of
     p2*b*u``, with ``p2 = (1 - e^(-a(t - t1)))/(a v_s)`` and the two invariants of the arcs)::

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from ...core.axis import AxisModel
-from .timing import Spread, interleaved, ratio
+from .timing import Spread, clock, interleaved, ratio
 
 __all__ = ["PAPER_AXIS", "axes_of", "bench_controllers", "bench_min_time", "bench_plan", "bench_plan_pair", "gantry",
-           "random_states"]
+           "bench_sync_limited", "random_states"]
 
 PAPER_AXIS = AxisModel(1.0, 2.0, 3.0)
 
@@ -54,10 +53,10 @@ def bench_plan(axes, n_calls: int, rng, batch: int = 100) -> Spread:
         plan = axis.plan
         for i in range(0, per_axis - batch + 1, batch):
             chunk = states[i:i + batch]
-            t0 = time.perf_counter()
+            t0 = clock()
             for s in chunk:
                 plan(s)
-            per_call.append((time.perf_counter() - t0) / len(chunk))
+            per_call.append((clock() - t0) / len(chunk))
     return Spread.of(per_call).scaled(1e6)
 
 
@@ -79,15 +78,56 @@ def bench_plan_pair(plain, limited, n_calls: int, rng, repeats: int) -> tuple[Sp
 
     def per_call(cs):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             for plan, s in cs:
                 plan(s)
-            return (time.perf_counter() - t0) / len(cs)
+            return (clock() - t0) / len(cs)
         return once
 
     t = interleaved({name: per_call(cs) for name, cs in calls.items()}, repeats)
     return (Spread.of(t["plain"]).scaled(1e6), Spread.of(t["limited"]).scaled(1e6),
             ratio(t["limited"], t["plain"]))
+
+
+def bench_sync_limited(axes, n_cases: int, rng, repeats: int) -> tuple[Spread, Spread, Spread]:
+    """µs per ``plan_synchronized()`` on three axes with caps and friction (``axes``: (label, model, position
+    scale, velocity scale)), interleaved with the axes' own three ``plan()`` calls on the same states; states within
+    the caps (beyond one T*(lambda) is not monotone), moves that friction lets synchronize.
+
+    Returns:
+        ``(plan_synchronized µs, three plan() µs, the first over the second)``, :class:`Spread` over the rounds.
+    """
+    from ...core.sync import SyncError, plan_synchronized
+
+    models = [m for _, m, _, _ in axes]
+    cases = []
+    while len(cases) < n_cases:
+        x0s = []
+        for _, m, ps, vs in axes:
+            x1, x2 = random_states(m, 1, rng, ps, min(vs, 0.9 * m.v_max))
+            x0s.append((float(x1[0]), float(x2[0])))
+        targets = [float(rng.uniform(-ps, ps)) for _, _, ps, _ in axes]
+        try:
+            plan_synchronized(models, x0s, targets)
+        except SyncError:  # friction bounds the slow-down of a moving axis: not a case to time
+            continue
+        cases.append((x0s, targets))
+
+    def sync():
+        t0 = clock()
+        for x0s, targets in cases:
+            plan_synchronized(models, x0s, targets)
+        return (clock() - t0) / len(cases)
+
+    def own():
+        t0 = clock()
+        for x0s, targets in cases:
+            for m, x0, target in zip(models, x0s, targets, strict=True):
+                m.plan(x0, target)
+        return (clock() - t0) / len(cases)
+
+    t = interleaved({"sync": sync, "own": own}, repeats)
+    return Spread.of(t["sync"]).scaled(1e6), Spread.of(t["own"]).scaled(1e6), ratio(t["sync"], t["own"])
 
 
 def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float, vel_scale: float):
@@ -99,14 +139,14 @@ def bench_min_time(axis: AxisModel, n: int, rng, repeats: int, pos_scale: float,
     x1, x2 = random_states(axis, n, rng, pos_scale, vel_scale)
     y = rng.uniform(0.0, 10.0, n)
 
-    def clock(fn, *args):
+    def timed(fn, *args):
         def once():
-            t0 = time.perf_counter()
+            t0 = clock()
             fn(*args)
-            return time.perf_counter() - t0
+            return clock() - t0
         return once
 
-    t = interleaved({"min_time": clock(axis.min_time, x1, x2), "log1p": clock(np.log1p, y)}, repeats)
+    t = interleaved({"min_time": timed(axis.min_time, x1, x2), "log1p": timed(np.log1p, y)}, repeats)
     return Spread.of([n / s for s in t["min_time"]]), ratio(t["min_time"], t["log1p"])
 
 
@@ -140,9 +180,9 @@ def bench_controllers(repeats: int, period: float = 1e-3) -> dict[str, Spread | 
         for _ in range(repeats + 1):  # the first pass warms caches
             ctl = make_controller(name, PAPER_AXIS, period)
             ctl.set_target(target)
-            t0 = time.perf_counter()
+            t0 = clock()
             for x1, x2 in states:
                 ctl(x1, x2)
-            times.append((time.perf_counter() - t0) / len(states))
+            times.append((clock() - t0) / len(states))
         out[name] = Spread.of(times[1:]).scaled(1e6)
     return out

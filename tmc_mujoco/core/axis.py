@@ -56,6 +56,7 @@ class AxisModel:
     _: KW_ONLY
     v_max: float = math.inf
     coulomb: float = 0.0
+    u_rate: float | None = None
 
     def __post_init__(self):
         a = finite("a", self.a)
@@ -84,9 +85,14 @@ class AxisModel:
                 f"|a| must be at most {math.sqrt(acc_min) / math.sqrt(TINY) * 0.999999:.6g} 1/s"
             )
         v_max, coulomb = self._limits(u_max, u_min)
+        u_rate = self.u_rate
+        if u_rate is not None:
+            u_rate = finite("u_rate", u_rate)
+            if not u_rate > 0.0:
+                raise InvalidParameter(f"u_rate must be > 0 (units of u per s; None: no rate limit), got {u_rate!r}")
         # The frozen fields' checked values and the derived ones in one update of the instance's dict (what
         # object.__setattr__ does for each, at a fraction of the cost: scaled models are made in loops).
-        self.__dict__.update(a=a, b=b, u_max=u_max, u_min=u_min, v_max=v_max, coulomb=coulomb)
+        self.__dict__.update(a=a, b=b, u_max=u_max, u_min=u_min, v_max=v_max, coulomb=coulomb, u_rate=u_rate)
         self.__dict__.update(_derived(a, b, u_max, u_min, v_max, coulomb))
 
     @classmethod
@@ -196,6 +202,8 @@ class AxisModel:
                 new.__dict__.update(_derived(self.a, self.b, u_max, u_min, self.v_max, self.coulomb))
                 return new
         extra = {"v_max": self.v_max, "coulomb": self.coulomb} if self.limited else {}
+        if self.u_rate is not None:
+            extra["u_rate"] = self.u_rate
         return AxisModel(self.a * a_scale, self.b * b_scale, self.u_max * bound_scale, self.u_min * bound_scale,
                          **extra)
 
@@ -270,8 +278,10 @@ class AxisModel:
                          float(low.ravel()[i]), max(float(high.ravel()[i]), float(np.ravel(t)[i])))
         return t
 
-    def plan(self, x0, target=0.0) -> MinTimePlan:
-        """The exact time-optimal plan from ``x0 = (x1, x2)`` to ``(target, 0)``.
+    def plan(self, x0, target=0.0, u0=0.0):
+        """The exact time-optimal plan from ``x0 = (x1, x2)`` to ``(target, 0)``: a :class:`MinTimePlan`, or with
+        :attr:`u_rate` set the :class:`~tmc_mujoco.core.jerk.RateLimitedPlan` from the input ``u0`` to the hold input
+        (:func:`~tmc_mujoco.core.jerk.plan_rate_limited`, which refuses friction).
 
         Representable: T* between ~1.5e-154 s and ~5e151 s (durations enter the solver squared). On an unstable
         axis a plan with ``a*T* > 709.78`` is exact but cannot be run forward in double precision (see
@@ -282,9 +292,12 @@ class AxisModel:
         before the target anyway, it brakes to rest and returns (:mod:`.limits`).
 
         Raises:
-            InvalidParameter: x0 or target is not finite, x0 is not a pair, or T* is outside the representable range.
+            InvalidParameter: x0 or target is not finite, x0 is not a pair, or T* is outside the representable range;
+                a nonzero ``u0`` without ``u_rate`` (an input that steps freely has no start value to keep).
             InfeasibleStateError: a > 0 and x2 is outside :attr:`velocity_bounds`.
         """
+        if self.u_rate is not None or u0 != 0.0:
+            return self._plan_rate_limited(x0, target, u0)
         try:
             x1, x2 = x0
         except (TypeError, ValueError):
@@ -320,6 +333,14 @@ class AxisModel:
         if not (plan.duration <= T_MAX and math.isfinite(switch[0]) and math.isfinite(switch[1])):
             self._refuse(f"x0 = ({x1!r}, {x2!r}) with target {target!r}", 0.0, plan.duration)
         return plan
+
+    def _plan_rate_limited(self, x0, target, u0):
+        if self.u_rate is None:
+            raise InvalidParameter(f"u0 = {u0!r}: a start input needs u_rate (without a rate limit the input steps "
+                                   "freely and the plan starts from any input)")
+        from .jerk import plan_rate_limited  # jerk builds on this module
+
+        return plan_rate_limited(self, x0, target, self.u_rate, u0)
 
     @property
     def horizon(self) -> float:

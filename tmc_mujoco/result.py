@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core.axis import AxisModel, MinTimePlan
+from .core.jerk import RateLimitedPlan
 from .core.path import PathPlan
 
 
@@ -21,7 +22,8 @@ class Move:
         target: set-point [m].
         plan: the exact plan from ``x0`` under the true axis model (None if x0 is infeasible).
         planned_time: in a synchronized run, the arrival the controllers planned for this move (T_sync, or the
-            axis's own negligible T* if it holds); None otherwise.
+            axis's own negligible T* if it holds); on an axis with a rate limit the third-order T*
+            (``rate_plan.duration``); None otherwise.
         final_approach: the controller handed this move to its final approach (the exact law met a plant unlike
             its model and entered a limit cycle; see :class:`~tmc_mujoco.control.exact.ExactSampled`).
         min_ticks: the discrete plant's optimum: the fewest control periods that take ``x0`` exactly to the target
@@ -33,6 +35,8 @@ class Move:
         learned: what the controller had measured of the plant at the move's end (the exact law: ``load``
             [units of u], ``load_blocked``, ``fitted`` a, b, coulomb after a refit, else None); None for a
             controller that measures nothing.
+        rate_plan: on an axis with a rate limit, the exact third-order plan from ``x0`` and the input held at
+            ``t_start`` (:class:`~tmc_mujoco.core.jerk.RateLimitedPlan`; None if infeasible); None otherwise.
     """
 
     index: int
@@ -47,6 +51,7 @@ class Move:
     sync_plan: MinTimePlan | None = None
     delay: float = 0.0
     learned: dict | None = None
+    rate_plan: RateLimitedPlan | None = None
 
     @property
     def executed(self) -> MinTimePlan | None:
@@ -63,6 +68,8 @@ class AxisTrace:
     ``gear * disturbance`` (MuJoCo's ``qfrc_applied``), which the actuator's limits do not clip. ``load_estimate``
     is the steady load [units of u] the controller planned each tick with (the exact law's
     :meth:`~tmc_mujoco.control.exact.ExactSampled.load_trace`), None for a controller that estimates none.
+    ``u_rate`` is the axis's input rate bound R [units of u per s] (the scenario's ``u_rate``; ``model`` is the
+    plant's second-order model without it), None without one.
     """
 
     name: str
@@ -77,6 +84,7 @@ class AxisTrace:
     switching: np.ndarray
     moves: tuple[Move, ...]
     load_estimate: np.ndarray | None = None
+    u_rate: float | None = None
 
 
 @dataclass(frozen=True)

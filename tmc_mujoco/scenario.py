@@ -21,12 +21,15 @@ class AxisSpec:
         initial: (position [m], velocity [m/s]).
         reference: ((time [s], set-point [m]), ...), strictly increasing times, the first at 0.
         v_max: the axis's velocity cap [m/s] (the drive's speed limit; key ``v_max``), inf when unlimited.
+        u_rate: the input's rate bound R [units of u per s] (key ``u_rate``: the drive's force slew rate); None: the
+            input steps freely.
     """
 
     joint: str
     initial: tuple[float, float]
     reference: tuple[tuple[float, float], ...]
     v_max: float = math.inf
+    u_rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,10 @@ class Scenario:
     def with_controller(self, name: str) -> Scenario:
         if name not in CONTROLLERS:
             raise ScenarioError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLERS)}")
+        rated = [n for n, a in self.axes.items() if a.u_rate is not None]
+        if rated and name != "exact":
+            raise ScenarioError(f"controller {name!r}: axes.{rated[0]}.u_rate is planned by the exact law only; "
+                                "expected 'exact' (or no u_rate)")
         if self.path is not None and name != "exact":
             raise ScenarioError(f"controller {name!r}: a [path] scenario is driven by the path law, which plans on "
                                 "the exact tick maps; expected 'exact' (or a scenario without [path])")
@@ -104,7 +111,7 @@ _TOP_KEYS = {"name", "model", "keyframe", "duration", "control_period", "control
              "mismatch", "synchronized", "options", "path"}
 _PATH_KEYS = {"waypoints", "start", "mode"}
 PATH_MODES = ("line",)
-_AXIS_KEYS = {"joint", "initial", "reference", "v_max"}
+_AXIS_KEYS = {"joint", "initial", "reference", "v_max", "u_rate"}
 _DIST_KEYS = {"axis", "start", "stop", "amplitude"}
 _MISMATCH_KEYS = {"a", "b"}
 # Option key -> kind ("number" > 0, "pair", "bool"), as the controllers declare them (AxisController.options).
@@ -199,6 +206,7 @@ def from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>", na
     dists = _disturbances(rd, data, axes, period)
     ma, mb = _mismatch(rd, data)
     options = _options(rd, data)
+    _check_rates(rd, data, controller, axes, dists, (ma, mb))
     path = _path_spec(rd, data, axes_t, axes, period, duration) if "path" in data else None
     if path is not None and controller != "exact":  # it would be ignored: the path law drives every axis
         rd.fail("controller", f"a [path] scenario is driven by the path law; expected 'exact' or no controller, "
@@ -259,8 +267,35 @@ def _axes(rd: TomlReader, data: dict, duration: float, period: float) -> dict[st
         for i, t in enumerate(times):
             rd.on_tick(t, period, f"{where}.reference[{i}][0]")
         v_max = rd.number(spec["v_max"], f"{where}.v_max", positive=True) if "v_max" in spec else math.inf
-        axes[ax_name] = AxisSpec(joint, initial, steps, v_max)
+        u_rate = rd.number(spec["u_rate"], f"{where}.u_rate", positive=True) if "u_rate" in spec else None
+        axes[ax_name] = AxisSpec(joint, initial, steps, v_max, u_rate)
     return axes
+
+
+def _check_rates(rd: TomlReader, data: dict, controller: str, axes: dict, dists: list, mismatch) -> None:
+    """What the rate-limited law does not plan, refused: the path law and synchronized moves (no rate limit in
+    them), a velocity cap, another controller, and a plant unlike the law's map (model error, a load), which it would
+    meet without the exact law's load estimate and refit. Dry friction is refused with the model (sim.prepare)."""
+    rated = [n for n, a in axes.items() if a.u_rate is not None]
+    if not rated:
+        return
+    key = f"axes.{rated[0]}.u_rate"
+    if "path" in data:
+        rd.fail(key, "a [path] scenario's law has no rate limit; remove u_rate (or [path])")
+    if data.get("synchronized", False):
+        rd.fail(key, "synchronized moves with a rate limit are not planned; remove u_rate (or synchronized)")
+    if controller != "exact":
+        rd.fail(key, f"planned by the exact law only; expected controller 'exact', got {controller!r}")
+    for n in rated:
+        if math.isfinite(axes[n].v_max):
+            rd.fail(f"axes.{n}.u_rate", "a rate limit with a velocity cap (v_max) is not planned on ticks yet; "
+                                        "remove one of them")
+        if any(d.axis == n for d in dists):
+            rd.fail(f"axes.{n}.u_rate", "the rate-limited law estimates no load; remove the [[disturbances]] on "
+                                        f"axis {n!r} (or u_rate)")
+    if tuple(mismatch) != (1.0, 1.0):
+        rd.fail(key, "the rate-limited law plans on the identified map without a refit; remove [mismatch] "
+                     "(or u_rate)")
 
 
 def _disturbances(rd: TomlReader, data: dict, axes: dict, period: float) -> list[Disturbance]:

@@ -6,6 +6,7 @@ from ..errors import InvalidParameter
 from .base import OPTION_KINDS, AxisController, AxisLaws, Law, Option
 from .boundary import PaperBandLaw, SaturatedLayerLaw
 from .exact import ExactSampled
+from .exact_rate import ExactRateLimited
 from .lqr import LQR, PAPER_EQ27_GAINS, lqr_gains
 from .lut import LutSampled
 from .paper import PaperLaw, PaperTanhLaw
@@ -61,6 +62,7 @@ __all__ = [
     "AxisController",
     "AxisLaws",
     "CONTROLLERS",
+    "ExactRateLimited",
     "ExactSampled",
     "LQR",
     "Law",

@@ -12,15 +12,32 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from ..errors import InfeasibleStateError, InvalidParameter
 from . import jerk_solve
-from .axis import AxisModel
 from .checks import T_MAX, finite
 from .jerk_arcs import propagate
 from .jerk_solve import Problem, Segment, Solution
+
+
+class AxisModel(Protocol):
+    """What a plan reads of its :class:`.axis.AxisModel` (named, not imported: the axis plans through this module,
+    ``AxisModel.plan`` with ``u_rate`` set)."""
+
+    a: float
+    b: float
+    u_max: float
+    u_min: float
+    v_max: float
+    coulomb: float
+    acc_pos: float
+    acc_neg: float
+
+    def bang(self, acc: float) -> float: ...
+
 
 _SCALE_MIN, _SCALE_MAX = 1e-100, 1e100
 _FAR_MAX = 2.0**45
@@ -159,7 +176,7 @@ def plan_rate_limited(model: AxisModel, state, target: float, u_rate: float, u0:
         InfeasibleStateError: no admissible input reaches the target from this state (an unstable axis moving too
             fast, or a start from which the cap cannot be kept).
     """
-    if not isinstance(model, AxisModel):
+    if type(model).__name__ != "AxisModel":
         raise InvalidParameter(f"model must be an AxisModel, got {type(model).__name__}")
     if model.coulomb != 0.0:
         raise InvalidParameter(f"rate-limited plans need a frictionless axis (coulomb = 0), got coulomb = "

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..control import CONTROLLERS, AxisLaws, Law, make_controller
+from ..control import CONTROLLERS, AxisLaws, ExactRateLimited, Law, make_controller
 from ..control.path import PathController
 from ..control.path_models import sliding_path
 from ..core import planner
@@ -120,6 +120,7 @@ class Run:
         self._approach = {ax.name: [] for ax in self.axes}
         self._learned = {ax.name: [] for ax in self.axes}  # and what it had learned of the plant by then
         self._targets = {ax.name: [] for ax in self.axes}  # (tick, the set-point from then on [m])
+        self._rate_plans = {ax.name: [] for ax in self.axes}  # per started move of a rate-limited axis
         # The ticks computed one by one, and their states and inputs, row after row in flat Python lists, put into
         # the arrays above once, after the run: a numpy row or scalar write per tick costs more than the rest of the
         # bookkeeping together.
@@ -148,7 +149,13 @@ class Run:
         dist = np.zeros(n)
         for k0, k1, amp in dists:
             dist[k0:k1] += amp
-        return RunAxis(name, ident, ident.model.scaled(sc.mismatch_a, sc.mismatch_b),
+        model = ident.model.scaled(sc.mismatch_a, sc.mismatch_b)
+        if spec.u_rate is not None:
+            if model.coulomb != 0.0:
+                raise ScenarioError(f"{sc.source}: axes.{name}.u_rate: joint {ident.joint!r} has dry friction "
+                                    f"(coulomb = {model.coulomb!r}): rate-limited moves are planned without friction")
+            model = dataclasses.replace(model, u_rate=spec.u_rate)
+        return RunAxis(name, ident, model,
                        [_ticks(t, period) for t, _ in spec.reference], [sp for _, sp in spec.reference], dists, dist,
                        plant, believed)
 
@@ -162,8 +169,9 @@ class Run:
         cls = CONTROLLERS.get(sc.controller)  # an unknown name is make_controller's error to raise
         kwargs = cls.option_kwargs(sc.options) if cls is not None else {}
         maps = [{"tick_map": ax.believed} if cls is not None and cls.uses_tick_map else {} for ax in self.axes]
-        return AxisLaws([make_controller(sc.controller, model, self.period, **kwargs, **extra)
-                         for model, extra in zip(models, maps, strict=True)])
+        return AxisLaws([ExactRateLimited(model, self.period, ax.believed) if model.u_rate is not None else
+                         make_controller(sc.controller, model, self.period, **kwargs, **extra)
+                         for model, extra, ax in zip(models, maps, self.axes, strict=True)])
 
     # --- one control tick ------------------------------------------------------------------------------------------
     def _start_moves(self, k: int) -> None:
@@ -189,6 +197,15 @@ class Run:
             scales, planned, delays = sp.scales, sp.arrival_times, sp.delays
         for (j, x0, target), scale, when, delay in zip(starting, scales, planned, delays, strict=True):
             name = self.axes[j].name
+            rate = self.law.models[j].u_rate
+            if rate is not None:  # the third-order T* from the input held into this tick
+                held = self._u_flat[j - len(self.axes)] if self._u_flat else 0.0
+                try:
+                    plan = dataclasses.replace(self.axes[j].ident.model, u_rate=rate).plan(x0, target, held)
+                except InfeasibleStateError:
+                    plan = None
+                self._rate_plans[name].append(plan)
+                when = None if plan is None else plan.duration
             self._approach[name].append(self.law.approach_engaged(j))  # of the move that ends
             self._learned[name].append(self.law.learned(j))
             wait = round(delay / self.period)  # an axis friction keeps from being slowed waits at rest instead
@@ -291,10 +308,12 @@ class Run:
                 ran = None if scale == 1.0 else true.scaled(bound_scale=scale).plan(x0, target)
             except InfeasibleStateError:
                 plan = ran = None
+            rated = ax.model.u_rate is not None
             mv.append(Move(i, float(self.time[k0]), float(self.time[k1]), x0, target, plan, planned, approach[i],
-                           self._min_ticks(ax, plan), ran, delay, learned[i]))
+                           None if rated else self._min_ticks(ax, plan), ran, delay, learned[i],
+                           self._rate_plans[ax.name][i] if rated else None))
         return AxisTrace(ax.name, ax.ident.joint, true, ax.ident.hold, x, v, self.u[:, j].copy(), ax.dist, ref, s,
-                         tuple(mv), self.law.load_trace(j, len(self.time)))
+                         tuple(mv), self.law.load_trace(j, len(self.time)), ax.model.u_rate)
 
     def _min_ticks(self, ax: RunAxis, plan) -> int | None:
         """The discrete plant's optimum for a move: the fewest ticks that land it exactly (None where it is not

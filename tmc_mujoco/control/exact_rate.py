@@ -65,6 +65,7 @@ class ExactRateLimited(AxisController):
         self._tol_x = self._tol_v = 0.0
         self.replans = 0
         self.fallbacks = 0
+        self._wait, self._backoff = 0, 1  # ticks until the next try after a failed tick plan, and its growth
 
     def set_target(self, target, bound_scale=1.0, delay_ticks: int = 0):
         if bound_scale != 1.0 or delay_ticks:
@@ -72,17 +73,24 @@ class ExactRateLimited(AxisController):
                                    "scale or delay (a synchronized move)")
         super().set_target(target)
         self._plan = None
+        self._wait, self._backoff = 0, 1
 
     def __call__(self, x1, x2):
         xi = x1 - self.target
-        if not self._on_plan(self._k, xi, x2):
+        if not self._on_plan(self._k, xi, x2) and self._wait <= 0:
             self._replan(x1, x2)
         plan = self._plan
         if plan is None:
+            # no tick plan from here: try again after 1, 2, 4, ... ticks (a failed search costs ~1e4 ticks' work)
+            if self._wait <= 0:
+                self._backoff = min(2 * self._backoff, 1024)
+                self._wait = self._backoff
+            self._wait -= 1
             u = self._fallback(x1, x2)
         else:
             u = float(plan.inputs[self._k]) if self._k < plan.ticks else plan.hold
             self._k += 1
+            self._backoff = 1
         self.last = u
         return u
 
@@ -100,10 +108,9 @@ class ExactRateLimited(AxisController):
         self._plan, self._k = None, 0
         u0 = min(max(self.last, m.u_min), m.u_max)
         xi = x1 - self.target
-        span = max(abs(xi), abs(x2) * h, abs(self.tick_map.gamma) * max(m.u_max, -m.u_min))
-        self._tol_x, self._tol_v = FOLLOW_TOL * span, FOLLOW_TOL * span / h
         if xi == 0.0 and x2 == 0.0 and u0 == self.hold_input:
             self._plan = TickPlan(np.zeros(0), np.zeros((1, 2)), self.hold_input, 1.0, (0.0, 0.0, 0.0))
+            self._tol_x = self._tol_v = 0.0
             return
         try:
             cont = m.plan((x1, x2), self.target, u0)
@@ -113,6 +120,9 @@ class ExactRateLimited(AxisController):
         n_guess = max(1, math.ceil(cont.duration / h))
         self._plan = tick_plan(self.tick_map, m.u_min, m.u_max, self.rate, (x1, x2), self.target, u0, guesses,
                                n_guess, tol=LAND_TOL)
+        if self._plan is not None:
+            span = self._plan.scale(h)
+            self._tol_x, self._tol_v = FOLLOW_TOL * span, FOLLOW_TOL * span / h
 
     def _fallback(self, x1: float, x2: float) -> float:
         """The continuous plan's input one tick ahead (within ``R*h`` of the held one); the hold input if there is

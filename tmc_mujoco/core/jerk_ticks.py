@@ -52,6 +52,10 @@ class TickPlan:
     def ticks(self) -> int:
         return len(self.inputs)
 
+    def scale(self, period: float) -> float:
+        """The move's length scale [m]: its largest distance from the target, or velocity times ``period``."""
+        return float(max(np.max(np.abs(self.states[:, 0])), np.max(np.abs(self.states[:, 1])) * period))
+
 
 def _responses(tm: TickMap, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The effect of one unit of input at tick k on the state after n ticks, for k = 0 .. n-1 (shape (n,) each)."""
@@ -80,25 +84,47 @@ def _samples(frame: float, rate: float, u0: float, hold: float, tau1: float, tau
     return np.clip(g, u_min, u_max), d1, d2, end
 
 
-def _solve(tm, n, frame, rate, u0, hold, bounds, free_state, tau, resp):
-    """Newton's method on the piecewise-affine landing residual; ``(tau1, tau2, T, inputs)`` or None."""
+def _residual(tm, n, frame, rate, u0, hold, bounds, free_state, tau, resp, t):
+    """The landing miss ``(x_N, v_N)`` of the zig-zag ``tau``, its Jacobian in ``tau`` on the piece, T, inputs."""
     gp, gv = resp
-    t = (np.arange(n) + 1.0) * tm.period
-    tau1, tau2 = tau
+    u, d1, d2, end = _samples(frame, rate, u0, hold, tau[0], tau[1], t, *bounds)
+    f = np.array([free_state[0] + gp @ u, free_state[1] + gv @ u])
+    jac = np.array([[gp @ d1, gp @ d2], [gv @ d1, gv @ d2]])
+    return f, jac, end, u
+
+
+def _solve(tm, n, frame, rate, u0, hold, bounds, free_state, tau, resp):
+    """Newton's method on the piecewise-affine landing residual; ``(tau1, tau2, T, inputs)`` or None.
+
+    Where a piece has no free sample after a turn (ramps shorter than a tick: every sample there is clipped) the
+    residual is flat in that turn; the step then uses the secant over one tick, which crosses to the next piece.
+    """
+    h = tm.period
+    t = (np.arange(n) + 1.0) * h
+    args = (tm, n, frame, rate, u0, hold, bounds, free_state)
+    tau = np.array(tau, dtype=float)
     for _ in range(_NEWTON):
-        u, d1, d2, end = _samples(frame, rate, u0, hold, tau1, tau2, t, *bounds)
-        fx = free_state[0] + gp @ u
-        fv = free_state[1] + gv @ u
-        j11, j12, j21, j22 = gp @ d1, gp @ d2, gv @ d1, gv @ d2
-        det = j11 * j22 - j12 * j21
+        f, jac, end, u = _residual(*args, tau, resp, t)
+        det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
+        if not abs(det) > 1e-9 * abs(jac[0, 0] * jac[1, 1]) + 1e-300:
+            cols = []
+            for e in np.eye(2):
+                hi = _residual(*args, tau + 0.5 * h * e, resp, t)[0]
+                lo = _residual(*args, tau - 0.5 * h * e, resp, t)[0]
+                cols.append((hi - lo) / h)
+            jac = np.column_stack(cols)
+            det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
         if det == 0.0 or not math.isfinite(det):
             return None
-        step1 = (fx * j22 - fv * j12) / det
-        step2 = (fv * j11 - fx * j21) / det
-        tau1, tau2 = tau1 - step1, tau2 - step2
-        if abs(step1) + abs(step2) <= 1e-15 * (abs(tau1) + abs(tau2) + tm.period):
-            u, _, _, end = _samples(frame, rate, u0, hold, tau1, tau2, t, *bounds)
-            return tau1, tau2, end, u
+        step = np.array([f[0] * jac[1, 1] - f[1] * jac[0, 1], f[1] * jac[0, 0] - f[0] * jac[1, 0]]) / det
+        size = float(np.max(np.abs(step)))
+        radius = max(4.0 * h, 0.05 * end) if math.isfinite(end) else 4.0 * h
+        if size > radius:  # far from the guess the pieces mislead: at most a few ticks at a time
+            step *= radius / size
+        tau = tau - step
+        if size <= 1e-15 * (float(np.sum(np.abs(tau))) + h):
+            u, _, _, end = _samples(frame, rate, u0, hold, tau[0], tau[1], t, *bounds)
+            return float(tau[0]), float(tau[1]), end, u
     return None
 
 
@@ -114,7 +140,7 @@ def _run(tm: TickMap, xi: float, v: float, inputs: np.ndarray) -> np.ndarray:
 
 
 def tick_plan(tm: TickMap, u_min: float, u_max: float, rate: float, x0: tuple[float, float], target: float,
-              u_prev: float, guesses, n_guess: int, below: int = 3, above: int = 8,
+              u_prev: float, guesses, n_guess: int, below: int = 8, above: int = 8,
               tol: float = 1e-9) -> TickPlan | None:
     """The rate-limited tick plan with the fewest ticks from ``n_guess - below`` to ``n_guess + above``.
 
@@ -134,7 +160,6 @@ def tick_plan(tm: TickMap, u_min: float, u_max: float, rate: float, x0: tuple[fl
     xi, v = x0[0] - target, x0[1]
     hold = tm.hold_input(0.0)
     h = tm.period
-    scale = max(abs(xi), abs(v) * h, abs(tm.gamma) * max(u_max, -u_min))
     for n in range(max(1, n_guess - below), n_guess + above + 1):
         resp = _responses(tm, n)
         free_state = tm.advance(xi, v, 0.0, n)
@@ -147,9 +172,10 @@ def tick_plan(tm: TickMap, u_min: float, u_max: float, rate: float, x0: tuple[fl
             slack = 1e-12 * (end + h)
             if not (-slack <= t1 <= t2 + slack and t2 <= end + slack and end <= (n + 1) * h + slack):
                 continue
-            states = _run(tm, xi, v, u)
-            if abs(states[-1, 0]) <= tol * scale and abs(states[-1, 1]) * h <= tol * scale:
-                return TickPlan(u, states, hold, frame, (t1, t2, end))
+            plan = TickPlan(u, _run(tm, xi, v, u), hold, frame, (t1, t2, end))
+            miss = max(abs(plan.states[-1, 0]), abs(plan.states[-1, 1]) * h)
+            if miss <= tol * plan.scale(h):
+                return plan
     return None
 
 

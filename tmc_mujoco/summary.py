@@ -21,7 +21,9 @@ def summary(result: RunResult, metrics=None) -> dict:
     move that did not, ``{"axis": NAME, "move": INDEX}`` (the key is absent from an ``"ok"`` summary).
 
     A path run (a scenario with ``[path]``; every axis's ``analytic_time`` is then the planned arrival t_line) adds
-    :func:`path_fields`.
+    :func:`path_fields`. An axis with a rate limit adds ``u_rate`` [units of u per s], and each of its moves
+    ``rate_time``, the third-order T* from the move's start state and the input held then [s] (None if infeasible),
+    which is then also its ``analytic_time``; ``own_time`` stays the second-order T*.
     """
     metrics = metrics or run_metrics(result)
     axes = {}
@@ -44,9 +46,13 @@ def summary(result: RunResult, metrics=None) -> dict:
                 "min_ticks": move.min_ticks,
                 "learned": move.learned,
             })
+            if ax.u_rate is not None:
+                moves[-1]["rate_time"] = None if move.rate_plan is None else move.rate_plan.duration
         axes[name] = {"joint": ax.joint, "a": ax.model.a, "b": ax.model.b, "u_min": ax.model.u_min,
                       "u_max": ax.model.u_max, "u_hold": ax.u_hold, "coulomb": ax.model.coulomb,
                       "v_max": _f(ax.model.v_max) if math.isfinite(ax.model.v_max) else None, "moves": moves}
+        if ax.u_rate is not None:
+            axes[name]["u_rate"] = ax.u_rate
     missed = not_arrived(metrics)
     out = {"status": "not_arrived" if missed else "ok", "scenario": result.scenario, "model": result.model_path,
            "controller": result.controller, "timestep": result.timestep, "control_period": result.control_period,

@@ -19,8 +19,9 @@ def trajectory_time_range() -> rrb.VisibleTimeRanges:
 
 def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
     """The layout: 3D gantry (and camera) and events on the left; per axis of ``result.axes``, a row of four time
-    series (position and reference, velocity, control, switching function; and the load applied and estimated where
-    :func:`~tmc_mujoco.viz.entities.shows_load`) and the phase plane on the right."""
+    series (position and reference, velocity, control, switching function; the input's rate and its bound on an
+    axis with a rate limit; the load applied and estimated where :func:`~tmc_mujoco.viz.entities.shows_load`) and
+    the phase plane on the right."""
     rows = []
     for name, trace in result.axes.items():
         plots = entity("plots", name)
@@ -31,6 +32,8 @@ def default_blueprint(result: RunResult, with_camera: bool) -> rrb.Blueprint:
             rrb.TimeSeriesView(origin=plots, contents=["$origin/velocity", "$origin/v_max/**"],
                                name=f"{name}: velocity [m/s]"),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/control"], name=f"{name}: control u"),
+            *([rrb.TimeSeriesView(origin=plots, contents=["$origin/rate", "$origin/u_rate/**"],
+                                  name=f"{name}: rate du/dt [u/s]")] if trace.u_rate is not None else []),
             rrb.TimeSeriesView(origin=plots, contents=["$origin/switching_function"], name=f"{name}: s [m]"),
             *([rrb.TimeSeriesView(origin=plots, contents=["$origin/load/**"],
                                   name=f"{name}: load [u]: applied, estimated")] if shows_load(trace) else []),

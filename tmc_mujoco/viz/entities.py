@@ -18,6 +18,10 @@ a duration in seconds):
     estimates no load.
 ``plots/{axis}/v_max/upper | lower``
     Only for an axis with a velocity cap: ``+-v_max`` [m/s] at the run's first and last tick, in the velocity panel.
+``plots/{axis}/rate``, ``plots/{axis}/u_rate/upper | lower``
+    Only for an axis with a rate limit (``AxisTrace.u_rate``): ``rr.Scalars`` per (decimated) tick, the input's rate
+    into that tick ``(u_k - u_{k-1})/h`` [units of u per s] (from the hold input 0 into the first), and the bound
+    ``+-u_rate`` at the run's first and last tick.
 ``phase/{axis}/v_max``
     Only for an axis with a velocity cap: static ``rr.LineStrips2D``, the lines ``x2 = +-v_max`` over the positions
     the run visits.
@@ -140,6 +144,8 @@ def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
             rec.log(path, rr.SeriesLines(names=f"{name}: {label}", colors=[color]), static=True)
             values = np.asarray(series, dtype=float)[idx]
             rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=values))
+    if trace.u_rate is not None and idx.size:
+        _log_rate(rec, name, trace, time, idx)
     cap = trace.model.v_max
     if np.isfinite(cap) and idx.size:  # the velocity cap, drawn in the velocity panel at the run's ends
         ends = time[idx[[0, -1]]]
@@ -147,6 +153,20 @@ def log_plots(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.nda
             path = entity("plots", name, "v_max", side)
             rec.log(path, rr.SeriesLines(names=f"{name}: v_max [m/s]", colors=[(120, 120, 120)]), static=True)
             rec.send_columns(path, indexes=[time_column(ends)], columns=rr.Scalars.columns(scalars=[value, value]))
+
+
+def _log_rate(rec: rr.RecordingStream, name: str, trace: AxisTrace, time: np.ndarray, idx: np.ndarray) -> None:
+    """``plots/{name}/rate`` and its bound ``plots/{name}/u_rate/upper | lower``."""
+    period = float(time[1] - time[0]) if time.size > 1 else 1.0
+    rate = np.diff(np.concatenate(([0.0], np.asarray(trace.control, dtype=float)))) / period
+    path = entity("plots", name, "rate")
+    rec.log(path, rr.SeriesLines(names=f"{name}: du/dt [u/s]", colors=[(214, 39, 40)]), static=True)
+    rec.send_columns(path, indexes=[time_column(time[idx])], columns=rr.Scalars.columns(scalars=rate[idx]))
+    ends = time[idx[[0, -1]]]
+    for side, value in (("upper", trace.u_rate), ("lower", -trace.u_rate)):
+        path = entity("plots", name, "u_rate", side)
+        rec.log(path, rr.SeriesLines(names=f"{name}: u_rate [u/s]", colors=[(120, 120, 120)]), static=True)
+        rec.send_columns(path, indexes=[time_column(ends)], columns=rr.Scalars.columns(scalars=[value, value]))
 
 
 def shows_load(trace: AxisTrace) -> bool:

@@ -131,6 +131,8 @@ def test_refusals():
         ExactRateLimited(AxisModel(-1.0, 1.0, 1.0, v_max=0.5, u_rate=4.0), 0.001, tm)
     with pytest.raises(InvalidParameter, match="frictionless axes without a velocity cap"):
         ExactRateLimited(AxisModel(-1.0, 1.0, 1.0, coulomb=0.1, u_rate=4.0), 0.001, tm)
+    with pytest.raises(InvalidParameter, match="the rate limit never binds between ticks"):
+        ExactRateLimited(AxisModel(-1.0, 1.0, 1.0, u_rate=2000.0), 0.001, tm)
     law = ExactRateLimited(AxisModel(-1.0, 1.0, 1.0, u_rate=4.0), 0.001, tm)
     with pytest.raises(InvalidParameter, match="no bound scale or delay"):
         law.set_target(1.0, bound_scale=0.5)

@@ -127,6 +127,13 @@ def test_friction_refused_at_the_run():
         run(sc)
 
 
+def test_a_rate_that_never_binds_refused(tmp_path):
+    sc = _gantry(tmp_path, "RK4")
+    axes = {**sc.axes, "y": dataclasses.replace(sc.axes["y"], u_rate=80000.0)}  # 80 N per 1 ms tick: +-40 N
+    with pytest.raises(ScenarioError, match=r"axes\.y\.u_rate: 80000\.0 per s .* never binds between ticks"):
+        run(dataclasses.replace(sc, axes=axes))
+
+
 def test_summary_gives_the_rate_and_the_third_order_time(tmp_path):
     from tmc_mujoco.summary import summary
 

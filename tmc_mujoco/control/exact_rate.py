@@ -7,15 +7,17 @@ import math
 import numpy as np
 
 from ..core.discrete import TickMap
-from ..core.jerk_ticks import TickPlan, guesses_from, tick_plan
+from ..core.jerk_ticks import TickPlan, dead_beat, guesses_from, tick_plan
 from ..errors import InfeasibleStateError, InvalidParameter
 from .base import AxisController
 
 #: A measured state within this fraction of the move's scale of the tick plan's state is on the plan (the map is
 #: exact: what separates them is the rounding of the map's identification and of the sums, ~1e-15).
 FOLLOW_TOL = 1e-10
-#: The tick plan's landing miss accepted on the map, relative to the move's length scale.
-LAND_TOL = 1e-12
+#: The tick plan's landing miss accepted on the map, relative to the move's length scale: the response sums the
+#: plan is solved on and the tick-by-tick run it is checked on round apart like e^(a*t) on an unstable axis (a
+#: 4.8 s move at a = 2.8/s misses by 3e-10 of its scale; the gantry's moves by ~1e-14).
+LAND_TOL = 1e-9
 
 
 class ExactRateLimited(AxisController):
@@ -56,13 +58,17 @@ class ExactRateLimited(AxisController):
         if tick_map.coulomb != 0.0:
             raise InvalidParameter(f"the rate-limited exact law needs a frictionless tick map, got coulomb = "
                                    f"{tick_map.coulomb!r}")
+        if not model.u_rate * self.period < model.u_max - model.u_min:
+            raise InvalidParameter(
+                f"u_rate*period = {model.u_rate * self.period!r} reaches the input range u_max - u_min = "
+                f"{model.u_max - model.u_min!r}: the rate limit never binds between ticks (plan without u_rate)")
         self.tick_map = tick_map
         self.rate = model.u_rate
         self.hold_input = tick_map.hold_input(0.0)
         self.last = 0.0  # the input held before the next tick
         self._plan: TickPlan | None = None
         self._k = 0  # the plan's index of the next tick
-        self._tol_x = self._tol_v = 0.0
+        self._tol_x = self._tol_v = self._span = 0.0
         self.replans = 0
         self.fallbacks = 0
         self._wait, self._backoff = 0, 1  # ticks until the next try after a failed tick plan, and its growth
@@ -74,6 +80,7 @@ class ExactRateLimited(AxisController):
         super().set_target(target)
         self._plan = None
         self._wait, self._backoff = 0, 1
+        self._span = 0.0  # the largest scale of the move's plans [m]
 
     def __call__(self, x1, x2):
         xi = x1 - self.target
@@ -105,24 +112,29 @@ class ExactRateLimited(AxisController):
     def _replan(self, x1: float, x2: float) -> None:
         m, h = self.model, self.period
         self.replans += 1
-        self._plan, self._k = None, 0
+        self._k = 0
         u0 = min(max(self.last, m.u_min), m.u_max)
-        xi = x1 - self.target
-        if xi == 0.0 and x2 == 0.0 and u0 == self.hold_input:
-            self._plan = TickPlan(np.zeros(0), np.zeros((1, 2)), self.hold_input, 1.0, (0.0, 0.0, 0.0))
-            self._tol_x = self._tol_v = 0.0
-            return
+        self._plan = self._tick_plan(x1, x2, u0)
+        if self._plan is not None:
+            # the move's scale: a correction at its end (the rounding left on an unstable axis) is followed to the
+            # tolerance of the move, not of its own few picometres
+            self._span = max(self._span, self._plan.scale(h))
+            self._tol_x, self._tol_v = FOLLOW_TOL * self._span, FOLLOW_TOL * self._span / h
+
+    def _tick_plan(self, x1: float, x2: float, u0: float) -> TickPlan | None:
+        """At rest on the target: the hold; else the two-tick plan if it keeps the rate, else the zig-zag's."""
+        m, h, tm = self.model, self.period, self.tick_map
+        if x1 == self.target and x2 == 0.0 and u0 == self.hold_input:
+            return TickPlan(np.zeros(0), np.zeros((1, 2)), self.hold_input, 1.0, (0.0, 0.0, 0.0))
+        plan = dead_beat(tm, m.u_min, m.u_max, self.rate, (x1, x2), self.target, u0)
+        if plan is not None:
+            return plan
         try:
             cont = m.plan((x1, x2), self.target, u0)
         except InfeasibleStateError:
-            return
-        guesses = guesses_from(cont, 0.5 * h)
-        n_guess = max(1, math.ceil(cont.duration / h))
-        self._plan = tick_plan(self.tick_map, m.u_min, m.u_max, self.rate, (x1, x2), self.target, u0, guesses,
-                               n_guess, tol=LAND_TOL)
-        if self._plan is not None:
-            span = self._plan.scale(h)
-            self._tol_x, self._tol_v = FOLLOW_TOL * span, FOLLOW_TOL * span / h
+            return None
+        return tick_plan(tm, m.u_min, m.u_max, self.rate, (x1, x2), self.target, u0, guesses_from(cont, 0.5 * h),
+                         max(1, math.ceil(cont.duration / h)), tol=LAND_TOL)
 
     def _fallback(self, x1: float, x2: float) -> float:
         """The continuous plan's input one tick ahead (within ``R*h`` of the held one); the hold input if there is

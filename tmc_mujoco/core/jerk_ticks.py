@@ -179,6 +179,30 @@ def tick_plan(tm: TickMap, u_min: float, u_max: float, rate: float, x0: tuple[fl
     return None
 
 
+def dead_beat(tm: TickMap, u_min: float, u_max: float, rate: float, x0: tuple[float, float], target: float,
+              u_prev: float) -> TickPlan | None:
+    """The two-tick plan: the inputs ``u_0, u_1`` that take the map exactly to ``(target, 0)`` (a 2x2 solve), if they
+    keep the bounds and the rate from ``u_prev`` through both into the hold input. No plan lands in fewer ticks from
+    a state that one input does not stop, so where it exists it is the minimum; it is what corrects the rounding left
+    at the end of a move (on an unstable axis the rest is not kept without it)."""
+    xi, v = x0[0] - target, x0[1]
+    hold = tm.hold_input(0.0)
+    gp, gv = tm.input_response(1)
+    fx, fv = tm.advance(xi, v, 0.0, 2)  # both ticks at u = 0, then the inputs' effects added
+    ax, av = tm.propagate(gp, gv, 1)  # u_0's effect after two ticks; u_1's is (gp, gv)
+    det = ax * gv - av * gp
+    if det == 0.0:
+        return None
+    u0 = (-fx * gv + fv * gp) / det
+    u1 = (-ax * fv + av * fx) / det
+    rh = rate * tm.period
+    inputs = np.array([u0, u1])
+    steps = np.abs(np.diff([u_prev, u0, u1, hold]))
+    if not (np.all(steps <= rh) and u_min <= min(u0, u1) and max(u0, u1) <= u_max):
+        return None
+    return TickPlan(inputs, _run(tm, xi, v, inputs), hold, 1.0, (0.0, 0.0, 2.0 * tm.period))
+
+
 def guesses_from(plan, delay: float) -> list[tuple[float, float, float]]:
     """Newton starts from a continuous :class:`~tmc_mujoco.core.jerk.RateLimitedPlan`: its zig-zag's turns (a hold
     between opposite ramps turns at its middle) moved by ``delay`` [s], in its own frame, then in the other."""
@@ -198,4 +222,4 @@ def guesses_from(plan, delay: float) -> list[tuple[float, float, float]]:
     return [(frame, t1, t2), (-frame, 0.0, t2), (frame, 0.0, t2)]
 
 
-__all__ = ["TickPlan", "guesses_from", "tick_plan"]
+__all__ = ["TickPlan", "dead_beat", "guesses_from", "tick_plan"]

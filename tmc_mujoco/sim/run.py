@@ -154,6 +154,10 @@ class Run:
             if model.coulomb != 0.0:
                 raise ScenarioError(f"{sc.source}: axes.{name}.u_rate: joint {ident.joint!r} has dry friction "
                                     f"(coulomb = {model.coulomb!r}): rate-limited moves are planned without friction")
+            if not spec.u_rate * period < model.u_max - model.u_min:
+                raise ScenarioError(f"{sc.source}: axes.{name}.u_rate: {spec.u_rate!r} per s over control_period = "
+                                    f"{period!r} s reaches the input range {model.u_max - model.u_min!r}: the rate "
+                                    "limit never binds between ticks; remove u_rate")
             model = dataclasses.replace(model, u_rate=spec.u_rate)
         return RunAxis(name, ident, model,
                        [_ticks(t, period) for t, _ in spec.reference], [sp for _, sp in spec.reference], dists, dist,

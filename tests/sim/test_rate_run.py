@@ -146,3 +146,27 @@ def test_summary_gives_the_rate_and_the_third_order_time(tmp_path):
             assert mv["rate_time"] == move.rate_plan.duration == mv["analytic_time"]
             assert mv["own_time"] <= mv["rate_time"]  # the second-order T*: a rate limit only slows a move
             assert math.isfinite(mv["arrival_time"]) and abs(mv["arrival_time"] - mv["rate_time"]) <= 3 * h
+
+
+def test_bundled_paper_rate():
+    """The paper's unstable axis (a = +1) from (-3 m, 5 m/s), near the edge of the velocity band it can stop from:
+    on the ticks the first move lands 10 periods before the continuous T* (the staircase's first step is an input
+    the continuous ramp reaches only after h, and near the band's edge the axis is sensitive to it); never later
+    than 3 periods, and the position is kept within 1e-9 m of the target while the unstable axis is held."""
+    from tmc_mujoco.resources import bundled_scenarios
+    from tmc_mujoco.scenario import load
+
+    result = run(load(bundled_scenarios()["paper_rate"]))
+    ax = result.axes["x"]
+    h, rate = result.control_period, 30.0
+    assert ax.u_rate == rate and ax.model.a == pytest.approx(1.0)
+    assert np.abs(np.diff(np.r_[0.0, ax.control])).max() <= rate * h * (1 + RATE_TOL)
+    for mv in ax.moves:
+        k0, k1 = round(mv.t_start / h), round(mv.t_end / h)
+        x, v = ax.position[k0 : k1 + 1] - mv.target, ax.velocity[k0 : k1 + 1]
+        # held at rest the unstable axis drifts from the rounding of its landing (6e-12 m, e^t) until the law's
+        # tolerance (1e-10 of the move) and a two-tick correction at ~5e-7 m/s puts it back: velocities within 1e-6
+        inside = (np.abs(x) <= LAND) & (np.abs(v) <= 1e-6)
+        n = int(np.flatnonzero(~inside)[-1]) + 1
+        assert inside[n:].all() and n - mv.rate_plan.duration / h <= 3.0
+        assert n - mv.rate_plan.duration / h >= -11.0

@@ -68,7 +68,7 @@ class ExactRateLimited(AxisController):
         self.last = 0.0  # the input held before the next tick
         self._plan: TickPlan | None = None
         self._k = 0  # the plan's index of the next tick
-        self._tol_x = self._tol_v = self._span = 0.0
+        self._tol_x = self._tol_v = self._span = self._speed = 0.0
         self.replans = 0
         self.fallbacks = 0
         self._wait, self._backoff = 0, 1  # ticks until the next try after a failed tick plan, and its growth
@@ -80,7 +80,7 @@ class ExactRateLimited(AxisController):
         super().set_target(target)
         self._plan = None
         self._wait, self._backoff = 0, 1
-        self._span = 0.0  # the largest scale of the move's plans [m]
+        self._span = self._speed = 0.0  # the largest scale [m] and speed [m/s] of the move's plans
 
     def __call__(self, x1, x2):
         xi = x1 - self.target
@@ -116,10 +116,12 @@ class ExactRateLimited(AxisController):
         u0 = min(max(self.last, m.u_min), m.u_max)
         self._plan = self._tick_plan(x1, x2, u0)
         if self._plan is not None:
-            # the move's scale: a correction at its end (the rounding left on an unstable axis) is followed to the
+            # the move's scales: a correction at its end (the rounding left on an unstable axis) is followed to the
             # tolerance of the move, not of its own few picometres
+            states = np.abs(self._plan.states)
             self._span = max(self._span, self._plan.scale(h))
-            self._tol_x, self._tol_v = FOLLOW_TOL * self._span, FOLLOW_TOL * self._span / h
+            self._speed = max(self._speed, float(np.max(states[:, 1])))
+            self._tol_x, self._tol_v = FOLLOW_TOL * self._span, FOLLOW_TOL * self._speed
 
     def _tick_plan(self, x1: float, x2: float, u0: float) -> TickPlan | None:
         """At rest on the target: the hold; else the two-tick plan if it keeps the rate, else the zig-zag's."""

@@ -16,7 +16,7 @@ import pytest
 from tmc_mujoco.control.exact_rate import ExactRateLimited
 from tmc_mujoco.core.axis import AxisModel
 from tmc_mujoco.core.discrete import TickMap
-from tmc_mujoco.errors import InvalidParameter
+from tmc_mujoco.errors import InfeasibleStateError, InvalidParameter
 
 #: |du| may exceed R*h by the rounding of the samples: a few ulps of the bounds (measured: 1e-15 of them at most)
 RATE_TOL = 1e-12
@@ -136,3 +136,41 @@ def test_refusals():
     law = ExactRateLimited(AxisModel(-1.0, 1.0, 1.0, u_rate=4.0), 0.001, tm)
     with pytest.raises(InvalidParameter, match="no bound scale or delay"):
         law.set_target(1.0, bound_scale=0.5)
+
+
+def test_random_moves_on_both_maps():
+    """40 random moves (a in [-3, 3], both signs of b, asymmetric bounds, R from 1 to 1000 per s with R*h below the
+    input range, h of 1, 5 and 10 ms, moving starts and start inputs): every move lands and keeps the rate. Early
+    arrivals are allowed: the Euler map's positions lead the continuous arc (h/2 per unit of velocity gained) and an
+    unstable axis near its band's edge is sensitive to the staircase's first step (measured: up to 5.3 periods
+    before T* over 1100 such moves, at most 1.08 after)."""
+    rng = np.random.default_rng(20261225)
+    done = 0
+    while done < 40:
+        a = float(rng.choice([0.0, rng.uniform(-3.0, 3.0)]))
+        b = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0))
+        u_max, u_min = float(rng.uniform(0.5, 2.0)), -float(rng.uniform(0.5, 2.0))
+        rate, h = float(10 ** rng.uniform(0.0, 3.0)), float(rng.choice([0.001, 0.005, 0.01]))
+        x0 = (float(rng.uniform(-1.0, 1.0)), float(rng.uniform(-0.3, 0.3) * rng.integers(0, 2)))
+        u0 = float(rng.uniform(u_min, u_max) * rng.integers(0, 2))
+        target = float(rng.uniform(-1.0, 1.0))
+        if rate * h >= u_max - u_min:
+            continue
+        axis = AxisModel(a, b, u_max, u_min, u_rate=rate)
+        try:
+            t_star = axis.plan(x0, target, u0).duration
+        except InfeasibleStateError:  # an unstable axis moving too fast to stop: no move to test
+            continue
+        if t_star / h > 3000:
+            continue
+        done += 1
+        tm = TickMap.zero_order_hold(a, b, h) if done % 2 else euler_map(a, b, h)
+        law = ExactRateLimited(axis, h, tm)
+        law.last = u0
+        xs, vs, us = drive(law, tm, x0, target, math.ceil(t_star / h) + 40, u_prev=u0)
+        check_rate(us, rate, h, axis)
+        inside = (np.abs(xs - target) <= LAND) & (np.abs(vs) <= 1e-6)
+        assert inside[-1], (a, b, u_max, u_min, rate, h, x0, u0, target)
+        n = int(np.flatnonzero(~inside)[-1]) + 1 if not inside.all() else 0
+        assert -6.0 <= n - t_star / h <= 3.0
+        assert law.fallbacks == 0

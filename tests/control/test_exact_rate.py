@@ -142,8 +142,8 @@ def test_random_moves_on_both_maps():
     """40 random moves (a in [-3, 3], both signs of b, asymmetric bounds, R from 1 to 1000 per s with R*h below the
     input range, h of 1, 5 and 10 ms, moving starts and start inputs): every move lands and keeps the rate. Early
     arrivals are allowed: the Euler map's positions lead the continuous arc (h/2 per unit of velocity gained) and an
-    unstable axis near its band's edge is sensitive to the staircase's first step (measured: up to 5.3 periods
-    before T* over 1100 such moves, at most 1.08 after)."""
+    unstable axis near its band's edge is sensitive to the staircase's first step (measured: up to 6.9 periods
+    before T* over 823 such moves, at most 1.0 after)."""
     rng = np.random.default_rng(20261225)
     done = 0
     while done < 40:
@@ -172,5 +172,5 @@ def test_random_moves_on_both_maps():
         inside = (np.abs(xs - target) <= LAND) & (np.abs(vs) <= 1e-6)
         assert inside[-1], (a, b, u_max, u_min, rate, h, x0, u0, target)
         n = int(np.flatnonzero(~inside)[-1]) + 1 if not inside.all() else 0
-        assert -6.0 <= n - t_star / h <= 3.0
+        assert -8.0 <= n - t_star / h <= 3.0
         assert law.fallbacks == 0

@@ -26,6 +26,8 @@ class ExactRateLimited(AxisController):
     The input held before a tick is part of the state: the law remembers its last output (0, the hold input, before
     its first call). At a new target, or whenever the measured state leaves the plan it follows:
 
+    0. the two-tick dead-beat pair (:func:`~tmc_mujoco.core.jerk_ticks.dead_beat`) if it keeps the rate and the
+       bounds: no plan is shorter (it is what corrects the rounding a held unstable axis collects); else
     1. the continuous rate-limited plan from the measured state and the last output (:meth:`AxisModel.plan`) gives
        T* and the shape of the input, a zig-zag of slopes ``+-R`` clipped to the bounds;
     2. the tick plan (:func:`~tmc_mujoco.core.jerk_ticks.tick_plan`) samples that shape at the end of every tick
@@ -36,9 +38,10 @@ class ExactRateLimited(AxisController):
 
     While each measured state is the one the map predicts (to :data:`FOLLOW_TOL` of the move's scale) the plan's
     inputs are applied as planned: on the plant it plans on, that lands on the target at tick N and holds there
-    with the map's hold input. A state off the plan (a new target mid-move, a disturbance) starts again at 1 from
+    with the map's hold input. A state off the plan (a new target mid-move, a disturbance) starts again at 0 from
     that state and the input held. Should no tick plan be found (not seen in tests) the tick follows the continuous
-    plan's input one tick ahead, which keeps the rate but not the exact landing (:attr:`fallbacks` counts them).
+    plan's input one tick ahead, which keeps the rate but not the exact landing (:attr:`fallbacks` counts them),
+    and the tick plan is tried again after 1, 2, 4, ... ticks.
     """
 
     name = "exact"

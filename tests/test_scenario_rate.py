@@ -57,3 +57,13 @@ def test_another_controller_refused_when_overridden():
     with pytest.raises(ScenarioError, match=r"^controller 'ptos': axes\.x\.u_rate is planned by the exact law only"):
         from_dict(_data()).with_controller("ptos")
     assert from_dict(_data()).with_controller("exact").controller == "exact"
+
+
+def test_move_refuses_a_rated_machine(tmp_path):
+    from tmc_mujoco.apps.gantry import machine
+
+    axes = "".join(f'[axes.{n}]\nreference = [[0.0, 0.0]]\n' + ('u_rate = 100.0\n' if n == "y" else "") for n in "xyz")
+    path = tmp_path / "rated.toml"
+    path.write_text(f'model = "cartesian3"\nduration = 1.0\n{axes}')
+    with pytest.raises(ScenarioError, match=r"axes\.y\.u_rate: move runs synchronized moves, which have no rate limit"):
+        machine(path)

@@ -32,7 +32,8 @@ def machine(scenario: str | Path | None = None) -> Scenario:
     Raises:
         ScenarioError: the file does not load; it has other than three axes (``move`` takes X Y Z, one coordinate per
             axis in the order of its ``[axes]`` tables), or loads or model error (``[[disturbances]]``,
-            ``[mismatch]``), which belong to a run at its times, not to the machine.
+            ``[mismatch]``), which belong to a run at its times, not to the machine; or an axis's ``u_rate``
+            (synchronized moves have no rate limit).
     """
     from ..scenario import load, resolve
 
@@ -46,6 +47,10 @@ def machine(scenario: str | Path | None = None) -> Scenario:
     if (sc.mismatch_a, sc.mismatch_b) != (1.0, 1.0):
         raise ScenarioError(f"{sc.source}: mismatch: move runs the machine without a scenario's model error; remove "
                             "it, or run the scenario with simulate")
+    rated = [name for name, a in sc.axes.items() if a.u_rate is not None]
+    if rated:  # it would be dropped: the machine's moves are synchronized, and those have no rate limit
+        raise ScenarioError(f"{sc.source}: axes.{rated[0]}.u_rate: move runs synchronized moves, which have no rate "
+                            "limit; remove it, or run the scenario with simulate")
     return sc
 
 

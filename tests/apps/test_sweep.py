@@ -14,6 +14,7 @@ import pytest
 from tmc_mujoco import cli, scenario
 from tmc_mujoco.apps import sweep
 from tmc_mujoco.errors import ScenarioError
+from tmc_mujoco.sim.run import run as tmc_run
 
 # Short single-axis cases: the gantry x axis (T* < 0.5 s for these ranges), 0.6 s simulated each.
 SMALL = """
@@ -332,3 +333,21 @@ def test_library_names_its_parameters_not_flags(tmp_path):
         sweep.write_rows([], tmp_path / "r.txt")
     with pytest.raises(ValueError, match=r"^workers must be >= 1, got 0$"):
         sweep.run_sweep(spec, workers=0, progress=False)
+
+
+def test_every_case_runs_the_base_scenarios_machine_with_its_caps(tmp_path):
+    """The bundled gantry caps x at 0.25 m/s and y at 0.3 m/s (scenarios/gantry.toml): every case, swept axis or
+    held one, keeps them (before, the cases were built without them and ran an uncapped machine). The recorded
+    speed says so too."""
+    base = scenario.load(scenario.resolve("gantry"))
+    spec = sweep.load_spec(_spec_file(tmp_path))
+    for k in range(spec.n_cases):
+        sc, _ = sweep.case_scenario(spec, k)
+        assert {n: a.v_max for n, a in sc.axes.items()} == {n: a.v_max for n, a in base.axes.items()}
+    assert base.axes["x"].v_max == 0.25 and base.axes["y"].v_max == 0.3 and math.isinf(base.axes["z"].v_max)
+    far = SMALL.replace("target = [-0.1, 0.1]", "target = [0.3, 0.35]").replace("duration = 0.6", "duration = 2.5")
+    sc, _ = sweep.case_scenario(sweep.load_spec(_spec_file(tmp_path, far, "far.toml")), 0)
+    speed = np.abs(tmc_run(sc).axes["x"].velocity)
+    # at the cap, to the case's model error (a x 0.9 ... 1.1 inside the controller: 0.03 % over, measured); uncapped,
+    # this move peaks at 0.99 m/s
+    assert 0.2499 < speed.max() <= 0.25 * 1.001

@@ -62,6 +62,7 @@ def case_scenario(spec: SweepSpec, case: int, source: str | None = None):
         else:  # unswept: hold the base initial position
             x0 = bd["initial"][name][0]
             axes[name] = {"joint": joint, "initial": [x0, 0.0], "reference": [[0.0, x0]]}
+        axes[name] |= bd.get("limits", {}).get(name, {})
     data = {
         "name": f"{spec.name}-case{case}",
         "model": bd["model"],

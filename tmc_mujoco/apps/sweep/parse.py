@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ...errors import TmcError
@@ -113,6 +114,9 @@ def spec_from_dict(data: dict, base_dir: Path | str = ".", source: str = "<dict>
         "control_period": base.control_period,
         "joints": {n: s.joint for n, s in base.axes.items()},
         "initial": {n: list(s.initial) for n, s in base.axes.items()},
+        # the drive's limits of each axis, as the base scenario gives them (a case is the same machine)
+        "limits": {n: ({"v_max": s.v_max} if math.isfinite(s.v_max) else {})
+                   | ({"u_rate": s.u_rate} if s.u_rate is not None else {}) for n, s in base.axes.items()},
         "options": {k: _plain(v) for k, v in base.options.items()},
     }
     spec = SweepSpec(source, name, str(base_path), n_cases, seed, controller, duration, tol_pos, tol_vel,

@@ -9,6 +9,7 @@ an ulp or two (Python's ``x**2`` is libm's pow, numpy's is ``x*x``).
 from __future__ import annotations
 
 import math
+from decimal import Decimal, localcontext
 
 import numpy as np
 import pytest
@@ -131,3 +132,68 @@ def test_axis_model_min_time_is_the_vectorized_form():
     m = AxisModel(-1.3245, 0.3311, 20.57, -79.43, coulomb=1.5)  # the gantry's z axis
     x1, x2 = np.linspace(-0.5, 0.5, 7)[:, None], np.linspace(-1.0, 1.0, 5)[None, :]
     assert np.array_equal(m.min_time(x1, x2), limits_array.min_time(m._lim_axis, x1, x2))
+
+
+# --- written against the mutation run's survivors: the frictionless uncapped axis, the low part, one state ----------
+
+
+def _ref_time(ax, xi, v, xi_lo=0.0):
+    with localcontext() as c:
+        c.prec = 50
+        ref = Ref(ax.a, ax.acc_pos, ax.acc_neg, ax.fric, None if ax.v_max == math.inf else ax.v_max)
+        return float(ref.min_time(Decimal(xi) + Decimal(xi_lo), v))
+
+
+def _on_curve(ax, v):
+    """``(xi, xi_lo)``: the curve's position at v in 50 digits, as a float and the float of the remainder."""
+    with localcontext() as c:
+        c.prec = 50
+        ref = Ref(ax.a, ax.acc_pos, ax.acc_neg, ax.fric, None if ax.v_max == math.inf else ax.v_max)
+        g = ref.curve(v)
+        return float(g), float(g - Decimal(float(g)))
+
+
+# bounds and friction in binary fractions: A -+ F is exact in floats, as in the reference's 50 digits
+@pytest.mark.parametrize("ax", [_axis(-1.25, 2.0, -1.5), _axis(0.0, 1.0, -3.0), _axis(0.75, 2.5, -1.0)],
+                         ids=["stable", "double-integrator", "unstable"])
+def test_a_frictionless_uncapped_axis_is_the_two_arc_plan(ax):
+    xi = np.array([[-0.8, 0.3, 2.0], [0.05, -1.5, 0.0]])
+    v = np.array([[0.4, -0.6, 0.0], [0.7, 0.2, -0.5]])
+    want = [[_ref_time(ax, x, w) for x, w in zip(r, s, strict=True)] for r, s in zip(xi, v, strict=True)]
+    got = limits_array.min_time(ax, xi, v)
+    assert got.shape == (2, 3)
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+@pytest.mark.parametrize("ax", [_axis(-0.5, 2.0, -1.5), _axis(0.0, 1.0, -2.0, 0.25), _axis(0.8, 3.0, -2.5, 0.125, 4.0)],
+                         ids=["frictionless", "friction", "friction-and-cap"])
+@pytest.mark.parametrize("offset", [3e-18, -3e-18])
+def test_the_low_part_decides_next_to_the_curve(ax, offset):
+    """(xi + xi_lo) 3e-18 (relative) off the curve: T* moves like sqrt(offset) (~1e-9 relative), so a low part
+    dropped anywhere is visible against the 50-digit reference; the moving-away state brakes first, then plans."""
+    for v in (0.7, -0.45):
+        xi, lo0 = _on_curve(ax, v)
+        xi_lo = lo0 + offset * abs(xi)
+        got = limits_array.min_time(ax, [xi, xi], [v, v], [xi_lo, xi_lo])
+        np.testing.assert_allclose(got, _ref_time(ax, xi, v, xi_lo), rtol=1e-12)
+
+
+COAST = 1.0 - 2.0**-20  # F: the first arc's acceleration A_pos - F = 2^-20, the final arc's ~ -2
+
+
+@pytest.mark.parametrize(("a", "xi", "v"), [
+    (0.0, -0.3, 0.5),  # coasting toward the target: the first arc's time from the position
+    (-0.3, -0.3, 0.5),
+    (0.4, -0.3, 0.5),
+    (0.4, -1.0, 0.0),  # unstable, from rest: the velocity runs away from -A1/a; its time from the velocity
+    (0.4, -0.2, 0.001),
+    (1.5, -0.2, 0.001),
+])
+def test_one_state_whose_friction_nearly_cancels_the_input(a, xi, v):
+    # the first arc's time from the invariant has an error ~eps*|A2*t2|/|A1| ~ 2^20 eps: recomputed, one state alone
+    # as within an array
+    ax = _axis(a, 1.0, -1.0, COAST)
+    want = _ref_time(ax, xi, v)
+    assert float(limits_array.min_time(ax, xi, v)) == pytest.approx(want, rel=2e-14)
+    got = limits_array.min_time(ax, [xi, 0.5, xi], [v, 0.0, v])
+    assert got[[0, 2]] == pytest.approx([want, want], rel=2e-14)

@@ -259,3 +259,41 @@ def test_ticks_in_or_near_the_friction_band_are_left_out(rk4):
     fitted, _ = refit_tick_map(model_map, clear + extra, 8, 1e-7)
     assert fitted.coulomb == pytest.approx(fric / plant[2], rel=1e-9)
     assert fitted.delta == pytest.approx(model_map.delta * 1.1, rel=1e-3)
+
+
+def _sliding_ticks(plant, rk4, h, n_sub):
+    """Twelve sliding ticks (v, u, v+) of ``plant`` (mass, damping, gear, friction) stepped on the friction law."""
+    mass, damp = plant[0], plant[1]
+    seen = []
+    for v, u in zip(np.linspace(0.2, 0.6, 12), [3.0, -1.0, 2.0, 3.0, -2.0, 1.0, 2.5, -1.5, 2.0, 3.0, -0.5, 1.5],
+                    strict=True):
+        x1, v1 = 0.0, v
+        for _ in range(n_sub):
+            x1, v1 = brute_step(x1, v1, u, h, rk4, 1.0 if rk4 else mass / (mass + h * damp), plant)
+        seen.append((float(v), u, v1))
+    return seen
+
+
+def test_an_unstable_axis_on_euler_keeps_the_friction_law():
+    """Negative damping (a > 0): Euler's implicit factor m/(m + h*c) exceeds 1, and the law carries it over."""
+    h, n_sub = 1e-3, 2
+    model_map, _ = soft_map(h, n_sub, False)
+    mass, damp, gear, fric = SLIDE
+    plant = (mass, -0.8 * damp, gear, fric)
+    fitted, _ = refit_tick_map(model_map, _sliding_ticks(plant, False, h, n_sub), 8, 1e-7)
+    p_plant = -plant[1] / mass
+    assert fitted.soft is not None and fitted.soft.p == pytest.approx(p_plant, rel=2 * h * abs(p_plant))
+    assert fitted.soft.k > 1.0 and fitted.soft.k == pytest.approx(mass / (mass + h * plant[1]), rel=(h * p_plant) ** 2)
+
+
+def test_a_fit_no_euler_law_describes_keeps_coulombs_law_to_standstill():
+    """A fitted drift beyond 1/step (the velocity x8 per 2 ms tick, an unstable fit): Euler's implicit factor
+    1/(1 - h*p) would be negative, no simulator steps such a law, and the fitted map has Coulomb's law down to v = 0."""
+    model_map, _ = soft_map(1e-3, 2, False)
+    v = np.linspace(0.2, 0.6, 12)
+    u = np.array([3.0, -1.0, 2.0, 3.0, -2.0, 1.0, 2.5, -1.5, 2.0, 3.0, -0.5, 1.5])
+    coulomb = 0.5
+    v_next = 8.0 * v + model_map.delta * (u - coulomb)
+    fitted, load = refit_tick_map(model_map, list(zip(v, u, v_next, strict=True)), 8, 1e-9)
+    assert fitted.beta == pytest.approx(8.0, rel=1e-12) and fitted.coulomb == pytest.approx(coulomb, rel=1e-9)
+    assert fitted.soft is None and load == 0.0

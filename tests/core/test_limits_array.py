@@ -197,3 +197,21 @@ def test_one_state_whose_friction_nearly_cancels_the_input(a, xi, v):
     assert float(limits_array.min_time(ax, xi, v)) == pytest.approx(want, rel=2e-14)
     got = limits_array.min_time(ax, [xi, 0.5, xi], [v, 0.0, v])
     assert got[[0, 2]] == pytest.approx([want, want], rel=2e-14)
+
+
+def test_only_the_target_at_rest_takes_no_time():
+    # unit positions and velocities next to the rest-at-target test: each of them moves
+    ax = _axis(-0.5, 2.0, -1.5, 0.25, 0.9)
+    xi, v = [1.0, 0.0, 0.0, -1.0, 0.0], [0.0, 1.0, -0.5, 0.0, 0.0]
+    want = [_ref_time(ax, x, w) for x, w in zip(xi, v, strict=True)]
+    got = limits_array.min_time(ax, xi, v)
+    assert got[4] == 0.0 and min(want[:4]) > 0.5
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_a_friction_of_one_without_a_cap_is_in_the_plan():
+    # friction 1 m/s^2 exactly on an uncapped axis (no special value: the frictional branch, not the two-arc one)
+    ax = _axis(-0.75, 3.0, -2.0, 1.0)
+    xi, v = [-0.6, 0.4, 1.5], [0.3, 0.5, -0.8]
+    want = [_ref_time(ax, x, w) for x, w in zip(xi, v, strict=True)]
+    np.testing.assert_allclose(limits_array.min_time(ax, xi, v), want, rtol=1e-12)

@@ -215,3 +215,13 @@ def test_a_friction_of_one_without_a_cap_is_in_the_plan():
     xi, v = [-0.6, 0.4, 1.5], [0.3, 0.5, -0.8]
     want = [_ref_time(ax, x, w) for x, w in zip(xi, v, strict=True)]
     np.testing.assert_allclose(limits_array.min_time(ax, xi, v), want, rtol=1e-12)
+
+
+def test_a_cap_at_the_first_inputs_terminal_velocity_is_never_reached():
+    # a = -1, A_pos - F = 1: the accelerating arc approaches v = 1 only as t -> inf, and the cap is there (holding it
+    # takes the whole upper bound); moving forward the plan is the uncapped one. Backward the first input's terminal
+    # velocity is -2 and the cap binds: the 50-digit reference with the cap.
+    capped, free = _axis(-1.0, 2.0, -3.0, 1.0, 1.0), _axis(-1.0, 2.0, -3.0, 1.0)
+    xi, v = [-0.8, -2.5, -0.3], [0.2, 0.9, 0.0]
+    want = [_ref_time(free, x, w) for x, w in zip(xi, v, strict=True)] + [_ref_time(capped, 3.0, 0.0)]
+    np.testing.assert_allclose(limits_array.min_time(capped, [*xi, 3.0], [*v, 0.0]), want, rtol=1e-12)

@@ -101,3 +101,12 @@ def test_each_segment_is_planned_by_the_planner_given_on_its_sliding_axes():
 def test_a_path_that_is_not_one_is_refused():
     with pytest.raises(InvalidParameter, match=r"^a path needs at least two waypoints, got 1"):
         sliding_path([AxisModel(0.0, 1.0, 3.0)], [(0.0,)])
+
+
+def test_one_map_and_one_direction_per_axis_or_refused():
+    # a missing one is refused, not planned on fewer axes
+    m, tm = AxisModel(0.0, 1.0, 3.0), TickMap.zero_order_hold(0.0, 1.0, H)
+    with pytest.raises(ValueError, match="zip"):
+        map_models([m, m], [tm])
+    with pytest.raises(ValueError, match="zip"):
+        sliding_models([m, m], [1.0])

@@ -225,3 +225,4 @@ def test_a_cap_at_the_first_inputs_terminal_velocity_is_never_reached():
     xi, v = [-0.8, -2.5, -0.3], [0.2, 0.9, 0.0]
     want = [_ref_time(free, x, w) for x, w in zip(xi, v, strict=True)] + [_ref_time(capped, 3.0, 0.0)]
     np.testing.assert_allclose(limits_array.min_time(capped, [*xi, 3.0], [*v, 0.0]), want, rtol=1e-12)
+

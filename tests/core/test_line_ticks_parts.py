@@ -129,3 +129,13 @@ def test_a_capped_line_from_a_moving_start_keeps_its_speed():
     phases = _phases(p, (ACCELERATE, CRUISE, BRAKE))
     assert all(t > 0.0 and t / H == pytest.approx(round(t / H), abs=1e-9) for t in phases)
     assert p.duration >= plan_line(CAPPED, (0.0, 0.0, 0.0), goal, 0.1).duration
+
+
+@pytest.mark.parametrize(("goal", "fewest"), [((0.0, 0.0, -0.28), True), ((0.2, -0.35, 0.25), True),
+                                              ((0.02262, 0.0, 0.0), True), ((0.3, 0.2, 0.1), False)])
+def test_a_cruise_takes_the_fewest_ticks_where_they_fit(goal, fewest):
+    # no plan within the narrowed bounds and caps is shorter than the narrowed plan: ceil(T/h) ticks is the least;
+    # here the first goals tried reach it, or need one more tick (the bang phases' roundings do not fit the bounds)
+    least = -(-_narrowed(goal, axes=CAPPED).duration // H)
+    p = tick_aligned_line(CAPPED, (0.0, 0.0, 0.0), goal, H, headroom=3e-4)
+    assert round(p.duration / H) == (least if fewest else least + 1)

@@ -122,6 +122,7 @@ def test_sliding_is_the_map_with_the_friction_of_its_sign():
     (0.0, ((U, 30), (-U, 25)), 3.2),  # a rest-to-rest move: push, u_a, brake, u_b stops it in the band
     (0.25, ((-U, 12), (-U, 3)), -2.5),  # braking from a slide
     (-0.1, ((U, 20), (-0.6 * U, 18)), 1.0),  # away from the target first, then back
+    (0.0, ((U, 30), (-U, 25)), U),  # the free tick on its bound: the solution is there
 ])
 def test_refine_pair_lands_on_the_target_through_the_band(rk4, v0, blocks, ua):
     (first, n1), (second, n2) = blocks
@@ -137,6 +138,20 @@ def test_refine_pair_lands_on_the_target_through_the_band(rk4, v0, blocks, ua):
     assert got is not None
     x, w = _brute(xi, v0, [(first, n1), (got[0], 1), (second, n2), (got[1], 1)], rk4)
     assert abs(x) <= 2e-12 and abs(w) <= 2e-11
+    assert got == pytest.approx((ua, ub), abs=1e-6) and -U <= min(got) and max(got) <= U
+
+
+@pytest.mark.parametrize(("v0", "blocks", "ua"), [
+    (0.0, ((U, 30), (-U, 25)), 3.2),
+    (-0.1, ((U, 20), (-0.6 * U, 18)), 1.0),
+])
+def test_refine_pair_without_a_guess_starts_from_the_blocks(v0, blocks, ua):
+    # no sliding solution: either block's input for u_a, with the input that then stops the axis for u_b
+    (first, n1), (second, n2) = blocks
+    ub = _stop_by_bisection(0.0, v0, [(first, n1), (ua, 1), (second, n2)], -U, U)
+    xi = -_brute(0.0, v0, [(first, n1), (ua, 1), (second, n2), (ub, 1)])[0]
+    tm, _ = soft_map(H, 2, True)
+    got = refine_pair(tm, xi, v0, (first, n1), (second, n2), [None], -U, U, (1e-12, 1e-11), (-U, U))
     assert got == pytest.approx((ua, ub), abs=1e-6)
 
 

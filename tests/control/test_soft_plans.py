@@ -47,6 +47,7 @@ def test_stop_input_on_an_affine_map_by_hand():
     assert stop_input(tm, 0.3, -2.0, -1.0, 1.0) == pytest.approx(0.5, rel=1e-15)
     tm_neg = TickMap(1.0, 1.0, 0.5, -0.25, -2.0)  # the input pushes backwards
     assert stop_input(tm_neg, 0.0, 1.2, -1.0, 1.0) == pytest.approx(0.3, rel=1e-15)
+    assert stop_input(tm_neg, 0.0, -2.5, -1.0, 1.0) == pytest.approx(-0.625, rel=1e-15)  # 0 < v+(lo) = 0.75 < 1
 
 
 def test_stop_input_out_of_reach_is_the_nearer_bound():

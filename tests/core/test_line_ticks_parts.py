@@ -1,8 +1,10 @@
 """The parts of tick_aligned_line (core/line_ticks.py) by hand: the tick counts tried, the split of the bounds
-between the phases, the short-move threshold, and how exactly the phases land on ticks.
+between the phases, the two-tick thresholds (bang phases and cruise, from rest and from a moving start), the default
+headroom, how exactly the phases land on ticks and in how few.
 
 Expected values: tick counts worked out by hand from the phase times; bounds scaled by hand for every sign of b and
-of the direction; the narrowed plan (plan_line on bounds narrowed by the headroom) for the moves that are not aligned.
+of the direction; the narrowed plan (plan_line on bounds narrowed by the headroom) for the moves that are not aligned
+and, rounded up to whole ticks, as the least any aligned plan can take.
 """
 
 from __future__ import annotations

@@ -69,7 +69,11 @@ def _true_line_time(r, waypoints):
     return sum(plan_line(axes, p, q).duration for p, q in zip(waypoints, waypoints[1:], strict=False))
 
 
-@pytest.mark.parametrize("case", list(CASES))
+# the README's test command runs one case of each kind (a gain error, a load on each line); the rest are slow
+SLOW_CASES = {"a x 0.8", "a x 1.2", "b x 1.2 diagonal"}
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES else c for c in CASES])
 def test_on_the_line_and_at_the_goal_under_model_error_and_load(case):
     wps, extra, dev_bound, late_bound = CASES[case]
     r = _run(wps, **extra)
@@ -82,7 +86,8 @@ def test_on_the_line_and_at_the_goal_under_model_error_and_load(case):
         assert r.path.replans >= 1  # the saturated axis was re-planned on, not left to lag
 
 
-@pytest.mark.parametrize("extra", [{"mismatch": {"b": 1.2}}, {"mismatch": {"a": 1.2}}])
+@pytest.mark.parametrize("extra", [{"mismatch": {"b": 1.2}},
+                                   pytest.param({"mismatch": {"a": 1.2}}, marks=pytest.mark.slow)])
 def test_polyline_under_model_error(extra):
     r = _run(POLYLINE, duration=3.0, **extra)
     assert _polyline_distance(r.path.step_pos, POLYLINE).max() <= 1e-5  # measured 4.6 um (b), 95 nm (a)

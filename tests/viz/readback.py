@@ -77,3 +77,17 @@ def assert_poses_match(result, t_query, pos, rot, *, atol=2e-6):
         )
         want = Rotation.from_quat(np.asarray(result.body_quat)[ticks, b][:, [1, 2, 3, 0]])
         assert np.all((rot[b].inv() * want).magnitude() <= 1e-6), result.body_names[b]
+
+
+def view_names(result) -> list[str]:
+    """The names of every view in the default blueprint of ``result``'s recording, nested containers walked."""
+    from tmc_mujoco.viz import blueprint
+
+    def views(container):
+        for item in container.contents:
+            if hasattr(item, "origin"):
+                yield item
+            else:
+                yield from views(item)
+
+    return [view.name for view in views(blueprint.default_blueprint(result, False).root_container)]

@@ -7,10 +7,10 @@ import dataclasses
 
 import numpy as np
 import rerun as rr
-from readback import read, schema_paths
+from readback import read, schema_paths, view_names
 from synthetic_run import make_result
 
-from tmc_mujoco.viz import blueprint, entities, recording
+from tmc_mujoco.viz import entities, recording
 
 
 def _loaded(result):
@@ -39,21 +39,9 @@ def test_the_load_applied_and_estimated_are_recorded_beside_each_other(tmp_path)
                 np.testing.assert_array_equal(np.array([v[0] for v in values], dtype=float), series)
     finally:
         server.shutdown()
-    names = _views_named(result)
+    names = view_names(result)
     assert names.count("x: load [u]: applied, estimated") == names.count("z: load [u]: applied, estimated") == 1
-    assert not [n for n in _views_named(make_result()) if "load" in n]
-
-
-def _views(container):
-    for item in container.contents:
-        if hasattr(item, "origin"):
-            yield item
-        else:
-            yield from _views(item)
-
-
-def _views_named(result):
-    return [view.name for view in _views(blueprint.default_blueprint(result, False).root_container)]
+    assert not [n for n in view_names(make_result()) if "load" in n]
 
 
 def test_no_load_panel_without_a_load(result, dataset):

@@ -7,10 +7,10 @@ import dataclasses
 
 import numpy as np
 import rerun as rr
-from readback import read, schema_paths
+from readback import read, schema_paths, view_names
 from synthetic_run import DT, make_result
 
-from tmc_mujoco.viz import blueprint, recording
+from tmc_mujoco.viz import recording
 
 
 def _rated(result, rate):
@@ -41,13 +41,5 @@ def test_the_rate_and_its_bound_are_recorded(tmp_path):
         assert [v[0] for v in upper] == [5.0, 5.0] and [v[0] for v in lower] == [-5.0, -5.0]
     finally:
         server.shutdown()
-    names = [v.name for v in _views(blueprint.default_blueprint(result, False).root_container)]
+    names = view_names(result)
     assert names.count("x: rate du/dt [u/s]") == 1 and not [n for n in names if n.startswith("z: rate")]
-
-
-def _views(container):
-    for item in container.contents:
-        if hasattr(item, "origin"):
-            yield item
-        else:
-            yield from _views(item)
